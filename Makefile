@@ -1,0 +1,48 @@
+# Entry points. README's two commands are `make paper` and `make test`.
+# Everything installs itself: Rust crates from crates.io, a pinned Python venv from PyPI.
+
+VENV   := .venv
+PY     := $(VENV)/bin/python
+FMU    := dist/RoadAdhesionEstimator.fmu
+CARGO  ?= cargo
+
+.PHONY: all fmu venv paper test test-rust test-python calibrate bench clean
+
+all: fmu
+
+# Package the FMU (release cdylib + modelDescription.xml + resources + documentation).
+fmu:
+	$(CARGO) run --release -p build-fmu -- --out $(FMU)
+
+$(VENV)/.installed: requirements.txt
+	python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip==23.2.1
+	$(PY) -m pip install --quiet -r requirements.txt
+	$(PY) -c "import site; print(site.getsitepackages()[0])" | xargs -I{} sh -c 'echo "$(CURDIR)/python" > {}/roadsim.pth'
+	touch $@
+
+venv: $(VENV)/.installed
+
+# The main job: build the FMU, run the paper's scenarios under fmpy, print the table.
+paper: fmu venv
+	$(PY) examples/paper_scenarios.py --fmu $(FMU) --out results
+
+# Every test: Rust unit and integration tests, then the Python tests against the FMU.
+test: test-rust test-python
+
+test-rust:
+	$(CARGO) test --workspace
+
+test-python: fmu venv
+	$(PY) -m pytest -q tests/python --fmu $(FMU)
+
+# Regenerate the shipped rack-force table from the plant (see README).
+calibrate: fmu venv
+	$(PY) -m roadsim.calibrate --fmu $(FMU) --out resources/rack_table.json
+
+bench:
+	$(CARGO) bench --bench estimator
+
+clean:
+	$(CARGO) clean
+	rm -rf dist $(VENV)

@@ -1,0 +1,163 @@
+//! Every parameter of the estimator, with its default, unit and meaning.
+//!
+//! The table in [`PARAMS`] is the single source of truth for the FMU's parameters:
+//! `fmi2::variables` turns each row into a `<ScalarVariable>`. Adding a parameter here
+//! adds it to the FMU.
+//!
+//! Defaults come from the paper's Table 1 (actuator) and Table 2 (vehicle). Values the
+//! paper does not give are documented choices, marked "choice" in the description.
+
+/// How an FMI host sees a parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ParamKind {
+    Real,
+    Integer,
+    Boolean,
+}
+
+/// One row of the parameter table. Values travel as `f64`; integers and booleans are
+/// exactly representable.
+#[derive(Clone, Copy, Debug)]
+pub struct ParamSpec {
+    /// FMI variable name (flat camelCase, a public contract).
+    pub name: &'static str,
+    pub kind: ParamKind,
+    /// FMI unit name ("" for Integer/Boolean; "1" for dimensionless Real).
+    pub unit: &'static str,
+    /// Safe to change between steps (FMI `variability="tunable"`).
+    pub tunable: bool,
+    pub min: f64,
+    pub max: f64,
+    pub description: &'static str,
+    pub get: fn(&Params) -> f64,
+    pub set: fn(&mut Params, f64),
+}
+
+macro_rules! params {
+    ($( $field:ident : $ty:ident = $default:expr ; $name:literal, $kind:ident, $unit:literal,
+        $tunable:literal, [$min:expr, $max:expr], $desc:literal ; )*) => {
+        /// All estimator parameters. See [`PARAMS`] for units and meaning.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Params {
+            $( #[doc = $desc] pub $field: $ty, )*
+        }
+
+        impl Default for Params {
+            fn default() -> Self {
+                Self { $( $field: $default, )* }
+            }
+        }
+
+        /// The parameter table, in FMI value-reference order.
+        pub const PARAMS: &[ParamSpec] = &[
+            $( ParamSpec {
+                name: $name,
+                kind: ParamKind::$kind,
+                unit: $unit,
+                tunable: $tunable,
+                min: $min,
+                max: $max,
+                description: $desc,
+                get: |p| params!(@get $ty, p.$field),
+                set: |p, v| p.$field = params!(@set $ty, v),
+            }, )*
+        ];
+    };
+    (@get f64, $e:expr) => { $e };
+    (@get i32, $e:expr) => { $e as f64 };
+    (@get bool, $e:expr) => { if $e { 1.0 } else { 0.0 } };
+    (@set f64, $v:expr) => { $v };
+    (@set i32, $v:expr) => { $v as i32 };
+    (@set bool, $v:expr) => { $v != 0.0 };
+}
+
+params! {
+    // --- Vehicle (Table 2) ---
+    mass: f64 = 1765.0; "vehicleMass", Real, "kg", false, [100.0, 1.0e5], "Vehicle mass (Table 2).";
+    a: f64 = 1.2; "cgToFrontAxle", Real, "m", false, [0.1, 10.0], "Distance from the CG to the front axle (Table 2).";
+    b: f64 = 1.4; "cgToRearAxle", Real, "m", false, [0.1, 10.0], "Distance from the CG to the rear axle (Table 2).";
+    h_cg: f64 = 0.5; "cgHeight", Real, "m", false, [0.0, 5.0], "CG height (Table 2).";
+    track: f64 = 1.6; "trackWidth", Real, "m", false, [0.5, 5.0], "Track width, same front and rear (Table 2).";
+    wheel_radius: f64 = 0.354; "wheelRadius", Real, "m", false, [0.1, 2.0], "Wheel rolling radius (Table 2).";
+    c_x: f64 = 10_803_737.0; "longitudinalStiffness", Real, "N", false, [1.0e3, 1.0e9], "Dugoff longitudinal slip stiffness C_x per wheel (Table 2; printed unit N/rad, used per unit slip).";
+    c_y: f64 = 105_344.0; "corneringStiffness", Real, "N/rad", false, [1.0e3, 1.0e7], "Dugoff cornering stiffness C_y per wheel (Table 2).";
+    i_z: f64 = 2965.0; "yawInertia", Real, "kg.m2", false, [10.0, 1.0e6], "Yaw moment of inertia; choice: m*a*b, the paper omits it.";
+    gravity: f64 = 9.81; "gravity", Real, "m/s2", false, [1.0, 20.0], "Gravitational acceleration.";
+
+    // --- Steer-by-wire actuator (Table 1) ---
+    j_m: f64 = 0.00085; "motorInertia", Real, "kg.m2", false, [1.0e-6, 1.0], "Motor rotor inertia J_m (Table 1).";
+    b_m: f64 = 0.00022; "motorDamping", Real, "N.m.s/rad", false, [0.0, 10.0], "Motor viscous damping B_m (Table 1).";
+    k_m: f64 = 20_000.0; "shaftStiffness", Real, "N.m/rad", false, [1.0, 1.0e7], "Drive shaft torsional stiffness K_m (Table 1).";
+    g_m: f64 = 16.5; "gearboxRatio", Real, "1", false, [1.0, 1000.0], "Gearbox reduction ratio G_m (Table 1).";
+    r_p: f64 = 0.0078; "pinionRadius", Real, "m", false, [1.0e-4, 0.1], "Pinion pitch circle radius r_p (Table 1).";
+    m_r: f64 = 2.25; "rackMass", Real, "kg", false, [0.01, 100.0], "Rack mass m_r (Table 1).";
+    b_r: f64 = 651.0; "rackDamping", Real, "N.s/m", false, [0.0, 1.0e5], "Rack viscous damping B_r (Table 1).";
+    rack_to_wheel: f64 = 8.0; "rackToWheelRatio", Real, "rad/m", false, [0.1, 100.0], "Kinematic ratio delta = ratio * X_r; choice: 8 rad/m (about +-35 deg over +-75 mm of rack travel).";
+
+    // --- Filter (AUKF / UKF, Section 3.1) ---
+    filter_type: i32 = 1; "filterType", Integer, "", false, [0.0, 1.0], "0: plain UKF, 1: AUKF (adaptive weighting, Sage-Husa noise estimator).";
+    mu_init: f64 = 0.5; "muInitial", Real, "1", false, [0.05, 1.2], "Initial mu estimate per wheel; choice: 0.5 (the paper starts at 0).";
+    p0: f64 = 1.0; "muInitialVariance", Real, "1", false, [1.0e-6, 10.0], "Initial variance of each wheel's mu (the paper's P_0 = I).";
+    q_mu: f64 = 1.0e-6; "processNoiseMu", Real, "1", true, [1.0e-12, 1.0], "Random-walk process noise variance of mu per step; choice.";
+    r_ax: f64 = 0.05; "measNoiseAx", Real, "m2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of a_x; choice.";
+    r_ay: f64 = 0.05; "measNoiseAy", Real, "m2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of a_y; choice.";
+    r_rdot: f64 = 0.05; "measNoiseYawAcc", Real, "rad2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of the yaw acceleration; choice.";
+    mu_min: f64 = 0.05; "muMin", Real, "1", false, [0.0, 1.0], "Lower clamp of mu.";
+    mu_max: f64 = 1.2; "muMax", Real, "1", false, [0.5, 2.0], "Upper clamp of mu.";
+    ut_alpha: f64 = 1.0; "utAlpha", Real, "1", false, [1.0e-4, 1.0], "Unscented transform spread alpha.";
+    ut_beta: f64 = 2.0; "utBeta", Real, "1", false, [0.0, 10.0], "Unscented transform prior-knowledge beta.";
+    ut_kappa: f64 = 0.0; "utKappa", Real, "1", false, [-3.0, 10.0], "Unscented transform secondary scaling kappa.";
+    zeta: f64 = 2.0; "divergenceThreshold", Real, "1", true, [1.0, 100.0], "Covariance-matching divergence threshold zeta (> 1).";
+    decay_b: f64 = 0.95; "innovationDecay", Real, "1", true, [0.0, 0.9999], "Decay coefficient b of the running innovation covariance.";
+    forget_c: f64 = 0.98; "forgettingFactor", Real, "1", true, [0.5, 0.9999], "Sage-Husa forgetting factor c.";
+    yaw_acc_tau: f64 = 0.02; "yawAccFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the filtered yaw-rate derivative; choice.";
+
+    // --- Rack-force ESO (Section 3.3.1) ---
+    eso_sigma_theta: f64 = 2.0e-4; "esoMotorAngleNoise", Real, "rad", false, [1.0e-9, 1.0], "Motor-angle sensor noise std used to choose the ESO gains.";
+    eso_sigma_xr: f64 = 2.0e-6; "esoRackPositionNoise", Real, "m", false, [1.0e-10, 1.0e-2], "Rack-position sensor noise std used to choose the ESO gains.";
+    eso_sigma_tm: f64 = 0.02; "esoMotorTorqueNoise", Real, "N.m", false, [1.0e-9, 10.0], "Motor-torque noise std used to choose the ESO gains.";
+    eso_force_rate: f64 = 2.0e5; "esoForceRateNoise", Real, "N/s", false, [1.0, 1.0e9], "Rack-force drift intensity (random-walk rate) used to choose the ESO gains; sets its bandwidth.";
+
+    // --- Rack-force table inversion (Section 3.3.2) ---
+    force_resolution: f64 = 40.0; "rackForceResolution", Real, "N", true, [0.0, 1.0e5], "Curves closer than this are not distinguishable: mu from rack force is not identifiable there.";
+
+    // --- Segmented fusion (Section 4.1.2) ---
+    theta_low: f64 = 0.048520; "angleLow", Real, "rad", true, [0.0, 0.5], "Below this |delta| mu comes from the AUKF (2.78 deg).";
+    theta_high: f64 = 0.055851; "angleHigh", Real, "rad", true, [0.0, 0.5], "Above this |delta| mu comes from the rack force (3.2 deg).";
+    smooth_blend: bool = false; "smoothBlend", Boolean, "", true, [0.0, 1.0], "Smooth blend with hysteresis instead of the paper's hard switch.";
+    hysteresis: f64 = 0.0035; "angleHysteresis", Real, "rad", true, [0.0, 0.1], "Hysteresis on the segment thresholds when smoothBlend is on (0.2 deg).";
+
+    // --- Validity / excitation gate (method notes 7) ---
+    v_min: f64 = 3.0; "minSpeed", Real, "m/s", true, [0.0, 50.0], "Below this speed (or reversing) the estimate is held.";
+    min_sensitivity: f64 = 0.5; "minSensitivity", Real, "m/s2", true, [0.0, 100.0], "Minimum |dh/dmu| (largest column norm of H) for the AUKF to move mu.";
+    min_saturation: f64 = 0.3; "minTireUtilisation", Real, "1", true, [0.0, 1.0], "Minimum tire utilisation (|F|/(mu F_z)) of the most loaded wheel for the AUKF to move mu.";
+    hold_timeout: f64 = 0.2; "recoveryTime", Real, "s", true, [0.0, 10.0], "Sane input must persist this long before validity returns.";
+
+    // --- Sampling ---
+    internal_step: f64 = 0.001; "internalStepSize", Real, "s", false, [1.0e-4, 0.01], "Fixed rate of the estimator; doStep runs every tick that falls inside the step.";
+}
+
+impl Params {
+    /// Checks every value against its range and the cross-parameter rules.
+    pub fn validate(&self) -> Result<(), String> {
+        for spec in PARAMS {
+            let v = (spec.get)(self);
+            if !v.is_finite() || v < spec.min || v > spec.max {
+                return Err(format!(
+                    "parameter {} = {} outside [{}, {}]",
+                    spec.name, v, spec.min, spec.max
+                ));
+            }
+        }
+        if self.mu_min >= self.mu_max {
+            return Err(format!("muMin {} must be below muMax {}", self.mu_min, self.mu_max));
+        }
+        if self.theta_low > self.theta_high {
+            return Err(format!(
+                "angleLow {} must not exceed angleHigh {}",
+                self.theta_low, self.theta_high
+            ));
+        }
+        Ok(())
+    }
+}
