@@ -12,11 +12,26 @@
 //!   the dynamic state only (parameters travel separately), little-endian, self-delimiting.
 //! - `rack_table::RackTable::from_json_str(&str) -> Result<RackTable, String>`.
 
+pub mod fusion;
 pub mod params;
+pub mod rack_observer;
 pub mod rack_table;
+mod state_io;
+pub mod tire;
+pub mod ukf;
+pub mod vehicle;
 
 pub use params::{ParamKind, ParamSpec, Params, PARAMS};
 pub use rack_table::RackTable;
+
+use nalgebra::{SMatrix, SVector, Vector3};
+
+use fusion::{RecoveryTimer, SegmentSelector, Source, Weighting};
+use rack_observer::RackForceObserver;
+use rack_table::RackMu;
+use state_io::{StateReader, StateWriter};
+use ukf::{Adaptive, Bounds, SigmaSpread, Ukf};
+use vehicle::YawAccelerationFilter;
 
 /// Sensor and actuator signals for one sample (SI units).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -64,4 +79,290 @@ pub struct Outputs {
     pub segment: Segment,
     /// The excitation supports the current estimate.
     pub valid: bool,
+}
+
+/// The four-wheel μ filter: 4 states, 3 measurements (a_x, a_y, ṙ), 9 sigma points.
+pub type MuFilter = Ukf<4, 3, 9>;
+
+/// Marks the start of a saved estimator state ("RAESTAT1", little-endian).
+const STATE_MAGIC: u64 = u64::from_le_bytes(*b"RAESTAT1");
+
+/// Lower and upper eigenvalue bounds of the Sage–Husa Q̂, relative to the nominal q_μ:
+/// Q̂ may shrink 100× (trust the model more) or grow 10⁴× (σ per step 100× nominal) but
+/// never lose definiteness or explode.
+const Q_HAT_FLOOR: f64 = 1.0e-2;
+const Q_HAT_CEILING: f64 = 1.0e4;
+/// Largest adaptive weighting ρ_k of one step.
+const RHO_MAX: f64 = 100.0;
+/// The yaw-rate derivative is trusted after this many filter time constants of sane
+/// input (e⁻⁵ of a start-up transient left).
+const YAW_SETTLE_TIME_CONSTANTS: f64 = 5.0;
+
+fn filter_settings(p: &Params) -> (SMatrix<f64, 4, 4>, SMatrix<f64, 3, 3>, SigmaSpread, Adaptive, Bounds) {
+    let q = SMatrix::<f64, 4, 4>::identity() * p.q_mu;
+    let r = SMatrix::<f64, 3, 3>::from_diagonal(&Vector3::new(p.r_ax, p.r_ay, p.r_rdot));
+    let spread = SigmaSpread { alpha: p.ut_alpha, beta: p.ut_beta, kappa: p.ut_kappa };
+    let adaptive = Adaptive {
+        enabled: p.filter_type == 1,
+        zeta: p.zeta,
+        decay_b: p.decay_b,
+        forget_c: p.forget_c,
+        rho_max: RHO_MAX,
+        q_min: p.q_mu * Q_HAT_FLOOR,
+        q_max: p.q_mu * Q_HAT_CEILING,
+    };
+    let bounds = Bounds { x_min: p.mu_min, x_max: p.mu_max, p_max: p.p0.max(1.0) };
+    (q, r, spread, adaptive, bounds)
+}
+
+/// The segmented estimator: AUKF at small steering angles, rack force at large ones.
+#[derive(Clone, Debug)]
+pub struct Estimator {
+    params: Params,
+    table: RackTable,
+    filter: MuFilter,
+    observer: RackForceObserver,
+    yaw_acc: YawAccelerationFilter,
+    selector: SegmentSelector,
+    recovery: RecoveryTimer,
+    /// Last μ identified from the rack force and its 1-σ (held while not identifiable).
+    mu_rack: f64,
+    mu_rack_std: f64,
+    outputs: Outputs,
+    steps: u64,
+}
+
+impl Estimator {
+    pub fn new(params: Params, table: RackTable) -> Result<Estimator, String> {
+        params.validate()?;
+        let (q, r, spread, adaptive, bounds) = filter_settings(&params);
+        let x0 = SVector::<f64, 4>::repeat(params.mu_init);
+        let p0 = SMatrix::<f64, 4, 4>::identity() * params.p0;
+        let filter = Ukf::new(x0, p0, q, r, spread, adaptive, bounds);
+        let mut e = Estimator {
+            observer: RackForceObserver::new(&params, params.internal_step),
+            filter,
+            yaw_acc: YawAccelerationFilter::default(),
+            selector: SegmentSelector::default(),
+            recovery: RecoveryTimer::default(),
+            mu_rack: params.mu_init,
+            mu_rack_std: params.p0.sqrt(),
+            outputs: Outputs::default(),
+            steps: 0,
+            params,
+            table,
+        };
+        e.outputs = e.publish(Weighting { w_rack: 0.0, segment: Segment::Aukf }, false, false);
+        Ok(e)
+    }
+
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Replaces the parameters (e.g. tunables changed between steps) and re-derives the
+    /// filter settings and the observer design; the dynamic state is kept.
+    pub fn set_params(&mut self, params: Params) -> Result<(), String> {
+        params.validate()?;
+        let (q, r, spread, adaptive, bounds) = filter_settings(&params);
+        self.filter.q = q;
+        self.filter.r = r;
+        self.filter.set_spread(spread);
+        self.filter.adaptive = adaptive;
+        self.filter.bounds = bounds;
+        self.observer.set_params(&params);
+        self.params = params;
+        Ok(())
+    }
+
+    pub fn outputs(&self) -> Outputs {
+        self.outputs
+    }
+
+    pub fn rack_table(&self) -> &RackTable {
+        &self.table
+    }
+
+    pub fn filter(&self) -> &MuFilter {
+        &self.filter
+    }
+
+    pub fn observer(&self) -> &RackForceObserver {
+        &self.observer
+    }
+
+    /// One sample. Unusable input (non-finite, absurd, or a bad `dt`) never reaches the
+    /// filters or the outputs: the last outputs are held with `valid = false`, and validity
+    /// returns only after `recoveryTime` of sane input.
+    pub fn step(&mut self, u: &Inputs, dt: f64) -> Outputs {
+        let sane = fusion::inputs_are_sane(u) && dt.is_finite() && dt > 0.0;
+        let dt = if sane { dt.clamp(1.0e-4, 1.0e-2) } else { 0.0 };
+        self.recovery.observe(sane, dt);
+        self.steps += 1;
+        if !sane {
+            self.observer.hold();
+            self.yaw_acc.reset();
+            self.outputs.valid = false;
+            return self.outputs;
+        }
+        let force = self.observer.step(u.motor_angle, u.rack_position, u.motor_torque, dt);
+        let yaw_acc = self.yaw_acc.update(u.yaw_rate, dt, self.params.yaw_acc_tau);
+        let aukf_valid = self.step_aukf(u, yaw_acc);
+        let rack_valid = self.step_rack(u, force);
+        let weighting = self.selector.weigh(u.front_wheel_angle.abs(), &self.params);
+        self.outputs = self.publish(weighting, aukf_valid, rack_valid);
+        self.outputs
+    }
+
+    /// AUKF predict + update when the excitation gate allows it; otherwise μ is held and
+    /// its covariance ages. Returns whether the estimate is supported this sample.
+    fn step_aukf(&mut self, u: &Inputs, yaw_acc: f64) -> bool {
+        let p = &self.params;
+        let yaw_settled = self.recovery.sane_for >= YAW_SETTLE_TIME_CONSTANTS * p.yaw_acc_tau;
+        let (a_x, a_y) = (u.longitudinal_acceleration, u.lateral_acceleration);
+        let v_x = u.vehicle_speed;
+        let mu_hat = self.filter.x.mean();
+        let mut h = vehicle::MeasurementMatrix::zeros();
+        let mut sensitivity = 0.0;
+        if v_x >= p.v_min && v_x > 0.0 {
+            let d = u.front_wheel_angle;
+            let loads = vehicle::wheel_loads(p, a_x, a_y);
+            let alpha = vehicle::slip_angles(p, d, v_x, u.sideslip_angle, u.yaw_rate);
+            let lambda = vehicle::slip_ratios(p, d, v_x, u.sideslip_angle, u.yaw_rate, &u.wheel_speed);
+            let f0 = vehicle::normalized_forces(p, &loads, &lambda, &alpha);
+            h = vehicle::measurement_matrix(p, d, &f0);
+            sensitivity = h.column_iter().map(|c| c.norm()).fold(0.0, f64::max);
+        }
+        let gate = fusion::aukf_excitation(p, v_x, sensitivity, a_x, a_y, mu_hat);
+        if gate.is_err() || !yaw_settled {
+            self.filter.age();
+            return false;
+        }
+        let y = Vector3::new(a_x, a_y, yaw_acc);
+        // Random walk x_k = x_{k−1} + w_k; measurement y = H μ (linear in μ: F = μ F0).
+        self.filter.predict(|x| *x);
+        self.filter.update(&y, |x| h * x)
+    }
+
+    /// Inverts the observed rack force through the table; holds the last μ where it is not
+    /// identifiable, the observer has not settled, or the car reverses.
+    fn step_rack(&mut self, u: &Inputs, force: f64) -> bool {
+        let p = &self.params;
+        let d = u.front_wheel_angle;
+        // Tables hold F_e at +|δ|; fold the sign so a left and a right turn read alike.
+        let folded = if d < 0.0 { -force } else { force };
+        if u.vehicle_speed < 0.0 || !self.observer.settled() {
+            return false;
+        }
+        match self.table.invert(folded, d.abs(), u.vehicle_speed, p.force_resolution) {
+            RackMu::Identified { mu, dmu_dforce } => {
+                self.mu_rack = mu.clamp(p.mu_min, p.mu_max);
+                self.mu_rack_std = dmu_dforce.abs() * self.observer.force_std();
+                true
+            }
+            RackMu::NotIdentifiable => false,
+        }
+    }
+
+    fn publish(&self, w: Weighting, aukf_valid: bool, rack_valid: bool) -> Outputs {
+        let x = &self.filter.x;
+        let aukf = Source {
+            mu: x.mean(),
+            // Variance of the mean of the four wheels: 1ᵀ P 1 / 16.
+            std: (self.filter.p.sum() / 16.0).max(0.0).sqrt(),
+            valid: aukf_valid,
+        };
+        let rack = Source { mu: self.mu_rack, std: self.mu_rack_std, valid: rack_valid };
+        let fused = fusion::fuse(aukf, rack, &w);
+        Outputs {
+            mu: fused.mu,
+            mu_aukf: aukf.mu,
+            mu_wheel: [x[0], x[1], x[2], x[3]],
+            mu_rack: self.mu_rack,
+            mu_std: fused.std,
+            rack_force: self.observer.rack_force(),
+            segment: w.segment,
+            valid: fused.valid && self.recovery.recovered(&self.params) && fused.std <= self.params.max_valid_std,
+        }
+    }
+
+    /// Appends the dynamic state: magic, payload length in bytes, then the payload words.
+    pub fn save_state(&self, out: &mut Vec<u8>) {
+        let start = out.len();
+        let mut w = StateWriter::new(out);
+        w.u64(STATE_MAGIC);
+        w.u64(0); // payload length, patched below
+        w.u64(self.steps);
+        w.f64(self.recovery.sane_for);
+        self.filter.save(&mut w);
+        self.observer.save(&mut w);
+        w.f64s(&self.yaw_acc.words());
+        w.f64(self.selector.play);
+        w.bool(self.selector.primed);
+        w.f64(self.mu_rack);
+        w.f64(self.mu_rack_std);
+        let o = &self.outputs;
+        w.f64s(&[o.mu, o.mu_aukf]);
+        w.f64s(&o.mu_wheel);
+        w.f64s(&[o.mu_rack, o.mu_std, o.rack_force]);
+        w.u64(o.segment as u64);
+        w.bool(o.valid);
+        let payload = (out.len() - start - 16) as u64;
+        out[start + 8..start + 16].copy_from_slice(&payload.to_le_bytes());
+    }
+
+    /// Restores a state written by [`Estimator::save_state`]; rejects a buffer of the wrong
+    /// length or format without touching the current state.
+    pub fn load_state(&mut self, data: &[u8]) -> Result<(), String> {
+        let mut expected = Vec::new();
+        self.save_state(&mut expected);
+        if data.len() != expected.len() {
+            return Err(format!(
+                "estimator state has {} bytes, expected {} (saved by a different build?)",
+                data.len(),
+                expected.len()
+            ));
+        }
+        let mut r = StateReader::new(data);
+        if r.u64()? != STATE_MAGIC {
+            return Err("estimator state does not start with the RAESTAT1 marker".into());
+        }
+        let payload = r.u64()? as usize;
+        if payload != r.remaining() {
+            return Err(format!("estimator state declares {payload} payload bytes but holds {}", r.remaining()));
+        }
+        let mut next = self.clone();
+        next.steps = r.u64()?;
+        next.recovery.sane_for = r.f64()?;
+        next.filter.load(&mut r)?;
+        next.observer.load(&mut r)?;
+        let mut yaw = [0.0; 3];
+        r.f64s(&mut yaw)?;
+        next.yaw_acc = YawAccelerationFilter::from_words(yaw);
+        next.selector.play = r.f64()?;
+        next.selector.primed = r.bool()?;
+        next.mu_rack = r.f64()?;
+        next.mu_rack_std = r.f64()?;
+        let o = &mut next.outputs;
+        o.mu = r.f64()?;
+        o.mu_aukf = r.f64()?;
+        r.f64s(&mut o.mu_wheel)?;
+        o.mu_rack = r.f64()?;
+        o.mu_std = r.f64()?;
+        o.rack_force = r.f64()?;
+        o.segment = match r.u64()? {
+            0 => Segment::Aukf,
+            1 => Segment::Blend,
+            2 => Segment::Rack,
+            s => return Err(format!("estimator state: segment {s} is not 0, 1 or 2")),
+        };
+        o.valid = r.bool()?;
+        *self = next;
+        Ok(())
+    }
+
+    /// Number of samples stepped so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
 }

@@ -132,6 +132,7 @@ params! {
     min_sensitivity: f64 = 0.5; "minSensitivity", Real, "m/s2", true, [0.0, 100.0], "Minimum |dh/dmu| (largest column norm of H) for the AUKF to move mu.";
     min_saturation: f64 = 0.3; "minTireUtilisation", Real, "1", true, [0.0, 1.0], "Minimum tire utilisation (|F|/(mu F_z)) of the most loaded wheel for the AUKF to move mu.";
     hold_timeout: f64 = 0.2; "recoveryTime", Real, "s", true, [0.0, 10.0], "Sane input must persist this long before validity returns.";
+    max_valid_std: f64 = 0.1; "maxValidStd", Real, "1", true, [0.0, 10.0], "The estimate is flagged valid only while its 1-sigma (muStd) is at most this; choice.";
 
     // --- Sampling ---
     internal_step: f64 = 0.001; "internalStepSize", Real, "s", false, [1.0e-4, 0.01], "Fixed rate of the estimator; doStep runs every tick that falls inside the step.";

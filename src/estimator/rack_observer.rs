@@ -1,0 +1,288 @@
+//! Rack-force extended state observer on the steer-by-wire actuator (paper Section 3.3.1,
+//! method notes §5).
+//!
+//! Plant (Table 1 parameters):
+//!
+//! ```text
+//! J_m θ̈_m + B_m θ̇_m + K_m (θ_m − G_m X_r / r_p) = T_m
+//! m_r Ẍ_r + B_r Ẋ_r + F_e = K_m (θ_m − G_m X_r / r_p) · G_m / r_p
+//! ```
+//!
+//! ESO states x = [θ_m, θ̇_m, X_r, Ẋ_r, F_e] (F_e the extended state), measurements
+//! y = [θ_m, X_r], input T_m. The observer is eq. 40 derived from the plant above (the
+//! printed eq. 40 drops B_r and several signs): model term + output injection.
+//!
+//! Deviations, and why:
+//! - Exact discretization: the shaft makes the actuator stiff (coupled mode ≈ 2·10⁵ rad/s),
+//!   so no explicit integrator survives millisecond steps. The model is discretized by zero-
+//!   order hold through the matrix exponential, once per step size, and the observer runs as
+//!   a discrete predictor–corrector. It is exact for piecewise-constant T_m at any step.
+//! - Gains: eq. 41 parameterizes the injection gains by (α_i, β_i, ε) but gives no values;
+//!   gains placed for bandwidth alone read the ~10⁻⁴ rad shaft twist from two noisy
+//!   positions and amplify X_r noise into kilonewtons. The gains are therefore the
+//!   steady-state Kalman gain of the discretized model (discrete Riccati equation solved once
+//!   per step size) for the sensor noise and the rack-force drift intensity given in the
+//!   parameters. [`RackForceObserver::injection_gains`] expresses them as continuous-time
+//!   injection gains in eq. 40's layout (Z_1…Z_6, plus the cross terms eq. 40 omits).
+
+use nalgebra::{balancing, SMatrix, SVector};
+
+use super::params::Params;
+use super::state_io::{StateReader, StateWriter};
+
+pub type Matrix5 = SMatrix<f64, 5, 5>;
+pub type Vector5 = SVector<f64, 5>;
+type Matrix6 = SMatrix<f64, 6, 6>;
+
+/// Output matrix C: the ESO measures θ_m (state 0) and X_r (state 2).
+fn output_matrix() -> SMatrix<f64, 2, 5> {
+    let mut c = SMatrix::<f64, 2, 5>::zeros();
+    c[(0, 0)] = 1.0;
+    c[(1, 2)] = 1.0;
+    c
+}
+
+/// exp(M) for a 6×6 block matrix, balanced first: the actuator mixes radians, metres and
+/// newtons over 14 orders of magnitude, and balancing keeps scaling-and-squaring accurate.
+pub fn expm_balanced(m: &Matrix6) -> Matrix6 {
+    let mut b = *m;
+    let d = balancing::balance_parlett_reinsch(&mut b);
+    let mut e = b.exp();
+    balancing::unbalance(&mut e, &d);
+    e
+}
+
+/// Continuous-time actuator model with F_e as a fifth (constant) state: ẋ = A x + b T_m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActuatorModel {
+    pub a: Matrix5,
+    pub b: Vector5,
+}
+
+impl ActuatorModel {
+    pub fn new(p: &Params) -> Self {
+        let g = p.g_m / p.r_p; // rack metres → motor radians
+        let mut a = Matrix5::zeros();
+        a[(0, 1)] = 1.0;
+        a[(1, 0)] = -p.k_m / p.j_m;
+        a[(1, 1)] = -p.b_m / p.j_m;
+        a[(1, 2)] = p.k_m * g / p.j_m;
+        a[(2, 3)] = 1.0;
+        a[(3, 0)] = p.k_m * g / p.m_r;
+        a[(3, 2)] = -p.k_m * g * g / p.m_r;
+        a[(3, 3)] = -p.b_r / p.m_r;
+        a[(3, 4)] = -1.0 / p.m_r;
+        let mut b = Vector5::zeros();
+        b[1] = 1.0 / p.j_m;
+        Self { a, b }
+    }
+
+    /// Zero-order-hold discretization over `dt`: x_{k+1} = Φ x_k + Γ T_m,k, from
+    /// exp([[A, b], [0, 0]]·dt). Because F_e is a state, a plant simulation with a known,
+    /// piecewise-constant rack force uses the same Φ (set x[4] = F_e).
+    pub fn discretize(&self, dt: f64) -> (Matrix5, Vector5) {
+        let mut m = Matrix6::zeros();
+        m.fixed_view_mut::<5, 5>(0, 0).copy_from(&(self.a * dt));
+        m.fixed_view_mut::<5, 1>(0, 5).copy_from(&(self.b * dt));
+        let e = expm_balanced(&m);
+        (e.fixed_view::<5, 5>(0, 0).into_owned(), e.fixed_view::<5, 1>(0, 5).into_owned())
+    }
+}
+
+/// Noise model that decides the gains (the `eso*` parameters).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoiseModel {
+    /// Std of the θ_m and X_r samples.
+    pub sigma_theta: f64,
+    pub sigma_xr: f64,
+    /// Std of the T_m samples (enters the model through Γ).
+    pub sigma_torque: f64,
+    /// Rack-force random walk: increment variance = force_rate² · dt per step [N²/s · s].
+    pub force_rate: f64,
+}
+
+impl NoiseModel {
+    pub fn from_params(p: &Params) -> Self {
+        Self {
+            sigma_theta: p.eso_sigma_theta,
+            sigma_xr: p.eso_sigma_xr,
+            sigma_torque: p.eso_sigma_tm,
+            force_rate: p.eso_force_rate,
+        }
+    }
+}
+
+/// The discretized observer for one step size: Φ, Γ, the Kalman gain K and what follows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObserverDesign {
+    pub dt: f64,
+    pub phi: Matrix5,
+    pub gamma: Vector5,
+    /// Corrector gain: x̂⁺ = x̂⁻ + K (y − C x̂⁻).
+    pub gain: SMatrix<f64, 5, 2>,
+    /// Steady-state a-posteriori covariance (its (4,4) entry is the F_e variance).
+    pub p_post: Matrix5,
+    /// Largest |eigenvalue| of the error dynamics Φ(I − K C).
+    pub spectral_radius: f64,
+}
+
+impl ObserverDesign {
+    /// Solves the discrete Riccati equation by fixed-point iteration of the Kalman
+    /// recursion (Joseph form) until P⁻ stops changing. Convergence is geometric with the
+    /// squared closed-loop spectral radius; the cap only guards against a non-stabilizable
+    /// model, which the parameter ranges exclude.
+    pub fn new(model: &ActuatorModel, noise: &NoiseModel, dt: f64) -> Self {
+        let (phi, gamma) = model.discretize(dt);
+        let c = output_matrix();
+        let r = SMatrix::<f64, 2, 2>::from_diagonal(&nalgebra::Vector2::new(
+            noise.sigma_theta.powi(2),
+            noise.sigma_xr.powi(2),
+        ));
+        let mut q = gamma * gamma.transpose() * noise.sigma_torque.powi(2);
+        q[(4, 4)] += noise.force_rate.powi(2) * dt;
+        let mut p = q;
+        let mut gain = SMatrix::<f64, 5, 2>::zeros();
+        let mut p_post = q;
+        for _ in 0..1_000_000 {
+            let s = c * p * c.transpose() + r;
+            let s_inv = s.try_inverse().unwrap_or_else(SMatrix::zeros);
+            gain = p * c.transpose() * s_inv;
+            let ikc = Matrix5::identity() - gain * c;
+            p_post = ikc * p * ikc.transpose() + gain * r * gain.transpose();
+            let next = phi * p_post * phi.transpose() + q;
+            let next = (next + next.transpose()) * 0.5;
+            let change = (0..5).map(|i| ((next[(i, i)] - p[(i, i)]) / next[(i, i)]).abs()).fold(0.0, f64::max);
+            p = next;
+            if change < 1e-13 {
+                break;
+            }
+        }
+        let closed = phi * (Matrix5::identity() - gain * c);
+        let spectral_radius = closed.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
+        Self { dt, phi, gamma, gain, p_post, spectral_radius }
+    }
+
+    /// Error dynamics e⁻_{k+1} = Φ(I − K C) e⁻_k.
+    pub fn error_dynamics(&self) -> Matrix5 {
+        self.phi * (Matrix5::identity() - self.gain * output_matrix())
+    }
+
+    /// Slowest time constant of the error dynamics [s]: −dt / ln ρ(Φ(I − KC)).
+    pub fn time_constant(&self) -> f64 {
+        -self.dt / self.spectral_radius.ln()
+    }
+}
+
+/// The observer's own settling allowance: five slowest time constants (e⁻⁵ ≈ 0.7 % of an
+/// initial error left).
+const SETTLE_TIME_CONSTANTS: f64 = 5.0;
+
+/// The rack-force ESO with its design cached for the current step size.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RackForceObserver {
+    model: ActuatorModel,
+    noise: NoiseModel,
+    design: ObserverDesign,
+    /// Predicted state x̂⁻ for the next sample.
+    x_prior: Vector5,
+    /// Filtered state x̂⁺ of the last sample.
+    x_post: Vector5,
+    synced: bool,
+    since_sync: f64,
+}
+
+impl RackForceObserver {
+    pub fn new(p: &Params, dt: f64) -> Self {
+        let model = ActuatorModel::new(p);
+        let noise = NoiseModel::from_params(p);
+        Self {
+            design: ObserverDesign::new(&model, &noise, dt),
+            model,
+            noise,
+            x_prior: Vector5::zeros(),
+            x_post: Vector5::zeros(),
+            synced: false,
+            since_sync: 0.0,
+        }
+    }
+
+    /// Re-derives the design when the actuator or noise parameters change.
+    pub fn set_params(&mut self, p: &Params) {
+        let model = ActuatorModel::new(p);
+        let noise = NoiseModel::from_params(p);
+        if model != self.model || noise != self.noise {
+            self.model = model;
+            self.noise = noise;
+            self.design = ObserverDesign::new(&self.model, &self.noise, self.design.dt);
+            self.since_sync = 0.0;
+        }
+    }
+
+    pub fn design(&self) -> &ObserverDesign {
+        &self.design
+    }
+
+    /// One sample: corrects with (θ_m, X_r), then predicts to the next sample with T_m held.
+    /// Returns the filtered rack force F̂_e [N].
+    pub fn step(&mut self, motor_angle: f64, rack_position: f64, motor_torque: f64, dt: f64) -> f64 {
+        if dt != self.design.dt {
+            self.design = ObserverDesign::new(&self.model, &self.noise, dt);
+        }
+        if !self.synced {
+            // Start (or restart after held input) from the measured positions, at rest,
+            // keeping the last force so the output does not jump.
+            self.x_prior = Vector5::new(motor_angle, 0.0, rack_position, 0.0, self.x_post[4]);
+            self.synced = true;
+            self.since_sync = 0.0;
+        }
+        let y = nalgebra::Vector2::new(motor_angle, rack_position);
+        let innovation = y - output_matrix() * self.x_prior;
+        self.x_post = self.x_prior + self.design.gain * innovation;
+        self.x_prior = self.design.phi * self.x_post + self.design.gamma * motor_torque;
+        self.since_sync += dt;
+        self.x_post[4]
+    }
+
+    /// Input was unusable this sample: keep the last estimate and re-sync on the next good
+    /// sample rather than integrating garbage.
+    pub fn hold(&mut self) {
+        self.synced = false;
+    }
+
+    pub fn rack_force(&self) -> f64 {
+        self.x_post[4]
+    }
+
+    /// 1-σ of F̂_e from the design covariance [N].
+    pub fn force_std(&self) -> f64 {
+        self.design.p_post[(4, 4)].sqrt()
+    }
+
+    /// Settled once it has run on good input for five slowest error time constants.
+    pub fn settled(&self) -> bool {
+        self.synced && self.since_sync >= SETTLE_TIME_CONSTANTS * self.design.time_constant()
+    }
+
+    /// Continuous-time injection gains equivalent to the discrete corrector,
+    /// L = Φ K / dt (x̂̇ = A x̂ + b T_m + L (y − C x̂) to first order in dt). Eq. 40's six
+    /// gains are Z_1 = L[0,0], Z_2 = L[1,0], Z_3 = L[2,1], Z_4 = L[3,1], Z_5 = L[4,0],
+    /// Z_6 = L[4,1]; the Kalman design also fills the cross terms L[0..4, other output].
+    pub fn injection_gains(&self) -> SMatrix<f64, 5, 2> {
+        self.design.phi * self.design.gain / self.design.dt
+    }
+
+    pub fn save(&self, w: &mut StateWriter) {
+        w.f64s(self.x_prior.as_slice());
+        w.f64s(self.x_post.as_slice());
+        w.bool(self.synced);
+        w.f64(self.since_sync);
+    }
+
+    pub fn load(&mut self, r: &mut StateReader) -> Result<(), String> {
+        r.f64s(self.x_prior.as_mut_slice())?;
+        r.f64s(self.x_post.as_mut_slice())?;
+        self.synced = r.bool()?;
+        self.since_sync = r.f64()?;
+        Ok(())
+    }
+}

@@ -1,0 +1,397 @@
+//! Unscented Kalman filter with the paper's adaptive features (Section 3.1, method notes
+//! §4), written in filterpy's shape: [`Ukf::predict`] then [`Ukf::update`], each step a
+//! named method in the textbook's symbols. With `Adaptive::enabled = false` it is the plain
+//! UKF the paper compares against; with it on it is the AUKF:
+//!
+//! - [`Ukf::detect_divergence`]: covariance matching, `ỹᵀỹ > ζ·tr(P_yy)`;
+//! - [`Ukf::adaptive_weight`]: `ρ_k = max(1, ρ_0)`, `ρ_0 = tr(N_k − R)/tr(P_yy − R)`, with
+//!   the running innovation covariance `N_k = (b N_{k−1} + ỹỹᵀ)/(1 + b)`;
+//!   when divergence is detected `P_{k|k−1} = ρ_k Σ W^(c)(χ − x̂)(χ − x̂)ᵀ + Q̂`;
+//! - [`Ukf::sage_husa`]: `d_k = (1 − c)/(1 − c^k)`,
+//!   `q̂_k = (1 − d_k) q̂_{k−1} + d_k (x̂_{k|k} − Σ W^(m) χ_{k|k−1})`,
+//!   `Q̂_k = (1 − d_k) Q̂_{k−1} + d_k (K ỹỹᵀ Kᵀ + P_{k|k} − P_{k|k−1})`, projected back onto
+//!   symmetric positive-definite matrices (eigenvalue clipping), since this update is
+//!   known to lose definiteness.
+//!
+//! Deviations (read as): the divergence test compares with the predicted innovation
+//! covariance P_yy (the paper's E[ỹỹᵀ]); ρ is capped at `rho_max` and the update redraws
+//! the sigma points from P_{k|k−1} so that Q and ρ reach P_yy (filterpy reuses the
+//! propagated points, which drops additive Q from P_yy).
+//!
+//! Everything is fixed-size (`S = 2N + 1` sigma points, checked at compile time), so the
+//! filter never allocates.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::state_io::{StateReader, StateWriter};
+
+/// Unscented-transform spread parameters (Julier/Wan–van der Merwe).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SigmaSpread {
+    pub alpha: f64,
+    pub beta: f64,
+    pub kappa: f64,
+}
+
+/// The AUKF's adaptive features; all three are on or off together.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Adaptive {
+    pub enabled: bool,
+    /// Divergence threshold ζ > 1.
+    pub zeta: f64,
+    /// Decay coefficient b of N_k.
+    pub decay_b: f64,
+    /// Sage–Husa forgetting factor c.
+    pub forget_c: f64,
+    /// Cap on the adaptive weighting ρ_k (one step inflates P by at most this factor).
+    pub rho_max: f64,
+    /// Eigenvalue bounds of Q̂ (its SPD projection).
+    pub q_min: f64,
+    pub q_max: f64,
+}
+
+/// Physical range of each state and the largest variance P may hold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    pub x_min: f64,
+    pub x_max: f64,
+    pub p_max: f64,
+}
+
+/// Eigen-decomposition of a symmetric matrix by cyclic Jacobi rotations: returns (V, λ)
+/// with A = V diag(λ) Vᵀ. Written here because nalgebra's `symmetric_eigen` needs
+/// type-level dimension bounds that const-generic code cannot state; for the 4×4 and 5×5
+/// matrices of this crate a few sweeps reach machine precision.
+pub fn symmetric_eigen<const N: usize>(a: &SMatrix<f64, N, N>) -> (SMatrix<f64, N, N>, SVector<f64, N>) {
+    let mut a = (a + a.transpose()) * 0.5;
+    let mut v = SMatrix::<f64, N, N>::identity();
+    for _sweep in 0..50 {
+        let off: f64 = (0..N).flat_map(|i| (0..N).filter(move |&j| j != i).map(move |j| (i, j))).map(|(i, j)| a[(i, j)].powi(2)).sum();
+        let scale: f64 = a.diagonal().map(|d| d * d).sum();
+        if off <= 1e-30 * scale || off == 0.0 {
+            break;
+        }
+        for p in 0..N {
+            for q in p + 1..N {
+                let apq = a[(p, q)];
+                if apq == 0.0 {
+                    continue;
+                }
+                // Rotation angle that zeroes a[p,q] (Golub & Van Loan, Alg. 8.4.1).
+                let tau = (a[(q, q)] - a[(p, p)]) / (2.0 * apq);
+                let t = tau.signum() / (tau.abs() + (1.0 + tau * tau).sqrt());
+                let t = if tau == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = t * c;
+                for k in 0..N {
+                    let (akp, akq) = (a[(k, p)], a[(k, q)]);
+                    a[(k, p)] = c * akp - s * akq;
+                    a[(k, q)] = s * akp + c * akq;
+                }
+                for k in 0..N {
+                    let (apk, aqk) = (a[(p, k)], a[(q, k)]);
+                    a[(p, k)] = c * apk - s * aqk;
+                    a[(q, k)] = s * apk + c * aqk;
+                }
+                for k in 0..N {
+                    let (vkp, vkq) = (v[(k, p)], v[(k, q)]);
+                    v[(k, p)] = c * vkp - s * vkq;
+                    v[(k, q)] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    (v, a.diagonal())
+}
+
+/// Symmetric eigenvalue clipping: the nearest (Frobenius) symmetric matrix with
+/// eigenvalues in `[lo, hi]`. Non-finite input falls back to `lo·I`.
+pub fn project_spd<const N: usize>(m: &SMatrix<f64, N, N>, lo: f64, hi: f64) -> SMatrix<f64, N, N> {
+    if !m.iter().all(|v| v.is_finite()) {
+        return SMatrix::<f64, N, N>::identity() * lo;
+    }
+    let (v, lambda) = symmetric_eigen(m);
+    let clipped = SMatrix::<f64, N, N>::from_diagonal(&lambda.map(|l| l.clamp(lo, hi)));
+    let r = v * clipped * v.transpose();
+    (r + r.transpose()) * 0.5
+}
+
+/// A UKF over N states and M measurements with S = 2N + 1 sigma points.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ukf<const N: usize, const M: usize, const S: usize> {
+    /// State estimate x̂.
+    pub x: SVector<f64, N>,
+    /// Its covariance P.
+    pub p: SMatrix<f64, N, N>,
+    /// Nominal process-noise covariance Q (used by the plain UKF, and as Q̂_0).
+    pub q: SMatrix<f64, N, N>,
+    /// Measurement-noise covariance R.
+    pub r: SMatrix<f64, M, M>,
+    /// Sage–Husa process-noise mean q̂ and covariance Q̂.
+    pub q_mean: SVector<f64, N>,
+    pub q_hat: SMatrix<f64, N, N>,
+    /// Running innovation covariance N_k.
+    pub innovation_cov: SMatrix<f64, M, M>,
+    /// Number of updates so far (k of Sage–Husa's d_k).
+    pub k: u64,
+    /// ρ_k of the last update (1 when no divergence was detected).
+    pub rho: f64,
+    /// The last update's divergence test fired.
+    pub diverged: bool,
+    /// The last innovation ỹ.
+    pub innovation: SVector<f64, M>,
+    // Results of `predict`, consumed by `update`.
+    x_prior: SVector<f64, N>,
+    x_propagated: SVector<f64, N>,
+    spread_prior: SMatrix<f64, N, N>,
+    p_prior: SMatrix<f64, N, N>,
+    wm: [f64; S],
+    wc: [f64; S],
+    gamma: f64,
+    pub spread: SigmaSpread,
+    pub adaptive: Adaptive,
+    pub bounds: Bounds,
+}
+
+/// Innovation statistics of one measurement step.
+struct Innovation<const N: usize, const M: usize> {
+    y_hat: SVector<f64, M>,
+    p_yy: SMatrix<f64, M, M>,
+    p_xy: SMatrix<f64, N, M>,
+}
+
+impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
+    const SIGMA_COUNT_IS_2N_PLUS_1: () = assert!(S == 2 * N + 1, "S must be 2N + 1");
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        x0: SVector<f64, N>,
+        p0: SMatrix<f64, N, N>,
+        q: SMatrix<f64, N, N>,
+        r: SMatrix<f64, M, M>,
+        spread: SigmaSpread,
+        adaptive: Adaptive,
+        bounds: Bounds,
+    ) -> Self {
+        #[allow(clippy::let_unit_value)]
+        let () = Self::SIGMA_COUNT_IS_2N_PLUS_1;
+        let mut f = Self {
+            x: x0,
+            p: p0,
+            q,
+            r,
+            q_mean: SVector::zeros(),
+            q_hat: q,
+            innovation_cov: r,
+            k: 0,
+            rho: 1.0,
+            diverged: false,
+            innovation: SVector::zeros(),
+            x_prior: x0,
+            x_propagated: x0,
+            spread_prior: p0,
+            p_prior: p0,
+            wm: [0.0; S],
+            wc: [0.0; S],
+            gamma: 0.0,
+            spread,
+            adaptive,
+            bounds,
+        };
+        f.set_spread(spread);
+        f
+    }
+
+    /// Sets α, β, κ and recomputes the weights W^(m), W^(c).
+    pub fn set_spread(&mut self, s: SigmaSpread) {
+        let n = N as f64;
+        let lambda = s.alpha * s.alpha * (n + s.kappa) - n;
+        self.gamma = (n + lambda).sqrt();
+        let wi = 0.5 / (n + lambda);
+        self.wm = [wi; S];
+        self.wc = [wi; S];
+        self.wm[0] = lambda / (n + lambda);
+        self.wc[0] = self.wm[0] + 1.0 - s.alpha * s.alpha + s.beta;
+        self.spread = s;
+    }
+
+    /// χ_0 = x, χ_i = x ± γ·(columns of chol(P)). A P that lost definiteness to rounding
+    /// is projected back first.
+    fn sigma_points(&self, x: &SVector<f64, N>, p: &SMatrix<f64, N, N>) -> [SVector<f64, N>; S] {
+        let l = match p.cholesky() {
+            Some(c) => c.l(),
+            None => project_spd(p, 1e-15, self.bounds.p_max)
+                .cholesky()
+                .map(|c| c.l())
+                .unwrap_or_else(|| SMatrix::identity() * 1e-7),
+        };
+        std::array::from_fn(|i| {
+            if i == 0 {
+                *x
+            } else if i <= N {
+                x + l.column(i - 1) * self.gamma
+            } else {
+                x - l.column(i - 1 - N) * self.gamma
+            }
+        })
+    }
+
+    fn process_noise(&self) -> &SMatrix<f64, N, N> {
+        if self.adaptive.enabled {
+            &self.q_hat
+        } else {
+            &self.q
+        }
+    }
+
+    /// Time update through the process model `fx`:
+    /// x̂_{k|k−1} = Σ W^(m) f(χ) (+ q̂ for the AUKF), P_{k|k−1} = Σ W^(c)(χ − x̂)(χ − x̂)ᵀ + Q.
+    pub fn predict(&mut self, fx: impl Fn(&SVector<f64, N>) -> SVector<f64, N>) {
+        let chi = self.sigma_points(&self.x, &self.p).map(|c| fx(&c));
+        let mut mean = SVector::<f64, N>::zeros();
+        for (c, w) in chi.iter().zip(self.wm) {
+            mean += c * w;
+        }
+        let mut spread = SMatrix::<f64, N, N>::zeros();
+        for (c, w) in chi.iter().zip(self.wc) {
+            let d = c - mean;
+            spread += d * d.transpose() * w;
+        }
+        self.x_propagated = mean;
+        self.x_prior = if self.adaptive.enabled { mean + self.q_mean } else { mean };
+        self.spread_prior = spread;
+        self.p_prior = spread + self.process_noise();
+    }
+
+    /// Predicted measurement, P_yy and P_xy from sigma points redrawn at the prior.
+    fn innovation_statistics(
+        &self,
+        hx: &impl Fn(&SVector<f64, N>) -> SVector<f64, M>,
+    ) -> Innovation<N, M> {
+        let chi = self.sigma_points(&self.x_prior, &self.p_prior);
+        let ys = chi.map(|c| hx(&c));
+        let mut y_hat = SVector::<f64, M>::zeros();
+        for (y, w) in ys.iter().zip(self.wm) {
+            y_hat += y * w;
+        }
+        let mut p_yy = self.r;
+        let mut p_xy = SMatrix::<f64, N, M>::zeros();
+        for i in 0..S {
+            let dy = ys[i] - y_hat;
+            p_yy += dy * dy.transpose() * self.wc[i];
+            p_xy += (chi[i] - self.x_prior) * dy.transpose() * self.wc[i];
+        }
+        Innovation { y_hat, p_yy, p_xy }
+    }
+
+    /// Covariance matching: the innovation is larger than ζ times its predicted spread.
+    pub fn detect_divergence(&self, innovation: &SVector<f64, M>, p_yy: &SMatrix<f64, M, M>) -> bool {
+        innovation.norm_squared() > self.adaptive.zeta * p_yy.trace()
+    }
+
+    /// N_k = (b N_{k−1} + ỹỹᵀ)/(1 + b).
+    fn update_innovation_covariance(&mut self, innovation: &SVector<f64, M>) {
+        let b = self.adaptive.decay_b;
+        self.innovation_cov = (self.innovation_cov * b + innovation * innovation.transpose()) / (1.0 + b);
+    }
+
+    /// ρ_k = max(1, ρ_0), ρ_0 = tr(N_k − R)/tr(P_yy − R), capped at `rho_max`. A vanishing
+    /// denominator (no sensitivity) gives ρ = 1: inflating P cannot help there.
+    pub fn adaptive_weight(&self, p_yy: &SMatrix<f64, M, M>) -> f64 {
+        let den = (p_yy - self.r).trace();
+        let num = (self.innovation_cov - self.r).trace();
+        if !(den > 1e-300) || !num.is_finite() {
+            return 1.0;
+        }
+        (num / den).clamp(1.0, self.adaptive.rho_max)
+    }
+
+    /// Sage–Husa estimate of the process-noise mean and covariance with forgetting.
+    fn sage_husa(&mut self, gain: &SMatrix<f64, N, M>) {
+        let c = self.adaptive.forget_c;
+        let d = (1.0 - c) / (1.0 - c.powf(self.k as f64));
+        let step = self.x - self.x_propagated;
+        let q_lim = self.adaptive.q_max.sqrt();
+        self.q_mean = (self.q_mean * (1.0 - d) + step * d).map(|v| v.clamp(-q_lim, q_lim));
+        let ky = gain * self.innovation;
+        let raw = self.q_hat * (1.0 - d) + (ky * ky.transpose() + self.p - self.p_prior) * d;
+        self.q_hat = project_spd(&raw, self.adaptive.q_min, self.adaptive.q_max);
+    }
+
+    /// Measurement update with measurement `y` and model `hx`; returns false (and leaves the
+    /// state at the prior) when P_yy is not invertible.
+    pub fn update(&mut self, y: &SVector<f64, M>, hx: impl Fn(&SVector<f64, N>) -> SVector<f64, M>) -> bool {
+        let mut inn = self.innovation_statistics(&hx);
+        self.innovation = y - inn.y_hat;
+        self.k += 1;
+        self.rho = 1.0;
+        self.diverged = false;
+        if self.adaptive.enabled {
+            self.update_innovation_covariance(&self.innovation.clone());
+            self.diverged = self.detect_divergence(&self.innovation, &inn.p_yy);
+            if self.diverged {
+                self.rho = self.adaptive_weight(&inn.p_yy);
+            }
+            if self.rho > 1.0 {
+                self.p_prior = self.spread_prior * self.rho + self.process_noise();
+                inn = self.innovation_statistics(&hx);
+                self.innovation = y - inn.y_hat;
+            }
+        }
+        let Some(chol) = inn.p_yy.cholesky() else {
+            self.x = self.x_prior;
+            self.p = self.p_prior;
+            return false;
+        };
+        // K = P_xy P_yy⁻¹, via the Cholesky factor (P_yy symmetric): Kᵀ = P_yy⁻¹ P_xyᵀ.
+        let gain = chol.solve(&inn.p_xy.transpose()).transpose();
+        self.x = self.x_prior + gain * self.innovation;
+        let p = self.p_prior - gain * inn.p_yy * gain.transpose();
+        self.p = project_spd(&p, 0.0, self.bounds.p_max);
+        if self.adaptive.enabled {
+            self.sage_husa(&gain);
+        }
+        self.clamp_state();
+        true
+    }
+
+    /// Lets the covariance age while no update is possible (the estimate is held):
+    /// P += Q, with its variances never above `p_max`.
+    pub fn age(&mut self) {
+        let p = self.p + self.q;
+        if p.diagonal().max() <= self.bounds.p_max {
+            self.p = p;
+        }
+    }
+
+    fn clamp_state(&mut self) {
+        let (lo, hi) = (self.bounds.x_min, self.bounds.x_max);
+        self.x = self.x.map(|v| if v.is_finite() { v.clamp(lo, hi) } else { 0.5 * (lo + hi) });
+    }
+
+    /// Dynamic state in a fixed order (x, P, q̂, Q̂, N_k, k, ρ, diverged, ỹ).
+    pub fn save(&self, w: &mut StateWriter) {
+        w.f64s(self.x.as_slice());
+        w.f64s(self.p.as_slice());
+        w.f64s(self.q_mean.as_slice());
+        w.f64s(self.q_hat.as_slice());
+        w.f64s(self.innovation_cov.as_slice());
+        w.u64(self.k);
+        w.f64(self.rho);
+        w.bool(self.diverged);
+        w.f64s(self.innovation.as_slice());
+    }
+
+    pub fn load(&mut self, r: &mut StateReader) -> Result<(), String> {
+        r.f64s(self.x.as_mut_slice())?;
+        r.f64s(self.p.as_mut_slice())?;
+        r.f64s(self.q_mean.as_mut_slice())?;
+        r.f64s(self.q_hat.as_mut_slice())?;
+        r.f64s(self.innovation_cov.as_mut_slice())?;
+        self.k = r.u64()?;
+        self.rho = r.f64()?;
+        self.diverged = r.bool()?;
+        r.f64s(self.innovation.as_mut_slice())?;
+        Ok(())
+    }
+}

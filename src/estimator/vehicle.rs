@@ -1,0 +1,203 @@
+//! The three-DOF four-wheel vehicle model (paper Section 2.2, method notes §2–3): wheel
+//! loads, slip angles and ratios, the measurement matrix H with `[a_x, a_y, ṙ] = H·μ`,
+//! and the filtered yaw-rate derivative that provides the measured ṙ.
+//!
+//! Frame: x forward, y left, yaw counter-clockwise. Wheel order FL, FR, RL, RR; the left
+//! wheels sit at y = +t/2. Only the front wheels steer (δ positive to the left).
+
+use nalgebra::{SMatrix, SVector};
+
+use super::params::Params;
+use super::tire::{self, TireForce, MAX_SLIP_RATIO};
+
+/// H: rows a_x, a_y, ṙ; columns the wheel μ's FL, FR, RL, RR.
+pub type MeasurementMatrix = SMatrix<f64, 3, 4>;
+
+/// Wheel-centre positions (x_i, y_i) relative to the CG [m].
+pub fn wheel_positions(p: &Params) -> [(f64, f64); 4] {
+    let half = 0.5 * p.track;
+    [(p.a, half), (p.a, -half), (-p.b, half), (-p.b, -half)]
+}
+
+/// Steer angle of each wheel [rad]: both fronts at δ (no Ackermann, as in the paper).
+pub fn wheel_steer(delta: f64) -> [f64; 4] {
+    [delta, delta, 0.0, 0.0]
+}
+
+/// Vertical loads [N] with quasi-static longitudinal and lateral load transfer.
+/// The lateral transfer is split between the axles in proportion to their static load;
+/// a left turn (a_y > 0) unloads the left wheels. Loads never go negative (wheel lift).
+pub fn wheel_loads(p: &Params, a_x: f64, a_y: f64) -> [f64; 4] {
+    let wb = p.a + p.b;
+    let m = p.mass;
+    let front = m * (p.gravity * p.b - a_x * p.h_cg) / wb;
+    let rear = m * (p.gravity * p.a + a_x * p.h_cg) / wb;
+    let lat_front = m * a_y * p.h_cg * p.b / (p.track * wb);
+    let lat_rear = m * a_y * p.h_cg * p.a / (p.track * wb);
+    [
+        0.5 * front - lat_front,
+        0.5 * front + lat_front,
+        0.5 * rear - lat_rear,
+        0.5 * rear + lat_rear,
+    ]
+    .map(|f| f.max(0.0))
+}
+
+/// Velocity of each wheel centre in the body frame (v_x − r y_i, v_y + r x_i), with
+/// v_y = v_x tan β.
+fn wheel_velocities(p: &Params, v_x: f64, beta: f64, yaw_rate: f64) -> [(f64, f64); 4] {
+    let v_y = v_x * beta.tan();
+    wheel_positions(p).map(|(x, y)| (v_x - yaw_rate * y, v_y + yaw_rate * x))
+}
+
+/// Slip angles α_i = δ_i − atan(v_wy / v_wx) [rad]. Caller guarantees v_x > 0 (the gate
+/// holds the estimate below `minSpeed`); a non-positive wheel speed gives α = 0.
+pub fn slip_angles(p: &Params, delta: f64, v_x: f64, beta: f64, yaw_rate: f64) -> [f64; 4] {
+    let steer = wheel_steer(delta);
+    let vel = wheel_velocities(p, v_x, beta, yaw_rate);
+    std::array::from_fn(|i| {
+        let (vx, vy) = vel[i];
+        if vx > 0.0 {
+            steer[i] - (vy / vx).atan()
+        } else {
+            0.0
+        }
+    })
+}
+
+/// Slip ratios λ = (ω R_w − v_w)/max(ω R_w, v_w), with v_w the wheel-centre speed along
+/// the wheel heading. Bounded to ±`MAX_SLIP_RATIO`; zero when both speeds vanish.
+pub fn slip_ratios(
+    p: &Params,
+    delta: f64,
+    v_x: f64,
+    beta: f64,
+    yaw_rate: f64,
+    wheel_speed: &[f64; 4],
+) -> [f64; 4] {
+    let steer = wheel_steer(delta);
+    let vel = wheel_velocities(p, v_x, beta, yaw_rate);
+    std::array::from_fn(|i| {
+        let (vx, vy) = vel[i];
+        let v_w = vx * steer[i].cos() + vy * steer[i].sin();
+        let v_r = wheel_speed[i] * p.wheel_radius;
+        let scale = v_r.max(v_w);
+        if scale > 1e-3 {
+            ((v_r - v_w) / scale).clamp(-MAX_SLIP_RATIO, MAX_SLIP_RATIO)
+        } else {
+            0.0
+        }
+    })
+}
+
+/// Normalized tire forces F0 (Dugoff at μ = 1) of the four wheels.
+pub fn normalized_forces(
+    p: &Params,
+    loads: &[f64; 4],
+    slip_ratio: &[f64; 4],
+    slip_angle: &[f64; 4],
+) -> [TireForce; 4] {
+    std::array::from_fn(|i| tire::normalized(loads[i], p.c_x, p.c_y, slip_ratio[i], slip_angle[i]))
+}
+
+/// Measurement matrix H of eq. 33, derived from the force and moment sums (the printed
+/// h(3,·) entries have garbled signs and a wrong wheel index):
+/// column i = [F_X,i/m, F_Y,i/m, (x_i F_Y,i − y_i F_X,i)/I_z], with the wheel force
+/// rotated into the body frame by the wheel's steer angle.
+pub fn measurement_matrix(p: &Params, delta: f64, f0: &[TireForce; 4]) -> MeasurementMatrix {
+    let steer = wheel_steer(delta);
+    let pos = wheel_positions(p);
+    let mut h = MeasurementMatrix::zeros();
+    for i in 0..4 {
+        let (s, c) = steer[i].sin_cos();
+        let f_x = f0[i].fx * c - f0[i].fy * s;
+        let f_y = f0[i].fx * s + f0[i].fy * c;
+        let (x, y) = pos[i];
+        h.set_column(
+            i,
+            &SVector::<f64, 3>::new(f_x / p.mass, f_y / p.mass, (x * f_y - y * f_x) / p.i_z),
+        );
+    }
+    h
+}
+
+/// Filtered yaw-rate derivative ṙ ≈ s/(τ s + 1)·r, discretized by backward Euler so it is
+/// stable for every step size. A raw difference would amplify IMU noise by 1/Δt.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct YawAccelerationFilter {
+    last_rate: f64,
+    output: f64,
+    primed: bool,
+}
+
+impl YawAccelerationFilter {
+    /// Advances by one sample of yaw rate `r` [rad/s]; returns the filtered ṙ [rad/s²].
+    pub fn update(&mut self, r: f64, dt: f64, tau: f64) -> f64 {
+        if self.primed {
+            self.output = (tau * self.output + (r - self.last_rate)) / (tau + dt);
+        } else {
+            self.output = 0.0;
+            self.primed = true;
+        }
+        self.last_rate = r;
+        self.output
+    }
+
+    /// Forgets the history, e.g. after invalid input: the next sample re-primes it.
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
+
+    pub fn output(&self) -> f64 {
+        self.output
+    }
+
+    pub(crate) fn words(&self) -> [f64; 3] {
+        [self.last_rate, self.output, if self.primed { 1.0 } else { 0.0 }]
+    }
+
+    pub(crate) fn from_words(w: [f64; 3]) -> Self {
+        Self { last_rate: w[0], output: w[1], primed: w[2] != 0.0 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn static_loads_sum_to_weight_and_transfer_the_right_way() {
+        let p = Params::default();
+        let w = p.mass * p.gravity;
+        let z = wheel_loads(&p, 0.0, 0.0);
+        assert!((z.iter().sum::<f64>() - w).abs() < 1e-9 * w);
+        // Left turn: left wheels unload; braking: fronts gain load. Sum unchanged.
+        let z = wheel_loads(&p, -2.0, 3.0);
+        assert!(z[0] < z[1] && z[2] < z[3]);
+        assert!(z[0] + z[1] > (p.mass * p.gravity * p.b / (p.a + p.b)));
+        assert!((z.iter().sum::<f64>() - w).abs() < 1e-9 * w);
+    }
+
+    #[test]
+    fn straight_free_rolling_has_no_slip() {
+        let p = Params::default();
+        let v = 20.0;
+        let omega = [v / p.wheel_radius; 4];
+        assert_eq!(slip_angles(&p, 0.0, v, 0.0, 0.0), [0.0; 4]);
+        for l in slip_ratios(&p, 0.0, v, 0.0, 0.0, &omega) {
+            assert!(l.abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn yaw_filter_tracks_a_ramp_slope() {
+        // A yaw-rate ramp of 0.5 rad/s² must read 0.5 after ≫ τ (error decays as e^{-t/τ}).
+        let mut f = YawAccelerationFilter::default();
+        let (dt, tau) = (1e-3, 0.02);
+        let mut out = 0.0;
+        for k in 0..500 {
+            out = f.update(0.5 * k as f64 * dt, dt, tau);
+        }
+        assert!((out - 0.5).abs() < 1e-6, "{out}");
+    }
+}
