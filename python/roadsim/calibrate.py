@@ -1,0 +1,140 @@
+"""Rack-force table calibration: `python -m roadsim.calibrate --fmu FMU --out TABLE [--mode peak|force]`.
+
+For each speed 0–120 km/h (5 km/h steps) and μ ∈ {0.2, 0.4, 0.6, 0.8, 1.0}, the plant drives
+at constant speed while δ is swept slowly from 0 to δ_max(v); the FMU's `rackForce` output
+(the ESO estimate, as in the paper) is recorded against the measured δ and resampled onto the
+shared angle grid.
+
+- δ_max(v) = min(15°, 2 g · L / v²): the linear-bicycle angle for 2 g, where every front tire is
+  deep in saturation. Beyond it the car would only plough; the curve is held flat there.
+- The sweep takes SWEEP_TIME whatever the speed, so it is equally quasi-static in lateral
+  acceleration (≤ 2 g in 12 s).
+- At 0 km/h the car stands still: the plant has no bore/scrub torque model, so the rack force is
+  the μ-independent kingpin weight-jacking moment plus rack damping. The five curves then
+  coincide and the table says, correctly, that μ is not identifiable from the rack at standstill
+  (the estimator also holds μ below minSpeed).
+- Sensors are exact (`none` preset) and nothing is random: the output is deterministic.
+- The FMU runs with a minimal bootstrap table (rackTableFile): the ESO's rackForce does not
+  depend on the table, and the shipped table must not feed into its own calibration.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from multiprocessing import Pool
+
+import numpy as np
+
+from .params import PlantParams
+from .plant import VehiclePlant
+from .scenario import DEG, KMH, Ramp, Scenario, constant
+
+SPEEDS_KMH = tuple(range(0, 125, 5))
+MUS = (0.2, 0.4, 0.6, 0.8, 1.0)
+ANGLE_MAX = 15.0 * DEG
+ANGLES = np.round(np.arange(0.0, 15.0 + 1e-9, 0.05) * DEG, 8)
+SWEEP_START = 0.5
+SWEEP_TIME = 12.0
+SETTLE = 0.5
+STEP = 1e-3
+DIGITS = 3  # force rounding in the JSON [N]: 1 mN, far below rackForceResolution (40 N)
+
+_BOOTSTRAP = {
+    "format": "road-adhesion-rack-table", "version": 1,
+    "description": "calibration bootstrap: the ESO rackForce output does not depend on this table",
+    "mu": [0.2, 1.0], "speeds": [0.0], "angles": [0.0, 0.2], "force": [[[0.0, 100.0], [0.0, 500.0]]],
+}
+
+
+def sweep_limit(speed: float, p: PlantParams) -> float:
+    if speed <= 0.0:
+        return ANGLE_MAX
+    return min(ANGLE_MAX, 2.0 * p.gravity * p.wheelbase / speed**2)
+
+
+def bootstrap_table(directory: str) -> str:
+    path = os.path.join(directory, "bootstrap_rack_table.json")
+    with open(path, "w") as fh:
+        json.dump(_BOOTSTRAP, fh)
+    return path
+
+
+def sweep(fmu_path: str, speed: float, mu: float, mode: str, table_path: str,
+          parameters: dict | None = None) -> np.ndarray:
+    """ESO rack force on ANGLES for one (speed, μ): slow δ sweep, resampled, held flat past δ_max."""
+    from .driver import run_scenario
+
+    plant = VehiclePlant(mode=mode)
+    d_max = sweep_limit(speed, plant.p)
+    sc = Scenario(name=f"cal-{speed:.3f}-{mu}", duration=SWEEP_START + SWEEP_TIME + SETTLE,
+                  speed=speed, delta=Ramp(SWEEP_START, 0.0, d_max / SWEEP_TIME, d_max),
+                  mu=constant(mu), preset="none")
+    params = {"rackTableFile": table_path}
+    params.update(parameters or {})
+    res = run_scenario(fmu_path, plant, sc, STEP, params)
+    t = res.time
+    use = t >= SWEEP_START
+    delta = res.inputs["frontWheelAngle"][use]
+    force = res.outputs["rackForce"][use]
+    order = np.argsort(delta, kind="stable")
+    curve = np.interp(ANGLES, delta[order], force[order])  # flat beyond the largest δ reached
+    curve[0] = float(np.mean(res.outputs["rackForce"][(t > 0.1) & (t < SWEEP_START)]))
+    return np.round(curve, DIGITS)
+
+
+def _task(args):
+    i, j, fmu_path, speed, mu, mode, table_path = args
+    return i, j, sweep(fmu_path, speed, mu, mode, table_path)
+
+
+def calibrate(fmu_path: str, mode: str = "peak", processes: int = 2, speeds_kmh=SPEEDS_KMH,
+              mus=MUS, progress: bool = True) -> dict:
+    """The table as a dict in the core's JSON format (resources/README.md)."""
+    from tqdm import tqdm
+
+    speeds = [round(v * KMH, 6) for v in speeds_kmh]
+    force = [[None] * len(mus) for _ in speeds]
+    with tempfile.TemporaryDirectory(prefix="roadsim-cal-") as tmp:
+        table_path = bootstrap_table(tmp)
+        tasks = [(i, j, fmu_path, v, mu, mode, table_path)
+                 for i, v in enumerate(speeds) for j, mu in enumerate(mus)]
+        with Pool(processes) as pool:
+            it = pool.imap_unordered(_task, tasks)
+            for i, j, curve in tqdm(it, total=len(tasks), disable=not progress, desc=f"calibrate ({mode})"):
+                force[i][j] = curve.tolist()
+    return {
+        "format": "road-adhesion-rack-table",
+        "version": 1,
+        "description": (f"roadsim plant, tire mode '{mode}': ESO rackForce of the FMU vs delta, slow sweep "
+                        f"to min(15 deg, 2g*L/v^2) in {SWEEP_TIME:g} s, held flat beyond; "
+                        f"`python -m roadsim.calibrate --mode {mode}`"),
+        "mu": list(mus),
+        "speeds": speeds,
+        "angles": ANGLES.tolist(),
+        "force": force,
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m roadsim.calibrate", description=__doc__.split("\n")[0])
+    ap.add_argument("--fmu", default="dist/RoadAdhesionEstimator.fmu")
+    ap.add_argument("--out", default="resources/rack_table.json")
+    ap.add_argument("--mode", choices=("peak", "force"), default="peak")
+    ap.add_argument("--processes", type=int, default=2)
+    args = ap.parse_args(argv)
+    t0 = time.time()
+    table = calibrate(args.fmu, args.mode, args.processes)
+    with open(args.out, "w") as fh:
+        json.dump(table, fh, separators=(",", ":"))
+        fh.write("\n")
+    print(f"wrote {args.out} ({len(table['speeds'])} speeds x {len(table['mu'])} mu x "
+          f"{len(table['angles'])} angles) in {time.time() - t0:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,170 @@
+"""Co-simulation driver: runs the estimator FMU (fmpy FMU2Slave) against a plant.
+
+    results = run_scenario(fmu_path, plant, scenario, step=1e-3, parameters={})
+    results.write_csv("run.csv")
+
+Each communication step k (t_k = k·step):
+  1. m = plant.sensors()                 measurements at t_k (FMU input names)
+  2. FMU inputs ← m; doStep(t_k, step)   the estimator processes them
+  3. log truth(t_k), m, FMU outputs
+  4. plant.step(step)                    plant to t_{k+1}, its controllers use m
+
+`plant` is any object implementing `roadsim.plant.PlantProtocol`. `parameters` maps FMU
+parameter names to values (Real/Integer/Boolean/String, types taken from the
+modelDescription), set before initialisation.
+"""
+from __future__ import annotations
+
+import csv
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .sensors import SIGNALS
+
+OUTPUTS_REAL = ("mu", "muAukf", "muFL", "muFR", "muRL", "muRR", "muRack", "muStd", "rackForce")
+OUTPUTS_INT = ("segment",)
+OUTPUTS_BOOL = ("valid",)
+
+_EXTRACTED: dict[str, tuple] = {}
+
+
+@dataclass
+class Results:
+    """Time series of one run: truth (plant), inputs (what the FMU saw), outputs (FMU)."""
+
+    scenario: str
+    step: float
+    truth: dict = field(default_factory=dict)
+    inputs: dict = field(default_factory=dict)
+    outputs: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.truth["time"]
+
+    def write_csv(self, path: str) -> None:
+        """One row per step; columns truth.*, in.*, out.*."""
+        cols = ([("truth." + k, v) for k, v in self.truth.items()]
+                + [("in." + k, v) for k, v in self.inputs.items()]
+                + [("out." + k, v) for k, v in self.outputs.items()])
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow([c for c, _ in cols])
+            for row in zip(*[v for _, v in cols]):
+                w.writerow([f"{x:.9g}" for x in row])
+
+
+def _fmu(fmu_path: str):
+    """(model description, unzip dir), extracted once per process and FMU file version."""
+    from fmpy import extract, read_model_description
+
+    key = os.path.abspath(fmu_path)
+    stamp = os.stat(key).st_mtime_ns
+    hit = _EXTRACTED.get(key)
+    if hit is None or hit[2] != stamp:
+        if hit is not None:
+            shutil.rmtree(hit[1], ignore_errors=True)
+        md = read_model_description(key)
+        unzip = extract(key, unzipdir=tempfile.mkdtemp(prefix="roadsim-fmu-"))
+        _EXTRACTED[key] = (md, unzip, stamp)
+    return _EXTRACTED[key][:2]
+
+
+class Estimator:
+    """A thin, reusable handle on one FMU instance (instantiate → parameters → initialise)."""
+
+    def __init__(self, fmu_path: str, parameters: dict | None = None, instance: str = "estimator"):
+        from fmpy.fmi2 import FMU2Slave
+
+        md, unzip = _fmu(fmu_path)
+        self.vars = {v.name: v for v in md.modelVariables}
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
+                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance)
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        for name, value in (parameters or {}).items():
+            self.set(name, value)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        self.vr_in = [self._vr(n) for n in SIGNALS]
+        self.vr_real = [self._vr(n) for n in OUTPUTS_REAL]
+        self.vr_int = [self._vr(n) for n in OUTPUTS_INT]
+        self.vr_bool = [self._vr(n) for n in OUTPUTS_BOOL]
+
+    def _vr(self, name: str) -> int:
+        if name not in self.vars:
+            raise KeyError(f"FMU has no variable {name!r}")
+        return self.vars[name].valueReference
+
+    def set(self, name: str, value) -> None:
+        v = self.vars.get(name)
+        if v is None:
+            raise KeyError(f"FMU has no variable {name!r}")
+        if v.type == "Real":
+            self.fmu.setReal([v.valueReference], [float(value)])
+        elif v.type in ("Integer", "Enumeration"):
+            self.fmu.setInteger([v.valueReference], [int(value)])
+        elif v.type == "Boolean":
+            self.fmu.setBoolean([v.valueReference], [bool(value)])
+        elif v.type == "String":
+            self.fmu.setString([v.valueReference], [str(value)])
+        else:
+            raise TypeError(f"cannot set {name} of type {v.type}")
+
+    def start_value(self, name: str) -> float:
+        return float(self.vars[name].start)
+
+    def step(self, t: float, dt: float, inputs: dict) -> tuple:
+        """Set the inputs, run doStep, return (reals, ints, bools)."""
+        self.fmu.setReal(self.vr_in, [inputs[n] for n in SIGNALS])
+        self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
+        return (self.fmu.getReal(self.vr_real), self.fmu.getInteger(self.vr_int),
+                self.fmu.getBoolean(self.vr_bool))
+
+    def close(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def run_scenario(fmu_path: str, plant, scenario, step: float = 1e-3, parameters: dict | None = None,
+                 csv_path: str | None = None) -> Results:
+    """Run `scenario` on `plant` with the estimator FMU in the loop; optionally write CSV.
+
+    Returns a `Results` whose truth/inputs/outputs are dicts of numpy arrays, one sample per
+    communication step (outputs logged after the doStep that consumed the sample's inputs).
+    """
+    import time as _time
+
+    t0 = _time.perf_counter()
+    n = int(round(scenario.duration / step))
+    est = Estimator(fmu_path, parameters)
+    try:
+        plant.reset(scenario, step)
+        truth_rows, in_rows, out_rows = [], [], []
+        for k in range(n):
+            t = k * step
+            meas = plant.sensors()
+            reals, ints, bools = est.step(t, step, meas)
+            truth_rows.append(plant.truth())
+            in_rows.append(meas)
+            out_rows.append(list(reals) + [float(i) for i in ints] + [1.0 if b else 0.0 for b in bools])
+            plant.step(step)
+    finally:
+        est.close()
+    res = Results(scenario=scenario.name, step=step)
+    res.truth = {k: np.array([r[k] for r in truth_rows], dtype=float) for k in truth_rows[0]}
+    res.truth["time"] = np.arange(n) * step  # the sample's own time, not the plant's post-step time
+    res.inputs = {k: np.array([r[k] for r in in_rows], dtype=float) for k in SIGNALS}
+    out = np.array(out_rows, dtype=float)
+    for i, name in enumerate(OUTPUTS_REAL + OUTPUTS_INT + OUTPUTS_BOOL):
+        res.outputs[name] = out[:, i]
+    res.wall_time = _time.perf_counter() - t0
+    if csv_path:
+        res.write_csv(csv_path)
+    return res

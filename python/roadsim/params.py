@@ -1,0 +1,146 @@
+"""Vehicle and actuator numbers shared with the estimator, read from its parameter table.
+
+The estimator's `src/estimator/params.rs` (PARAMS) is the single source of truth for
+Table 1/2, I_z and the kinematic ratio δ = rackToWheelRatio · X_r. The plant reads the
+same defaults from there (or from an FMU's modelDescription start values), so the two
+can never silently disagree. Numbers the paper does not give and only the plant needs
+(wheel inertia, trails, aero, ...) live in `PlantParams` with their justification.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+PARAMS_RS = ROOT / "src" / "estimator" / "params.rs"
+
+# `field: f64 = 1765.0; "vehicleMass", Real, ...`  (underscores allowed in Rust literals)
+_ROW = re.compile(r'^\s*\w+\s*:\s*(?:f64|i32|bool)\s*=\s*([^;]+);\s*"(\w+)"', re.M)
+
+
+def _literal(text: str) -> float:
+    text = text.strip().replace("_", "")
+    if text in ("true", "false"):
+        return 1.0 if text == "true" else 0.0
+    return float(text)
+
+
+def estimator_defaults(params_rs: Path = PARAMS_RS) -> dict[str, float]:
+    """FMI name -> default value, parsed from the estimator's parameter table."""
+    src = Path(params_rs).read_text()
+    rows = {name: _literal(value) for value, name in _ROW.findall(src)}
+    if "vehicleMass" not in rows or "rackToWheelRatio" not in rows:
+        raise RuntimeError(f"could not parse the parameter table in {params_rs}")
+    return rows
+
+
+def fmu_defaults(fmu_path: str) -> dict[str, float]:
+    """FMI name -> start value of every numeric parameter in an FMU's modelDescription."""
+    from fmpy import read_model_description
+
+    md = read_model_description(fmu_path)
+    out = {}
+    for v in md.modelVariables:
+        if v.causality == "parameter" and v.type in ("Real", "Integer", "Boolean") and v.start is not None:
+            s = v.start
+            out[v.name] = 1.0 if s in (True, "true") else 0.0 if s in (False, "false") else float(s)
+    return out
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """Every number of the plant. Shared ones come from the estimator's table (`from_estimator`)."""
+
+    # --- shared with the estimator (Table 1, Table 2, I_z, kinematic ratio) ---
+    mass: float
+    a: float
+    b: float
+    h_cg: float
+    track: float
+    wheel_radius: float
+    c_x: float  # longitudinal slip stiffness per wheel at the nominal load [N per unit slip]
+    c_y: float  # cornering stiffness per wheel at the nominal load [N/rad]
+    i_z: float
+    gravity: float
+    j_m: float
+    b_m: float
+    k_m: float
+    g_m: float
+    r_p: float
+    m_r: float
+    b_r: float
+    rack_to_wheel: float  # δ = rack_to_wheel · X_r [rad/m]
+
+    # --- plant-only choices (not in the paper) ---
+    wheel_inertia: float = 1.2  # wheel + brake disc + half shaft [kg m²], typical passenger car
+    roll_stiffness_front: float = 0.55  # front share of lateral load transfer (front-heavy roll stiffness)
+    # Magic-Formula shape of the resultant force vs normalised combined slip (C: shape, E: curvature).
+    mf_c: float = 1.4
+    mf_e: float = -0.3
+    # Pneumatic trail t_p = t0·sqrt(Fz/Fzn)·cos(C_t·atan(B_t·ψ)): zero at ψ = 2.5, just before the
+    # force peak (ψ ≈ 2.9), slightly negative beyond, as measured tires do.
+    trail0: float = 0.035  # [m]
+    trail_c: float = 1.2
+    trail_b: float = 1.49
+    caster_trail: float = 0.020  # mechanical trail [m]
+    kingpin_jacking: float = 0.0067  # scrub radius 0.03 m · sin(13° KPI) [m]: weight-jacking arm
+    rolling_resistance: float = 0.012
+    drag_area: float = 0.66  # C_d·A [m²]
+    air_density: float = 1.2
+    # Tire slip regularisation speed: below it slips are computed against this speed, which makes
+    # the tire a damper (no spurious slip at standstill).
+    v_reg: float = 0.5  # [m/s]
+    # Actuator limits and position controller (δ tracking).
+    motor_torque_max: float = 10.0  # [N m]
+    steer_bandwidth_hz: float = 6.0
+    steer_damping: float = 0.8
+    steer_integral: float = 4.0  # integral corner [1/s]
+    steer_deriv_tau: float = 0.004  # derivative filter [s]
+    # Drive/brake PI on v_x, equal torque on the four wheels (AWD keeps it symmetric).
+    speed_kp: float = 2.0  # [1/s] (times m·R)
+    speed_ki: float = 1.0  # [1/s²] (times m·R)
+    drive_torque_max: float = 1500.0  # per wheel [N m]
+
+    @property
+    def wheelbase(self) -> float:
+        return self.a + self.b
+
+    @property
+    def rack_gain(self) -> float:
+        """G_m / r_p: motor angle per rack metre [rad/m]."""
+        return self.g_m / self.r_p
+
+    @property
+    def rack_mass_eq(self) -> float:
+        """Motor and rack seen rigidly from the rack (quasi-static shaft) [kg]."""
+        return self.m_r + self.j_m * self.rack_gain**2
+
+    @property
+    def rack_damping_eq(self) -> float:
+        return self.b_r + self.b_m * self.rack_gain**2
+
+    @property
+    def nominal_load(self) -> float:
+        return self.mass * self.gravity / 4.0
+
+    @classmethod
+    def from_values(cls, v: dict[str, float], **overrides) -> "PlantParams":
+        names = dict(
+            mass="vehicleMass", a="cgToFrontAxle", b="cgToRearAxle", h_cg="cgHeight",
+            track="trackWidth", wheel_radius="wheelRadius", c_x="longitudinalStiffness",
+            c_y="corneringStiffness", i_z="yawInertia", gravity="gravity", j_m="motorInertia",
+            b_m="motorDamping", k_m="shaftStiffness", g_m="gearboxRatio", r_p="pinionRadius",
+            m_r="rackMass", b_r="rackDamping", rack_to_wheel="rackToWheelRatio",
+        )
+        return cls(**{k: float(v[n]) for k, n in names.items()}, **overrides)
+
+    @classmethod
+    def from_estimator(cls, **overrides) -> "PlantParams":
+        """Shared numbers from `src/estimator/params.rs`; plant-only ones from the defaults above."""
+        return cls.from_values(estimator_defaults(), **overrides)
+
+    @classmethod
+    def from_fmu(cls, fmu_path: str, **overrides) -> "PlantParams":
+        """Shared numbers from an FMU's modelDescription start values."""
+        return cls.from_values(fmu_defaults(fmu_path), **overrides)

@@ -1,0 +1,60 @@
+"""Scenario description: speed, road μ, commanded δ, noise preset, duration."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+KMH = 1.0 / 3.6
+DEG = math.pi / 180.0
+
+
+class Steps:
+    """Piecewise-constant profile: value v_i from time t_i on (t_0 should be 0)."""
+
+    def __init__(self, points: Sequence[tuple[float, float]]):
+        self.t = np.array([p[0] for p in points], dtype=float)
+        self.v = np.array([p[1] for p in points], dtype=float)
+
+    def __call__(self, t: float) -> float:
+        i = int(np.searchsorted(self.t, t, side="right")) - 1
+        return float(self.v[max(i, 0)])
+
+    def __repr__(self):
+        return f"Steps({list(zip(self.t.tolist(), self.v.tolist()))})"
+
+
+class Ramp:
+    """v0 until t0, then rising at `rate` per second up to v1."""
+
+    def __init__(self, t0: float, v0: float, rate: float, v1: float):
+        self.t0, self.v0, self.rate, self.v1 = t0, v0, rate, v1
+
+    def __call__(self, t: float) -> float:
+        return min(self.v0 + max(t - self.t0, 0.0) * self.rate, self.v1)
+
+
+@dataclass
+class Scenario:
+    """What the plant is asked to do.
+
+    delta: commanded front wheel angle [rad] as a function of time (the SbW position
+    controller tracks it); mu: road friction, scalar or 4 per-wheel values, as a function of
+    time; speed: set speed held by the drive PI [m/s]; preset: sensor preset name.
+    """
+
+    name: str
+    duration: float
+    speed: float
+    delta: Callable[[float], float]
+    mu: Callable[[float], float | Sequence[float]]
+    preset: str = "sim"
+    seed: int = 1
+    # Segments [(name, t_start, t_end)] the metrics evaluate (optional).
+    segments: list = field(default_factory=list)
+
+
+def constant(value):
+    return lambda t: value
