@@ -116,7 +116,7 @@ params! {
     eso_sigma_theta: f64 = 2.0e-4; "esoMotorAngleNoise", Real, "rad", false, [1.0e-9, 1.0], "Motor-angle sensor noise std used to choose the ESO gains.";
     eso_sigma_xr: f64 = 2.0e-6; "esoRackPositionNoise", Real, "m", false, [1.0e-10, 1.0e-2], "Rack-position sensor noise std used to choose the ESO gains.";
     eso_sigma_tm: f64 = 0.02; "esoMotorTorqueNoise", Real, "N.m", false, [1.0e-9, 10.0], "Motor-torque noise std used to choose the ESO gains.";
-    eso_force_rate: f64 = 2.0e5; "esoForceRateNoise", Real, "N/s", false, [1.0, 1.0e9], "Rack-force drift intensity (random-walk rate) used to choose the ESO gains; sets its bandwidth.";
+    eso_force_rate: f64 = 3.0e4; "esoForceRateNoise", Real, "N/s", false, [1.0, 1.0e9], "Drift of the rack-force rate used to choose the ESO gains (the rate is a random walk whose std grows by this much in 1 s); sets its bandwidth. Choice: 3e4 N/s minimises the noisy 2 Hz, 1 kN tracking error.";
 
     // --- Rack-force table inversion (Section 3.3.2) ---
     force_resolution: f64 = 40.0; "rackForceResolution", Real, "N", true, [0.0, 1.0e5], "Curves closer than this are not distinguishable: mu from rack force is not identifiable there.";

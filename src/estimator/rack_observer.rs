@@ -30,13 +30,18 @@ use nalgebra::{balancing, SMatrix, SVector};
 use super::params::Params;
 use super::state_io::{StateReader, StateWriter};
 
-pub type Matrix5 = SMatrix<f64, 5, 5>;
-pub type Vector5 = SVector<f64, 5>;
-type Matrix6 = SMatrix<f64, 6, 6>;
+/// Observer state count: θ_m, θ̇_m, X_r, Ẋ_r, F_e, Ḟ_e.
+pub const NX: usize = 6;
+pub type StateMatrix = SMatrix<f64, NX, NX>;
+pub type StateVector = SVector<f64, NX>;
+type Augmented = SMatrix<f64, { NX + 1 }, { NX + 1 }>;
+/// Index of F_e in the state.
+pub const FORCE: usize = 4;
+const FORCE_RATE: usize = 5;
 
 /// Output matrix C: the ESO measures θ_m (state 0) and X_r (state 2).
-fn output_matrix() -> SMatrix<f64, 2, 5> {
-    let mut c = SMatrix::<f64, 2, 5>::zeros();
+fn output_matrix() -> SMatrix<f64, 2, NX> {
+    let mut c = SMatrix::<f64, 2, NX>::zeros();
     c[(0, 0)] = 1.0;
     c[(1, 2)] = 1.0;
     c
@@ -44,7 +49,7 @@ fn output_matrix() -> SMatrix<f64, 2, 5> {
 
 /// exp(M) for a 6×6 block matrix, balanced first: the actuator mixes radians, metres and
 /// newtons over 14 orders of magnitude, and balancing keeps scaling-and-squaring accurate.
-pub fn expm_balanced(m: &Matrix6) -> Matrix6 {
+pub fn expm_balanced(m: &Augmented) -> Augmented {
     let mut b = *m;
     let d = balancing::balance_parlett_reinsch(&mut b);
     let mut e = b.exp();
@@ -55,14 +60,14 @@ pub fn expm_balanced(m: &Matrix6) -> Matrix6 {
 /// Continuous-time actuator model with F_e as a fifth (constant) state: ẋ = A x + b T_m.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ActuatorModel {
-    pub a: Matrix5,
-    pub b: Vector5,
+    pub a: StateMatrix,
+    pub b: StateVector,
 }
 
 impl ActuatorModel {
     pub fn new(p: &Params) -> Self {
         let g = p.g_m / p.r_p; // rack metres → motor radians
-        let mut a = Matrix5::zeros();
+        let mut a = StateMatrix::zeros();
         a[(0, 1)] = 1.0;
         a[(1, 0)] = -p.k_m / p.j_m;
         a[(1, 1)] = -p.b_m / p.j_m;
@@ -71,8 +76,9 @@ impl ActuatorModel {
         a[(3, 0)] = p.k_m * g / p.m_r;
         a[(3, 2)] = -p.k_m * g * g / p.m_r;
         a[(3, 3)] = -p.b_r / p.m_r;
-        a[(3, 4)] = -1.0 / p.m_r;
-        let mut b = Vector5::zeros();
+        a[(3, FORCE)] = -1.0 / p.m_r;
+        a[(FORCE, FORCE_RATE)] = 1.0;
+        let mut b = StateVector::zeros();
         b[1] = 1.0 / p.j_m;
         Self { a, b }
     }
@@ -80,12 +86,12 @@ impl ActuatorModel {
     /// Zero-order-hold discretization over `dt`: x_{k+1} = Φ x_k + Γ T_m,k, from
     /// exp([[A, b], [0, 0]]·dt). Because F_e is a state, a plant simulation with a known,
     /// piecewise-constant rack force uses the same Φ (set x[4] = F_e).
-    pub fn discretize(&self, dt: f64) -> (Matrix5, Vector5) {
-        let mut m = Matrix6::zeros();
-        m.fixed_view_mut::<5, 5>(0, 0).copy_from(&(self.a * dt));
-        m.fixed_view_mut::<5, 1>(0, 5).copy_from(&(self.b * dt));
+    pub fn discretize(&self, dt: f64) -> (StateMatrix, StateVector) {
+        let mut m = Augmented::zeros();
+        m.fixed_view_mut::<NX, NX>(0, 0).copy_from(&(self.a * dt));
+        m.fixed_view_mut::<NX, 1>(0, NX).copy_from(&(self.b * dt));
         let e = expm_balanced(&m);
-        (e.fixed_view::<5, 5>(0, 0).into_owned(), e.fixed_view::<5, 1>(0, 5).into_owned())
+        (e.fixed_view::<NX, NX>(0, 0).into_owned(), e.fixed_view::<NX, 1>(0, NX).into_owned())
     }
 }
 
@@ -116,12 +122,17 @@ impl NoiseModel {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObserverDesign {
     pub dt: f64,
-    pub phi: Matrix5,
-    pub gamma: Vector5,
+    pub phi: StateMatrix,
+    pub gamma: StateVector,
     /// Corrector gain: x̂⁺ = x̂⁻ + K (y − C x̂⁻).
-    pub gain: SMatrix<f64, 5, 2>,
-    /// Steady-state a-posteriori covariance (its (4,4) entry is the F_e variance).
-    pub p_post: Matrix5,
+    pub gain: SMatrix<f64, NX, 2>,
+    /// Steady-state a-priori and a-posteriori covariances (entry (FORCE, FORCE) of
+    /// `p_post` is the F_e variance).
+    pub p_prior: StateMatrix,
+    pub p_post: StateMatrix,
+    /// The design's process and measurement noise covariances.
+    pub q: StateMatrix,
+    pub r: SMatrix<f64, 2, 2>,
     /// Largest |eigenvalue| of the error dynamics Φ(I − K C).
     pub spectral_radius: f64,
 }
@@ -138,33 +149,40 @@ impl ObserverDesign {
             noise.sigma_theta.powi(2),
             noise.sigma_xr.powi(2),
         ));
+        // T_m noise is held over the sample, so it enters exactly through Γ. Ḟ_e is a
+        // random walk of intensity force_rate²/(1 s); integrated once more into F_e it gives
+        // the standard integrated-random-walk covariance over dt.
         let mut q = gamma * gamma.transpose() * noise.sigma_torque.powi(2);
-        q[(4, 4)] += noise.force_rate.powi(2) * dt;
+        let qf = noise.force_rate.powi(2);
+        q[(FORCE, FORCE)] += qf * dt.powi(3) / 3.0;
+        q[(FORCE, FORCE_RATE)] += qf * dt.powi(2) / 2.0;
+        q[(FORCE_RATE, FORCE)] += qf * dt.powi(2) / 2.0;
+        q[(FORCE_RATE, FORCE_RATE)] += qf * dt;
         let mut p = q;
-        let mut gain = SMatrix::<f64, 5, 2>::zeros();
+        let mut gain = SMatrix::<f64, NX, 2>::zeros();
         let mut p_post = q;
         for _ in 0..1_000_000 {
             let s = c * p * c.transpose() + r;
             let s_inv = s.try_inverse().unwrap_or_else(SMatrix::zeros);
             gain = p * c.transpose() * s_inv;
-            let ikc = Matrix5::identity() - gain * c;
+            let ikc = StateMatrix::identity() - gain * c;
             p_post = ikc * p * ikc.transpose() + gain * r * gain.transpose();
             let next = phi * p_post * phi.transpose() + q;
             let next = (next + next.transpose()) * 0.5;
-            let change = (0..5).map(|i| ((next[(i, i)] - p[(i, i)]) / next[(i, i)]).abs()).fold(0.0, f64::max);
+            let change = (0..NX).map(|i| ((next[(i, i)] - p[(i, i)]) / next[(i, i)]).abs()).fold(0.0, f64::max);
             p = next;
             if change < 1e-13 {
                 break;
             }
         }
-        let closed = phi * (Matrix5::identity() - gain * c);
+        let closed = phi * (StateMatrix::identity() - gain * c);
         let spectral_radius = closed.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
-        Self { dt, phi, gamma, gain, p_post, spectral_radius }
+        Self { dt, phi, gamma, gain, p_prior: p, p_post, q, r, spectral_radius }
     }
 
     /// Error dynamics e⁻_{k+1} = Φ(I − K C) e⁻_k.
-    pub fn error_dynamics(&self) -> Matrix5 {
-        self.phi * (Matrix5::identity() - self.gain * output_matrix())
+    pub fn error_dynamics(&self) -> StateMatrix {
+        self.phi * (StateMatrix::identity() - self.gain * output_matrix())
     }
 
     /// Slowest time constant of the error dynamics [s]: −dt / ln ρ(Φ(I − KC)).
@@ -184,9 +202,9 @@ pub struct RackForceObserver {
     noise: NoiseModel,
     design: ObserverDesign,
     /// Predicted state x̂⁻ for the next sample.
-    x_prior: Vector5,
+    x_prior: StateVector,
     /// Filtered state x̂⁺ of the last sample.
-    x_post: Vector5,
+    x_post: StateVector,
     synced: bool,
     since_sync: f64,
 }
@@ -199,8 +217,8 @@ impl RackForceObserver {
             design: ObserverDesign::new(&model, &noise, dt),
             model,
             noise,
-            x_prior: Vector5::zeros(),
-            x_post: Vector5::zeros(),
+            x_prior: StateVector::zeros(),
+            x_post: StateVector::zeros(),
             synced: false,
             since_sync: 0.0,
         }
@@ -231,7 +249,7 @@ impl RackForceObserver {
         if !self.synced {
             // Start (or restart after held input) from the measured positions, at rest,
             // keeping the last force so the output does not jump.
-            self.x_prior = Vector5::new(motor_angle, 0.0, rack_position, 0.0, self.x_post[4]);
+            self.x_prior = StateVector::from([motor_angle, 0.0, rack_position, 0.0, self.x_post[FORCE], 0.0]);
             self.synced = true;
             self.since_sync = 0.0;
         }
@@ -240,7 +258,7 @@ impl RackForceObserver {
         self.x_post = self.x_prior + self.design.gain * innovation;
         self.x_prior = self.design.phi * self.x_post + self.design.gamma * motor_torque;
         self.since_sync += dt;
-        self.x_post[4]
+        self.x_post[FORCE]
     }
 
     /// Input was unusable this sample: keep the last estimate and re-sync on the next good
@@ -250,12 +268,12 @@ impl RackForceObserver {
     }
 
     pub fn rack_force(&self) -> f64 {
-        self.x_post[4]
+        self.x_post[FORCE]
     }
 
     /// 1-σ of F̂_e from the design covariance [N].
     pub fn force_std(&self) -> f64 {
-        self.design.p_post[(4, 4)].sqrt()
+        self.design.p_post[(FORCE, FORCE)].sqrt()
     }
 
     /// Settled once it has run on good input for five slowest error time constants.
@@ -267,7 +285,7 @@ impl RackForceObserver {
     /// L = Φ K / dt (x̂̇ = A x̂ + b T_m + L (y − C x̂) to first order in dt). Eq. 40's six
     /// gains are Z_1 = L[0,0], Z_2 = L[1,0], Z_3 = L[2,1], Z_4 = L[3,1], Z_5 = L[4,0],
     /// Z_6 = L[4,1]; the Kalman design also fills the cross terms L[0..4, other output].
-    pub fn injection_gains(&self) -> SMatrix<f64, 5, 2> {
+    pub fn injection_gains(&self) -> SMatrix<f64, NX, 2> {
         self.design.phi * self.design.gain / self.design.dt
     }
 
