@@ -107,7 +107,7 @@ params! {
     ut_alpha: f64 = 1.0; "utAlpha", Real, "1", false, [1.0e-4, 1.0], "Unscented transform spread alpha.";
     ut_beta: f64 = 2.0; "utBeta", Real, "1", false, [0.0, 10.0], "Unscented transform prior-knowledge beta.";
     ut_kappa: f64 = 0.0; "utKappa", Real, "1", false, [-3.0, 10.0], "Unscented transform secondary scaling kappa.";
-    zeta: f64 = 2.0; "divergenceThreshold", Real, "1", true, [1.0, 100.0], "Covariance-matching divergence threshold zeta (> 1).";
+    zeta: f64 = 3.0; "divergenceThreshold", Real, "1", true, [1.0, 100.0], "Covariance-matching divergence threshold zeta (> 1); choice: 3, a false-alarm rate of about 3 % for the 3-dof innovation on consistent data.";
     decay_b: f64 = 0.95; "innovationDecay", Real, "1", true, [0.0, 0.9999], "Decay coefficient b of the running innovation covariance.";
     forget_c: f64 = 0.98; "forgettingFactor", Real, "1", true, [0.5, 0.9999], "Sage-Husa forgetting factor c.";
     yaw_acc_tau: f64 = 0.02; "yawAccFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the filtered yaw-rate derivative; choice.";

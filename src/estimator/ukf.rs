@@ -9,14 +9,20 @@
 //!   when divergence is detected `P_{k|k−1} = ρ_k Σ W^(c)(χ − x̂)(χ − x̂)ᵀ + Q̂`;
 //! - [`Ukf::sage_husa`]: `d_k = (1 − c)/(1 − c^k)`,
 //!   `q̂_k = (1 − d_k) q̂_{k−1} + d_k (x̂_{k|k} − Σ W^(m) χ_{k|k−1})`,
-//!   `Q̂_k = (1 − d_k) Q̂_{k−1} + d_k (K ỹỹᵀ Kᵀ + P_{k|k} − P_{k|k−1})`, projected back onto
-//!   symmetric positive-definite matrices (eigenvalue clipping), since this update is
-//!   known to lose definiteness.
+//!   `Q̂_k = (1 − d_k) Q̂_{k−1} + d_k (K ỹỹᵀ Kᵀ + P_{k|k} − (P_{k|k−1} − Q̂_{k−1}))`, projected
+//!   back onto symmetric positive-definite matrices (eigenvalue clipping), since this update
+//!   is known to lose definiteness.
 //!
-//! Deviations (read as): the divergence test compares with the predicted innovation
-//! covariance P_yy (the paper's E[ỹỹᵀ]); ρ is capped at `rho_max` and the update redraws
-//! the sigma points from P_{k|k−1} so that Q and ρ reach P_yy (filterpy reuses the
-//! propagated points, which drops additive Q from P_yy).
+//! Deviations (read as), each because the literal reading fails:
+//! - the divergence test compares with the predicted innovation covariance P_yy (the
+//!   paper's E[ỹỹᵀ]);
+//! - ρ is capped at `rho_max`, and the update redraws the sigma points from P_{k|k−1} so
+//!   that Q and ρ reach P_yy (filterpy reuses the propagated points, which drops Q from P_yy);
+//! - in Q̂ the predicted covariance enters without Q̂ (Sage & Husa's original Φ P Φᵀ); with
+//!   Q̂ inside, E[Q̂] decays to zero on consistent data;
+//! - q̂ is estimated but not added to the prediction: μ is a zero-mean random walk, and fed
+//!   back q̂ integrates K ỹ into a drift that 3 measurements cannot correct in the direction
+//!   of H's null space (4 wheel μ's).
 //!
 //! Everything is fixed-size (`S = 2N + 1` sigma points, checked at compile time), so the
 //! filter never allocates.
@@ -258,7 +264,7 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
             spread += d * d.transpose() * w;
         }
         self.x_propagated = mean;
-        self.x_prior = if self.adaptive.enabled { mean + self.q_mean } else { mean };
+        self.x_prior = mean;
         self.spread_prior = spread;
         self.p_prior = spread + self.process_noise();
     }
@@ -314,7 +320,8 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         let q_lim = self.adaptive.q_max.sqrt();
         self.q_mean = (self.q_mean * (1.0 - d) + step * d).map(|v| v.clamp(-q_lim, q_lim));
         let ky = gain * self.innovation;
-        let raw = self.q_hat * (1.0 - d) + (ky * ky.transpose() + self.p - self.p_prior) * d;
+        let spread = self.p_prior - self.q_hat; // ρ Σ W^(c)(χ − x̂)(χ − x̂)ᵀ
+        let raw = self.q_hat * (1.0 - d) + (ky * ky.transpose() + self.p - spread) * d;
         self.q_hat = project_spd(&raw, self.adaptive.q_min, self.adaptive.q_max);
     }
 
