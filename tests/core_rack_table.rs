@@ -1,0 +1,106 @@
+//! Rack-force table: JSON round trip, rejection of malformed tables with the specific
+//! reason, speed interpolation and continuous μ inversion.
+
+mod core_support;
+
+use core_support::{synthetic_force, synthetic_table, synthetic_table_json};
+use RoadAdhesionEstimator::estimator::rack_table::RackMu;
+use RoadAdhesionEstimator::estimator::RackTable;
+
+/// Resolution used by the inversion tests: the default `rackForceResolution`.
+const RES: f64 = 40.0;
+
+#[test]
+fn json_round_trip_is_lossless() {
+    let t = synthetic_table();
+    let again = RackTable::from_json_str(&t.to_json_string()).unwrap();
+    assert_eq!(t, again);
+}
+
+#[test]
+fn inversion_returns_the_grid_mu_on_a_grid_curve() {
+    // On a grid speed and angle, a force read off curve μ_j inverts to μ_j to rounding.
+    let t = synthetic_table();
+    let (v, a) = (t.speeds()[10], t.angles()[60]);
+    for &mu in t.mu_values() {
+        match t.invert(synthetic_force(mu, v, a), a, v, RES) {
+            RackMu::Identified { mu: m, .. } => assert!((m - mu).abs() < 1e-12, "{mu} → {m}"),
+            RackMu::NotIdentifiable => panic!("μ {mu} not identifiable at {a} rad"),
+        }
+    }
+}
+
+#[test]
+fn inversion_is_continuous_between_curves_and_speeds() {
+    // True μ between the grid curves, at speeds between grid speeds and angles between grid
+    // angles. Linear interpolation of the tanh-shaped curves errs by at most 0.03 in μ
+    // over 5.7°–17° (measured max printed; nearer the identifiability edge the
+    // high-μ curves are closer than the resolution and inversion rightly declines); the paper's discrete bins err by up to 0.1.
+    let t = synthetic_table();
+    let mut worst: f64 = 0.0;
+    for &mu in &[0.25, 0.3, 0.5, 0.7, 0.9, 0.95] {
+        for &v in &[3.0, 13.9, 22.5, 31.0] {
+            for &a in &[0.1, 0.1503, 0.2, 0.297] {
+                match t.invert(synthetic_force(mu, v, a), a, v, RES) {
+                    RackMu::Identified { mu: m, dmu_dforce } => {
+                        assert!(dmu_dforce > 0.0);
+                        worst = worst.max((m - mu).abs());
+                    }
+                    RackMu::NotIdentifiable => panic!("μ {mu}, v {v}, δ {a} not identifiable"),
+                }
+            }
+        }
+    }
+    println!("worst inversion error between grid curves: {worst:.4}");
+    assert!(worst < 0.03, "{worst}");
+}
+
+#[test]
+fn small_angles_and_out_of_range_are_not_identifiable() {
+    // At 1° the synthetic curves differ by less than 40 N (they coincide as tanh is linear);
+    // beyond the table's angle (0.3 rad) or speed (120 km/h) range nothing is claimed.
+    let t = synthetic_table();
+    let a = 1.0_f64.to_radians();
+    assert_eq!(t.invert(synthetic_force(0.5, 20.0, a), a, 20.0, RES), RackMu::NotIdentifiable);
+    assert_eq!(t.invert(1000.0, 0.35, 20.0, RES), RackMu::NotIdentifiable);
+    assert_eq!(t.invert(1000.0, 0.1, 40.0, RES), RackMu::NotIdentifiable);
+    assert_eq!(t.invert(f64::NAN, 0.1, 20.0, RES), RackMu::NotIdentifiable);
+    // A coarser resolution widens the unidentifiable band.
+    let a = 0.05;
+    let f = synthetic_force(0.5, 20.0, a);
+    assert!(matches!(t.invert(f, a, 20.0, RES), RackMu::Identified { .. }));
+    assert_eq!(t.invert(f, a, 20.0, 1.0e4), RackMu::NotIdentifiable);
+}
+
+/// Applies `edit` to the valid synthetic table's JSON and expects rejection naming `reason`.
+fn rejects(edit: impl Fn(&mut serde_json::Value), reason: &str) {
+    let mut v: serde_json::Value = serde_json::from_str(&synthetic_table_json()).unwrap();
+    edit(&mut v);
+    let err = RackTable::from_json_str(&v.to_string()).expect_err(reason);
+    assert!(err.contains(reason), "expected {reason:?} in {err:?}");
+}
+
+#[test]
+fn malformed_tables_are_rejected_with_the_specific_reason() {
+    use serde_json::json;
+    rejects(|v| v["format"] = json!("something-else"), "format is \"something-else\"");
+    rejects(|v| v["version"] = json!(2), "version 2 is not supported");
+    rejects(|v| v["mu"] = json!([0.5]), "mu has 1 values, expected 2..=16");
+    rejects(|v| v["mu"] = json!([0.2, 0.6, 0.4, 0.8, 1.0]), "mu must be strictly increasing, but mu[2] = 0.4");
+    rejects(|v| v["mu"] = json!([-0.2, 0.4, 0.6, 0.8, 1.0]), "mu[0] = -0.2 outside (0, 2]");
+    rejects(|v| v["speeds"][3] = v["speeds"][2].clone(), "speeds must be strictly increasing, but speeds[3]");
+    rejects(|v| v["speeds"][0] = json!(-1.0), "speeds[0] = -1 is negative");
+    rejects(|v| v["angles"][7] = json!(0.0), "angles must be strictly increasing, but angles[7] = 0");
+    rejects(|v| v["angles"] = json!([0.0]), "angles has 1 values, expected 2..=4096");
+    rejects(|v| v["force"].as_array_mut().unwrap().pop().map(|_| ()).unwrap(), "force has 24 speed blocks, expected 25");
+    rejects(|v| v["force"][4].as_array_mut().unwrap().truncate(3), "force[4] has 3 curves, expected 5");
+    rejects(|v| v["force"][2][1].as_array_mut().unwrap().truncate(9), "force[2][1] has 9 values, expected 151");
+    // JSON cannot spell NaN or Infinity: null is a type error, and an overflowing 1e400 is
+    // refused by the parser ("number out of range") before it could become +∞.
+    rejects(|v| v["force"][3][2][5] = json!(null), "invalid JSON");
+    rejects(|v| v["extra"] = json!(1), "unknown field `extra`");
+    rejects(|v| v.as_object_mut().unwrap().remove("angles").map(|_| ()).unwrap(), "missing field `angles`");
+    let inf = synthetic_table_json().replacen("\"force\":[[[0.0", "\"force\":[[[1e400", 1);
+    let err = RackTable::from_json_str(&inf).unwrap_err();
+    assert!(err.contains("number out of range"), "{err}");
+}

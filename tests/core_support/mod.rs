@@ -1,0 +1,110 @@
+//! Shared fixtures for the core integration tests: a synthetic rack-force table and
+//! model-consistent input scenarios.
+#![allow(dead_code)]
+
+use RoadAdhesionEstimator::estimator::{tire, vehicle, Inputs, Params, RackTable};
+
+pub const TABLE_MU: [f64; 5] = [0.2, 0.4, 0.6, 0.8, 1.0];
+
+/// Synthetic rack force [N] at |δ| = `angle`, speed `v`: linear (K δ, the same for every
+/// μ) at small angles, saturating at A μ; the curves separate from about 2° on, like the
+/// paper's Fig. 4. Grows mildly with speed.
+pub fn synthetic_force(mu: f64, v: f64, angle: f64) -> f64 {
+    let k = 40_000.0 * (1.0 + v / 40.0);
+    let a = 10_000.0 * mu;
+    a * (k * angle / a).tanh()
+}
+
+pub fn table_speeds() -> Vec<f64> {
+    (0..=24).map(|i| i as f64 * 5.0 / 3.6).collect()
+}
+
+pub fn table_angles() -> Vec<f64> {
+    (0..=150).map(|i| i as f64 * 0.002).collect()
+}
+
+/// JSON of the synthetic table on the documented grid (μ 0.2…1.0, 0–120 km/h, 0–0.3 rad).
+pub fn synthetic_table_json() -> String {
+    let speeds = table_speeds();
+    let angles = table_angles();
+    let force: Vec<Vec<Vec<f64>>> = speeds
+        .iter()
+        .map(|&v| TABLE_MU.iter().map(|&m| angles.iter().map(|&a| synthetic_force(m, v, a)).collect()).collect())
+        .collect();
+    serde_json::json!({
+        "format": "road-adhesion-rack-table",
+        "version": 1,
+        "description": "synthetic test table",
+        "mu": TABLE_MU,
+        "speeds": speeds,
+        "angles": angles,
+        "force": force,
+    })
+    .to_string()
+}
+
+pub fn synthetic_table() -> RackTable {
+    RackTable::from_json_str(&synthetic_table_json()).expect("synthetic table is valid")
+}
+
+/// A steady manoeuvre whose accelerations follow the estimator's own model with a true μ
+/// ("force" mode: the whole tire curve scales with μ), and whose actuator sits in static
+/// equilibrium against the synthetic rack force.
+#[derive(Clone, Copy, Debug)]
+pub struct Scenario {
+    pub mu: f64,
+    pub speed: f64,
+    pub delta: f64,
+    pub sideslip: f64,
+    /// Initial yaw rate [rad/s]; it then ramps with the model's yaw acceleration.
+    pub yaw_rate: f64,
+    /// Drive slip of every wheel.
+    pub slip: f64,
+}
+
+impl Scenario {
+    /// A left turn at 20 m/s with ≈ 2.3° of wheel angle (AUKF segment) and tires well
+    /// into their nonlinear range.
+    pub fn cornering(mu: f64) -> Self {
+        Scenario { mu, speed: 20.0, delta: 0.04, sideslip: -0.02, yaw_rate: 0.3, slip: 0.002 }
+    }
+
+    pub fn inputs(&self, p: &Params, t: f64) -> Inputs {
+        // Solve the quasi-static loads with the accelerations they produce (two passes).
+        let mut acc = [0.0, 0.0, 0.0];
+        let yaw_rate = self.yaw_rate;
+        let alpha = vehicle::slip_angles(p, self.delta, self.speed, self.sideslip, yaw_rate);
+        let steer = vehicle::wheel_steer(self.delta);
+        let omega: [f64; 4] = std::array::from_fn(|i| {
+            let (x, y) = vehicle::wheel_positions(p)[i];
+            let vx = self.speed - yaw_rate * y;
+            let vy = self.speed * self.sideslip.tan() + yaw_rate * x;
+            let v_w = vx * steer[i].cos() + vy * steer[i].sin();
+            v_w * (1.0 + self.slip) / p.wheel_radius
+        });
+        let lambda = vehicle::slip_ratios(p, self.delta, self.speed, self.sideslip, yaw_rate, &omega);
+        for _ in 0..2 {
+            let loads = vehicle::wheel_loads(p, acc[0], acc[1]);
+            let f0: [tire::TireForce; 4] =
+                std::array::from_fn(|i| tire::normalized(loads[i], p.c_x, p.c_y, lambda[i], alpha[i]));
+            let h = vehicle::measurement_matrix(p, self.delta, &f0);
+            let y = h * nalgebra::Vector4::repeat(self.mu);
+            acc = [y[0], y[1], y[2]];
+        }
+        let rack = synthetic_force(self.mu, self.speed, self.delta.abs()) * self.delta.signum();
+        let x_r = self.delta / p.rack_to_wheel;
+        let torque = rack * p.r_p / p.g_m;
+        Inputs {
+            front_wheel_angle: self.delta,
+            vehicle_speed: self.speed,
+            longitudinal_acceleration: acc[0],
+            lateral_acceleration: acc[1],
+            yaw_rate: yaw_rate + acc[2] * t,
+            sideslip_angle: self.sideslip,
+            wheel_speed: omega,
+            motor_angle: p.g_m / p.r_p * x_r + torque / p.k_m,
+            rack_position: x_r,
+            motor_torque: torque,
+        }
+    }
+}
