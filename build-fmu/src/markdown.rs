@@ -1,0 +1,166 @@
+//! The subset of Markdown that `docs/fmi.md` uses, to HTML: headings, paragraphs,
+//! lists, pipe tables, fenced code and inline code/bold/links. Enough to render the
+//! FMU's `documentation/index.html` from the same file README links to, so the two
+//! never disagree.
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// Inline markup: `code`, **bold**, [text](url); everything else escaped.
+fn inline(s: &str) -> String {
+    let mut out = String::new();
+    let mut rest = s;
+    while !rest.is_empty() {
+        if let Some(after) = rest.strip_prefix('`') {
+            if let Some(end) = after.find('`') {
+                out.push_str(&format!("<code>{}</code>", escape(&after[..end])));
+                rest = &after[end + 1..];
+                continue;
+            }
+        }
+        if let Some(after) = rest.strip_prefix("**") {
+            if let Some(end) = after.find("**") {
+                out.push_str(&format!("<strong>{}</strong>", inline(&after[..end])));
+                rest = &after[end + 2..];
+                continue;
+            }
+        }
+        if let Some(after) = rest.strip_prefix('[') {
+            if let Some((text, tail)) = after.split_once("](") {
+                if let Some(end) = tail.find(')') {
+                    out.push_str(&format!("<a href=\"{}\">{}</a>", escape(&tail[..end]), inline(text)));
+                    rest = &tail[end + 1..];
+                    continue;
+                }
+            }
+        }
+        let c = rest.chars().next().expect("rest is not empty");
+        out.push_str(&escape(&c.to_string()));
+        rest = &rest[c.len_utf8()..];
+    }
+    out
+}
+
+/// Splits a pipe-table row into cells, honouring `\|` escapes.
+fn cells(line: &str) -> Vec<String> {
+    let inner = line.trim().trim_start_matches('|');
+    let inner = inner.strip_suffix('|').unwrap_or(inner);
+    let mut cells = vec![String::new()];
+    let mut chars = inner.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '\\' if chars.peek() == Some(&'|') => cells.last_mut().expect("one cell").push(chars.next().expect("peeked")),
+            '|' => cells.push(String::new()),
+            _ => cells.last_mut().expect("one cell").push(c),
+        }
+    }
+    cells.into_iter().map(|c| c.trim().to_string()).collect()
+}
+
+fn list_item(line: &str) -> Option<(&'static str, &str)> {
+    let t = line.trim_start();
+    if let Some(rest) = t.strip_prefix("- ") {
+        return Some(("ul", rest));
+    }
+    let digits = t.chars().take_while(|c| c.is_ascii_digit()).count();
+    if digits > 0 {
+        if let Some(rest) = t[digits..].strip_prefix(". ") {
+            return Some(("ol", rest));
+        }
+    }
+    None
+}
+
+/// A complete HTML page titled `title` from Markdown `md`.
+pub fn to_html(title: &str, md: &str) -> String {
+    let mut body = String::new();
+    let lines: Vec<&str> = md.lines().collect();
+    let mut i = 0;
+    while i < lines.len() {
+        let line = lines[i];
+        let t = line.trim();
+        if t.is_empty() || (t.starts_with("<!--") && t.ends_with("-->")) {
+            i += 1;
+        } else if let Some(lang) = t.strip_prefix("```") {
+            let mut code = Vec::new();
+            i += 1;
+            while i < lines.len() && !lines[i].trim_start().starts_with("```") {
+                code.push(lines[i]);
+                i += 1;
+            }
+            i += 1;
+            let class = if lang.is_empty() { String::new() } else { format!(" class=\"language-{}\"", escape(lang)) };
+            body.push_str(&format!("<pre><code{class}>{}</code></pre>\n", escape(&code.join("\n"))));
+        } else if t.starts_with('#') {
+            let level = t.chars().take_while(|&c| c == '#').count().min(6);
+            body.push_str(&format!("<h{level}>{}</h{level}>\n", inline(t[level..].trim())));
+            i += 1;
+        } else if t.starts_with('|') {
+            let header = cells(t);
+            i += 2; // header and the |---| separator
+            body.push_str("<table>\n<thead><tr>");
+            header.iter().for_each(|h| body.push_str(&format!("<th>{}</th>", inline(h))));
+            body.push_str("</tr></thead>\n<tbody>\n");
+            while i < lines.len() && lines[i].trim().starts_with('|') {
+                body.push_str("<tr>");
+                cells(lines[i]).iter().for_each(|c| body.push_str(&format!("<td>{}</td>", inline(c))));
+                body.push_str("</tr>\n");
+                i += 1;
+            }
+            body.push_str("</tbody>\n</table>\n");
+        } else if let Some((kind, _)) = list_item(line) {
+            body.push_str(&format!("<{kind}>\n"));
+            while i < lines.len() {
+                let Some((_, first)) = list_item(lines[i]) else { break };
+                let mut item = vec![first.trim()];
+                i += 1;
+                // Indented continuation lines belong to the item.
+                while i < lines.len() && lines[i].starts_with("  ") && list_item(lines[i]).is_none() && !lines[i].trim().is_empty() {
+                    item.push(lines[i].trim());
+                    i += 1;
+                }
+                body.push_str(&format!("<li>{}</li>\n", inline(&item.join(" "))));
+            }
+            body.push_str(&format!("</{kind}>\n"));
+        } else {
+            let mut para = Vec::new();
+            while i < lines.len() {
+                let t = lines[i].trim();
+                if t.is_empty() || t.starts_with('#') || t.starts_with('|') || t.starts_with("```") || list_item(lines[i]).is_some() {
+                    break;
+                }
+                para.push(t);
+                i += 1;
+            }
+            body.push_str(&format!("<p>{}</p>\n", inline(&para.join(" "))));
+        }
+    }
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>\n\
+         body {{ font-family: sans-serif; max-width: 70em; margin: 2em auto; line-height: 1.4; }}\n\
+         table {{ border-collapse: collapse; }} th, td {{ border: 1px solid #bbb; padding: 0.2em 0.5em; vertical-align: top; }}\n\
+         code {{ background: #f3f3f3; }} pre {{ background: #f3f3f3; padding: 0.5em; overflow-x: auto; }}\n\
+         </style>\n</head>\n<body>\n{}</body>\n</html>\n",
+        escape(title),
+        body
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::to_html;
+
+    #[test]
+    fn renders_each_construct() {
+        let html = to_html("t", "# Title\n\nSome `a<b` and **bold** [x](y.html).\n\n| a | b \\| c |\n|---|---|\n| 1 | 2 |\n\n- one\n  more\n- two\n\n```\nx < y\n```\n");
+        assert!(html.contains("<h1>Title</h1>"));
+        assert!(html.contains("<code>a&lt;b</code>"));
+        assert!(html.contains("<strong>bold</strong>"));
+        assert!(html.contains("<a href=\"y.html\">x</a>"));
+        assert!(html.contains("<th>b | c</th>"));
+        assert!(html.contains("<td>2</td>"));
+        assert!(html.contains("<li>one more</li>"));
+        assert!(html.contains("<pre><code>x &lt; y</code></pre>"));
+    }
+}

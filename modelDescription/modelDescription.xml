@@ -1,0 +1,400 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{4eab713d-a993-c6f8-8746-29fc32999cef}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+      <DisplayUnit name="km/h" factor="3.6"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="deg/s" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="1">
+      <BaseUnit/>
+    </Unit>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="N/rad">
+      <BaseUnit kg="1" m="1" s="-2" rad="-1"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="N.m/rad">
+      <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
+    </Unit>
+    <Unit name="N.s/m">
+      <BaseUnit kg="1" s="-1"/>
+    </Unit>
+    <Unit name="rad/m">
+      <BaseUnit m="-1" rad="1"/>
+    </Unit>
+    <Unit name="m2/s4">
+      <BaseUnit m="2" s="-4"/>
+    </Unit>
+    <Unit name="rad2/s4">
+      <BaseUnit s="-4" rad="2"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+    <Unit name="N/s">
+      <BaseUnit kg="1" m="1" s="-3"/>
+    </Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Lifecycle: instantiation, initialization, parameter changes, FMU state save and restore, reset."/>
+    <Category name="logStatusWarning" description="Calls that succeed with fmi2Warning, e.g. communication-point jitter."/>
+    <Category name="logStatusError" description="Calls rejected with fmi2Error, with the reason."/>
+    <Category name="logStatusFatal" description="Internal faults (fmi2Fatal); the instance can only be freed."/>
+    <Category name="logAll" description="All of the categories above."/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="10" stepSize="0.01"/>
+  <ModelVariables>
+    <!-- index 1 -->
+    <ScalarVariable name="frontWheelAngle" valueReference="0" description="Front wheel steering angle delta, positive to the left." causality="input" variability="continuous">
+      <Real unit="rad" displayUnit="deg" start="0"/>
+    </ScalarVariable>
+    <!-- index 2 -->
+    <ScalarVariable name="vehicleSpeed" valueReference="1" description="Longitudinal vehicle speed v_x." causality="input" variability="continuous">
+      <Real unit="m/s" displayUnit="km/h" start="0"/>
+    </ScalarVariable>
+    <!-- index 3 -->
+    <ScalarVariable name="longitudinalAcceleration" valueReference="2" description="Longitudinal acceleration a_x at the CG." causality="input" variability="continuous">
+      <Real unit="m/s2" start="0"/>
+    </ScalarVariable>
+    <!-- index 4 -->
+    <ScalarVariable name="lateralAcceleration" valueReference="3" description="Lateral acceleration a_y at the CG." causality="input" variability="continuous">
+      <Real unit="m/s2" start="0"/>
+    </ScalarVariable>
+    <!-- index 5 -->
+    <ScalarVariable name="yawRate" valueReference="4" description="Yaw rate r." causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="deg/s" start="0"/>
+    </ScalarVariable>
+    <!-- index 6 -->
+    <ScalarVariable name="sideslipAngle" valueReference="5" description="Vehicle sideslip angle beta at the CG." causality="input" variability="continuous">
+      <Real unit="rad" displayUnit="deg" start="0"/>
+    </ScalarVariable>
+    <!-- index 7 -->
+    <ScalarVariable name="wheelSpeedFL" valueReference="6" description="Spin speed of the front-left wheel." causality="input" variability="continuous">
+      <Real unit="rad/s" start="0"/>
+    </ScalarVariable>
+    <!-- index 8 -->
+    <ScalarVariable name="wheelSpeedFR" valueReference="7" description="Spin speed of the front-right wheel." causality="input" variability="continuous">
+      <Real unit="rad/s" start="0"/>
+    </ScalarVariable>
+    <!-- index 9 -->
+    <ScalarVariable name="wheelSpeedRL" valueReference="8" description="Spin speed of the rear-left wheel." causality="input" variability="continuous">
+      <Real unit="rad/s" start="0"/>
+    </ScalarVariable>
+    <!-- index 10 -->
+    <ScalarVariable name="wheelSpeedRR" valueReference="9" description="Spin speed of the rear-right wheel." causality="input" variability="continuous">
+      <Real unit="rad/s" start="0"/>
+    </ScalarVariable>
+    <!-- index 11 -->
+    <ScalarVariable name="motorAngle" valueReference="10" description="Steer-by-wire motor angle theta_m." causality="input" variability="continuous">
+      <Real unit="rad" displayUnit="deg" start="0"/>
+    </ScalarVariable>
+    <!-- index 12 -->
+    <ScalarVariable name="rackPosition" valueReference="11" description="Rack position X_r." causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 13 -->
+    <ScalarVariable name="motorTorque" valueReference="12" description="Steer-by-wire motor torque T_m." causality="input" variability="continuous">
+      <Real unit="N.m" start="0"/>
+    </ScalarVariable>
+    <!-- index 14 -->
+    <ScalarVariable name="mu" valueReference="100" description="Fused tire-road friction coefficient (the estimate to use)." causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 15 -->
+    <ScalarVariable name="muAukf" valueReference="101" description="Mean of the four AUKF wheel estimates." causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 16 -->
+    <ScalarVariable name="muFL" valueReference="102" description="AUKF estimate of the front-left wheel." causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 17 -->
+    <ScalarVariable name="muFR" valueReference="103" description="AUKF estimate of the front-right wheel." causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 18 -->
+    <ScalarVariable name="muRL" valueReference="104" description="AUKF estimate of the rear-left wheel." causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 19 -->
+    <ScalarVariable name="muRR" valueReference="105" description="AUKF estimate of the rear-right wheel." causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 20 -->
+    <ScalarVariable name="muRack" valueReference="106" description="Estimate from the rack-force tables." causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 21 -->
+    <ScalarVariable name="muStd" valueReference="107" description="1-sigma confidence of mu." causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 22 -->
+    <ScalarVariable name="rackForce" valueReference="108" description="Rack force F_e from the extended state observer." causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- index 23 -->
+    <ScalarVariable name="segment" valueReference="109" description="Which method produced mu: 0 AUKF, 1 blend, 2 rack force." causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 24 -->
+    <ScalarVariable name="valid" valueReference="110" description="The current excitation supports the estimate; false while it is held." causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 25 -->
+    <ScalarVariable name="vehicleMass" valueReference="1000" description="Vehicle mass (Table 2)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="1765" min="100" max="100000"/>
+    </ScalarVariable>
+    <!-- index 26 -->
+    <ScalarVariable name="cgToFrontAxle" valueReference="1001" description="Distance from the CG to the front axle (Table 2)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1.2" min="0.1" max="10"/>
+    </ScalarVariable>
+    <!-- index 27 -->
+    <ScalarVariable name="cgToRearAxle" valueReference="1002" description="Distance from the CG to the rear axle (Table 2)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1.4" min="0.1" max="10"/>
+    </ScalarVariable>
+    <!-- index 28 -->
+    <ScalarVariable name="cgHeight" valueReference="1003" description="CG height (Table 2)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.5" min="0" max="5"/>
+    </ScalarVariable>
+    <!-- index 29 -->
+    <ScalarVariable name="trackWidth" valueReference="1004" description="Track width, same front and rear (Table 2)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1.6" min="0.5" max="5"/>
+    </ScalarVariable>
+    <!-- index 30 -->
+    <ScalarVariable name="wheelRadius" valueReference="1005" description="Wheel rolling radius (Table 2)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.354" min="0.1" max="2"/>
+    </ScalarVariable>
+    <!-- index 31 -->
+    <ScalarVariable name="longitudinalStiffness" valueReference="1006" description="Dugoff longitudinal slip stiffness C_x per wheel (Table 2; printed unit N/rad, used per unit slip)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N" start="10803737" min="1000" max="1000000000"/>
+    </ScalarVariable>
+    <!-- index 32 -->
+    <ScalarVariable name="corneringStiffness" valueReference="1007" description="Dugoff cornering stiffness C_y per wheel (Table 2)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N/rad" start="105344" min="1000" max="10000000"/>
+    </ScalarVariable>
+    <!-- index 33 -->
+    <ScalarVariable name="yawInertia" valueReference="1008" description="Yaw moment of inertia; choice: m*a*b, the paper omits it." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="2965" min="10" max="1000000"/>
+    </ScalarVariable>
+    <!-- index 34 -->
+    <ScalarVariable name="gravity" valueReference="1009" description="Gravitational acceleration." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" start="9.81" min="1" max="20"/>
+    </ScalarVariable>
+    <!-- index 35 -->
+    <ScalarVariable name="motorInertia" valueReference="1010" description="Motor rotor inertia J_m (Table 1)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="0.00085" min="0.000001" max="1"/>
+    </ScalarVariable>
+    <!-- index 36 -->
+    <ScalarVariable name="motorDamping" valueReference="1011" description="Motor viscous damping B_m (Table 1)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" start="0.00022" min="0" max="10"/>
+    </ScalarVariable>
+    <!-- index 37 -->
+    <ScalarVariable name="shaftStiffness" valueReference="1012" description="Drive shaft torsional stiffness K_m (Table 1)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" start="20000" min="1" max="10000000"/>
+    </ScalarVariable>
+    <!-- index 38 -->
+    <ScalarVariable name="gearboxRatio" valueReference="1013" description="Gearbox reduction ratio G_m (Table 1)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="16.5" min="1" max="1000"/>
+    </ScalarVariable>
+    <!-- index 39 -->
+    <ScalarVariable name="pinionRadius" valueReference="1014" description="Pinion pitch circle radius r_p (Table 1)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.0078" min="0.0001" max="0.1"/>
+    </ScalarVariable>
+    <!-- index 40 -->
+    <ScalarVariable name="rackMass" valueReference="1015" description="Rack mass m_r (Table 1)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="2.25" min="0.01" max="100"/>
+    </ScalarVariable>
+    <!-- index 41 -->
+    <ScalarVariable name="rackDamping" valueReference="1016" description="Rack viscous damping B_r (Table 1)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.s/m" start="651" min="0" max="100000"/>
+    </ScalarVariable>
+    <!-- index 42 -->
+    <ScalarVariable name="rackToWheelRatio" valueReference="1017" description="Kinematic ratio delta = ratio * X_r; choice: 8 rad/m (about +-35 deg over +-75 mm of rack travel)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/m" start="8" min="0.1" max="100"/>
+    </ScalarVariable>
+    <!-- index 43 -->
+    <ScalarVariable name="filterType" valueReference="1018" description="0: plain UKF, 1: AUKF (adaptive weighting, Sage-Husa noise estimator)." causality="parameter" variability="fixed" initial="exact">
+      <Integer start="1" min="0" max="1"/>
+    </ScalarVariable>
+    <!-- index 44 -->
+    <ScalarVariable name="muInitial" valueReference="1019" description="Initial mu estimate per wheel; choice: 0.5 (the paper starts at 0)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.5" min="0.05" max="1.2"/>
+    </ScalarVariable>
+    <!-- index 45 -->
+    <ScalarVariable name="muInitialVariance" valueReference="1020" description="Initial variance of each wheel&apos;s mu (the paper&apos;s P_0 = I)." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1" min="0.000001" max="10"/>
+    </ScalarVariable>
+    <!-- index 46 -->
+    <ScalarVariable name="processNoiseMu" valueReference="1021" description="Random-walk process noise variance of mu per step; choice." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.000001" min="0.000000000001" max="1"/>
+    </ScalarVariable>
+    <!-- index 47 -->
+    <ScalarVariable name="measNoiseAx" valueReference="1022" description="Measurement noise variance of a_x; choice." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="m2/s4" start="0.05" min="0.00000001" max="100"/>
+    </ScalarVariable>
+    <!-- index 48 -->
+    <ScalarVariable name="measNoiseAy" valueReference="1023" description="Measurement noise variance of a_y; choice." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="m2/s4" start="0.05" min="0.00000001" max="100"/>
+    </ScalarVariable>
+    <!-- index 49 -->
+    <ScalarVariable name="measNoiseYawAcc" valueReference="1024" description="Measurement noise variance of the yaw acceleration; choice." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="rad2/s4" start="0.05" min="0.00000001" max="100"/>
+    </ScalarVariable>
+    <!-- index 50 -->
+    <ScalarVariable name="muMin" valueReference="1025" description="Lower clamp of mu." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.05" min="0" max="1"/>
+    </ScalarVariable>
+    <!-- index 51 -->
+    <ScalarVariable name="muMax" valueReference="1026" description="Upper clamp of mu." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.2" min="0.5" max="2"/>
+    </ScalarVariable>
+    <!-- index 52 -->
+    <ScalarVariable name="utAlpha" valueReference="1027" description="Unscented transform spread alpha." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1" min="0.0001" max="1"/>
+    </ScalarVariable>
+    <!-- index 53 -->
+    <ScalarVariable name="utBeta" valueReference="1028" description="Unscented transform prior-knowledge beta." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="2" min="0" max="10"/>
+    </ScalarVariable>
+    <!-- index 54 -->
+    <ScalarVariable name="utKappa" valueReference="1029" description="Unscented transform secondary scaling kappa." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0" min="-3" max="10"/>
+    </ScalarVariable>
+    <!-- index 55 -->
+    <ScalarVariable name="divergenceThreshold" valueReference="1030" description="Covariance-matching divergence threshold zeta (&gt; 1); choice: 3, a false-alarm rate of about 3 % for the 3-dof innovation on consistent data." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="3" min="1" max="100"/>
+    </ScalarVariable>
+    <!-- index 56 -->
+    <ScalarVariable name="innovationDecay" valueReference="1031" description="Decay coefficient b of the running innovation covariance." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.95" min="0" max="0.9999"/>
+    </ScalarVariable>
+    <!-- index 57 -->
+    <ScalarVariable name="forgettingFactor" valueReference="1032" description="Sage-Husa forgetting factor c." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.98" min="0.5" max="0.9999"/>
+    </ScalarVariable>
+    <!-- index 58 -->
+    <ScalarVariable name="yawAccFilterTime" valueReference="1033" description="Time constant of the filtered yaw-rate derivative; choice." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="s" start="0.02" min="0.0001" max="1"/>
+    </ScalarVariable>
+    <!-- index 59 -->
+    <ScalarVariable name="esoMotorAngleNoise" valueReference="1034" description="Motor-angle sensor noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.0002" min="0.000000001" max="1"/>
+    </ScalarVariable>
+    <!-- index 60 -->
+    <ScalarVariable name="esoRackPositionNoise" valueReference="1035" description="Rack-position sensor noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.000002" min="0.0000000001" max="0.01"/>
+    </ScalarVariable>
+    <!-- index 61 -->
+    <ScalarVariable name="esoMotorTorqueNoise" valueReference="1036" description="Motor-torque noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" start="0.02" min="0.000000001" max="10"/>
+    </ScalarVariable>
+    <!-- index 62 -->
+    <ScalarVariable name="esoForceRateNoise" valueReference="1037" description="Drift of the rack-force rate used to choose the ESO gains (the rate is a random walk whose std grows by this much in 1 s); sets its bandwidth. Choice: 3e4 N/s minimises the noisy 2 Hz, 1 kN tracking error." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N/s" start="30000" min="1" max="1000000000"/>
+    </ScalarVariable>
+    <!-- index 63 -->
+    <ScalarVariable name="rackForceResolution" valueReference="1038" description="Curves closer than this are not distinguishable: mu from rack force is not identifiable there." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="N" start="40" min="0" max="100000"/>
+    </ScalarVariable>
+    <!-- index 64 -->
+    <ScalarVariable name="angleLow" valueReference="1039" description="Below this |delta| mu comes from the AUKF (2.78 deg)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.04852" min="0" max="0.5"/>
+    </ScalarVariable>
+    <!-- index 65 -->
+    <ScalarVariable name="angleHigh" valueReference="1040" description="Above this |delta| mu comes from the rack force (3.2 deg)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.055851" min="0" max="0.5"/>
+    </ScalarVariable>
+    <!-- index 66 -->
+    <ScalarVariable name="smoothBlend" valueReference="1041" description="Smooth blend with hysteresis instead of the paper&apos;s hard switch." causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 67 -->
+    <ScalarVariable name="angleHysteresis" valueReference="1042" description="Hysteresis on the segment thresholds when smoothBlend is on (0.2 deg)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.0035" min="0" max="0.1"/>
+    </ScalarVariable>
+    <!-- index 68 -->
+    <ScalarVariable name="minSpeed" valueReference="1043" description="Below this speed (or reversing) the estimate is held." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="m/s" displayUnit="km/h" start="3" min="0" max="50"/>
+    </ScalarVariable>
+    <!-- index 69 -->
+    <ScalarVariable name="minSensitivity" valueReference="1044" description="Minimum |dh/dmu| (largest column norm of H) for the AUKF to move mu." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="m/s2" start="0.5" min="0" max="100"/>
+    </ScalarVariable>
+    <!-- index 70 -->
+    <ScalarVariable name="minTireUtilisation" valueReference="1045" description="Minimum tire utilisation (|F|/(mu F_z)) of the most loaded wheel for the AUKF to move mu." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.3" min="0" max="1"/>
+    </ScalarVariable>
+    <!-- index 71 -->
+    <ScalarVariable name="recoveryTime" valueReference="1046" description="Sane input must persist this long before validity returns." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="s" start="0.2" min="0" max="10"/>
+    </ScalarVariable>
+    <!-- index 72 -->
+    <ScalarVariable name="maxValidStd" valueReference="1047" description="The estimate is flagged valid only while its 1-sigma (muStd) is at most this; choice." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.1" min="0" max="10"/>
+    </ScalarVariable>
+    <!-- index 73 -->
+    <ScalarVariable name="internalStepSize" valueReference="1048" description="Fixed rate of the estimator; doStep runs every tick that falls inside the step." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.001" min="0.0001" max="0.01"/>
+    </ScalarVariable>
+    <!-- index 74 -->
+    <ScalarVariable name="rackTableFile" valueReference="2000" description="Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
+      <String start=""/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="14" dependencies="" dependenciesKind=""/>
+      <Unknown index="15" dependencies="" dependenciesKind=""/>
+      <Unknown index="16" dependencies="" dependenciesKind=""/>
+      <Unknown index="17" dependencies="" dependenciesKind=""/>
+      <Unknown index="18" dependencies="" dependenciesKind=""/>
+      <Unknown index="19" dependencies="" dependenciesKind=""/>
+      <Unknown index="20" dependencies="" dependenciesKind=""/>
+      <Unknown index="21" dependencies="" dependenciesKind=""/>
+      <Unknown index="22" dependencies="" dependenciesKind=""/>
+      <Unknown index="23" dependencies="" dependenciesKind=""/>
+      <Unknown index="24" dependencies="" dependenciesKind=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

@@ -1,0 +1,502 @@
+//! The exported FMI 2.0 Co-Simulation functions: check the C arguments, catch panics,
+//! and dispatch to [`Instance`]. Every body reads BEGIN (null/state check) → CALL →
+//! END (status, log, panic → fmi2Fatal), via [`dispatch`].
+//!
+//! Model Exchange functions are exported too and refuse with a log line, since some
+//! importers resolve every FMI 2.0 symbol whatever the FMU declares.
+#![allow(non_snake_case, non_upper_case_globals, clippy::missing_safety_doc)]
+
+use std::ffi::CStr;
+use std::os::raw::{c_char, c_void};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use super::instance::{self as inst, CallResult, Instance, Mask};
+use super::logger::{Category, Logger};
+use super::types::*;
+use super::variables::VarType;
+
+/// BEGIN → CALL → END for every function that takes an instance.
+fn dispatch(c: fmi2Component, function: &str, mask: Mask, call: impl FnOnce(&mut Instance) -> CallResult) -> fmi2Status {
+    if c.is_null() {
+        return fmi2Status::fmi2Error; // no instance, so no logger to say why
+    }
+    // SAFETY: a non-null component is one fmi2Instantiate returned and the host has
+    // not freed; FMI forbids concurrent calls on one instance.
+    let instance = unsafe { &mut *(c as *mut Instance) };
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        instance.check_state(function, mask)?;
+        call(instance)
+    }));
+    match result {
+        Ok(Ok(status)) => status,
+        Ok(Err(msg)) => {
+            instance.logger.log(Category::Error, &format!("{function}: {msg}"));
+            fmi2Status::fmi2Error
+        }
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| panic.downcast_ref::<&str>().copied())
+                .unwrap_or("unknown panic");
+            instance.set_fatal();
+            instance.logger.log(Category::Fatal, &format!("{function}: internal error: {what}"));
+            fmi2Status::fmi2Fatal
+        }
+    }
+}
+
+/// A C array of `n` elements; NULL is fine only when `n == 0` (checklist 13).
+unsafe fn array<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
+    if n == 0 {
+        Ok(&[])
+    } else if ptr.is_null() {
+        Err(format!("{what} is NULL with nvr = {n}"))
+    } else {
+        Ok(std::slice::from_raw_parts(ptr, n))
+    }
+}
+
+unsafe fn array_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
+    if n == 0 {
+        Ok(&mut [])
+    } else if ptr.is_null() {
+        Err(format!("{what} is NULL with nvr = {n}"))
+    } else {
+        Ok(std::slice::from_raw_parts_mut(ptr, n))
+    }
+}
+
+unsafe fn c_str<'a>(ptr: fmi2String, what: &str) -> Result<&'a str, String> {
+    if ptr.is_null() {
+        return Err(format!("{what} is NULL"));
+    }
+    CStr::from_ptr(ptr).to_str().map_err(|_| format!("{what} is not UTF-8"))
+}
+
+fn unsupported(why: &'static str) -> impl FnOnce(&mut Instance) -> CallResult {
+    move |_| Err(why.to_string())
+}
+
+const NOT_ME: &str = "not supported: this FMU implements Co-Simulation only";
+
+// ---- inquiry, logging, creation ---------------------------------------------------
+
+#[no_mangle]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: fmi2Component,
+    loggingOn: fmi2Boolean,
+    nCategories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    dispatch(c, "fmi2SetDebugLogging", inst::ANY, |i| {
+        let names = array(categories, nCategories, "categories")?
+            .iter()
+            .map(|&p| c_str(p, "category"))
+            .collect::<Result<Vec<_>, _>>()?;
+        i.logger.set_debug_logging(loggingOn != fmi2False, &names)?;
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Instantiate(
+    instanceName: fmi2String,
+    fmuType: fmi2Type,
+    fmuGUID: fmi2String,
+    fmuResourceLocation: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    loggingOn: fmi2Boolean,
+) -> fmi2Component {
+    let created = catch_unwind(|| {
+        let functions = functions.as_ref();
+        let name = if instanceName.is_null() { c"" } else { CStr::from_ptr(instanceName) };
+        let logger = Logger::new(functions, name, loggingOn != fmi2False);
+        let text = |p: fmi2String| (!p.is_null()).then(|| CStr::from_ptr(p).to_string_lossy().into_owned());
+        let guid = text(fmuGUID);
+        let location = text(fmuResourceLocation);
+        Instance::new(logger, fmuType, guid.as_deref(), location.as_deref())
+    });
+    match created {
+        Ok(Some(instance)) => Box::into_raw(Box::new(instance)) as fmi2Component,
+        _ => std::ptr::null_mut(),
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+    if !c.is_null() {
+        // SAFETY: the pointer came from fmi2Instantiate's Box::into_raw.
+        let _ = catch_unwind(|| drop(Box::from_raw(c as *mut Instance)));
+    }
+}
+
+// ---- lifecycle ----------------------------------------------------------------------
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetupExperiment(
+    c: fmi2Component,
+    _toleranceDefined: fmi2Boolean,
+    _tolerance: fmi2Real,
+    startTime: fmi2Real,
+    _stopTimeDefined: fmi2Boolean,
+    _stopTime: fmi2Real,
+) -> fmi2Status {
+    dispatch(c, "fmi2SetupExperiment", inst::M_SETUP_EXPERIMENT, |i| i.setup_experiment(startTime))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+    dispatch(c, "fmi2EnterInitializationMode", inst::M_ENTER_INIT, |i| i.enter_initialization_mode())
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+    dispatch(c, "fmi2ExitInitializationMode", inst::M_EXIT_INIT, |i| i.exit_initialization_mode())
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+    dispatch(c, "fmi2Terminate", inst::M_TERMINATE, |i| i.terminate())
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+    dispatch(c, "fmi2Reset", inst::NOT_FATAL, |i| i.reset())
+}
+
+// ---- getters and setters ------------------------------------------------------------
+
+unsafe fn get_numbers<T>(
+    c: fmi2Component,
+    function: &str,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut T,
+    ty: VarType,
+    convert: fn(f64) -> T,
+) -> fmi2Status {
+    dispatch(c, function, inst::M_GET, |i| {
+        let vrs = array(vr, nvr, "vr")?;
+        let out = array_mut(value, nvr, "value")?;
+        for (slot, &r) in out.iter_mut().zip(vrs) {
+            *slot = convert(i.get_number(r, ty)?);
+        }
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+unsafe fn set_numbers<T: Copy>(
+    c: fmi2Component,
+    function: &str,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const T,
+    ty: VarType,
+    convert: fn(T) -> f64,
+) -> fmi2Status {
+    dispatch(c, function, inst::M_SET, |i| {
+        let vrs = array(vr, nvr, "vr")?;
+        let values: Vec<f64> = array(value, nvr, "value")?.iter().map(|&v| convert(v)).collect();
+        i.set_numbers(vrs, &values, ty)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
+    get_numbers(c, "fmi2GetReal", vr, nvr, value, VarType::Real, |x| x)
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
+    get_numbers(c, "fmi2GetInteger", vr, nvr, value, VarType::Integer, |x| x as fmi2Integer)
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
+    get_numbers(c, "fmi2GetBoolean", vr, nvr, value, VarType::Boolean, |x| if x != 0.0 { fmi2True } else { fmi2False })
+}
+
+/// The returned pointers stay valid until the next call on this instance.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String) -> fmi2Status {
+    dispatch(c, "fmi2GetString", inst::M_GET, |i| {
+        let vrs = array(vr, nvr, "vr")?;
+        let out = array_mut(value, nvr, "value")?;
+        for (slot, &r) in out.iter_mut().zip(vrs) {
+            *slot = i.get_string(r)?.as_ptr();
+        }
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
+    set_numbers(c, "fmi2SetReal", vr, nvr, value, VarType::Real, |x| x)
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
+    set_numbers(c, "fmi2SetInteger", vr, nvr, value, VarType::Integer, |x| x as f64)
+}
+
+/// Any non-zero fmi2Boolean is true.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
+    set_numbers(c, "fmi2SetBoolean", vr, nvr, value, VarType::Boolean, |x| if x != fmi2False { 1.0 } else { 0.0 })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String) -> fmi2Status {
+    dispatch(c, "fmi2SetString", inst::M_SET, |i| {
+        let vrs = array(vr, nvr, "vr")?;
+        let strings = array(value, nvr, "value")?
+            .iter()
+            .map(|&p| c_str(p, "string value"))
+            .collect::<Result<Vec<_>, _>>()?;
+        i.set_strings(vrs, &strings)
+    })
+}
+
+// ---- FMU state: an fmi2FMUstate is a Box<Vec<u8>> holding the serialized form -------
+
+unsafe fn state_bytes<'a>(state: fmi2FMUstate) -> Result<&'a Vec<u8>, String> {
+    (state as *const Vec<u8>).as_ref().ok_or_else(|| "FMUstate is NULL".to_string())
+}
+
+/// Stores `bytes` in `*state`, reusing the host's existing state object if given.
+unsafe fn store_state(state: *mut fmi2FMUstate, bytes: Vec<u8>) {
+    match (*state as *mut Vec<u8>).as_mut() {
+        Some(existing) => *existing = bytes,
+        None => *state = Box::into_raw(Box::new(bytes)) as fmi2FMUstate,
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    dispatch(c, "fmi2GetFMUstate", inst::NOT_FATAL, |i| {
+        if state.is_null() {
+            return Err("FMUstate pointer is NULL".into());
+        }
+        store_state(state, i.serialize_state()?);
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    dispatch(c, "fmi2SetFMUstate", inst::NOT_FATAL, |i| i.restore_state(state_bytes(state)?))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    dispatch(c, "fmi2FreeFMUstate", inst::ANY, |_| {
+        if !state.is_null() && !(*state).is_null() {
+            drop(Box::from_raw(*state as *mut Vec<u8>));
+            *state = std::ptr::null_mut();
+        }
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+    dispatch(c, "fmi2SerializedFMUstateSize", inst::NOT_FATAL, |_| {
+        let bytes = state_bytes(state)?;
+        *size.as_mut().ok_or("size is NULL")? = bytes.len();
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, state: fmi2FMUstate, serializedState: *mut fmi2Byte, size: usize) -> fmi2Status {
+    dispatch(c, "fmi2SerializeFMUstate", inst::NOT_FATAL, |_| {
+        let bytes = state_bytes(state)?;
+        if size < bytes.len() {
+            return Err(format!("buffer of {size} bytes is smaller than the state ({} bytes)", bytes.len()));
+        }
+        let out = array_mut(serializedState as *mut u8, bytes.len(), "serializedState")?;
+        out.copy_from_slice(bytes);
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, serializedState: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status {
+    dispatch(c, "fmi2DeSerializeFMUstate", inst::NOT_FATAL, |_| {
+        if state.is_null() {
+            return Err("FMUstate pointer is NULL".into());
+        }
+        let bytes = array(serializedState as *const u8, size, "serializedState")?;
+        Instance::check_state_bytes(bytes)?;
+        store_state(state, bytes.to_vec());
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+    c: fmi2Component,
+    _vUnknown: *const fmi2ValueReference,
+    _nUnknown: usize,
+    _vKnown: *const fmi2ValueReference,
+    _nKnown: usize,
+    _dvKnown: *const fmi2Real,
+    _dvUnknown: *mut fmi2Real,
+) -> fmi2Status {
+    dispatch(c, "fmi2GetDirectionalDerivative", inst::ANY, unsupported("not supported (providesDirectionalDerivative=false)"))
+}
+
+// ---- Co-Simulation ------------------------------------------------------------------
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *const fmi2Real,
+) -> fmi2Status {
+    dispatch(c, "fmi2SetRealInputDerivatives", inst::ANY, unsupported("not supported (canInterpolateInputs=false)"))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *mut fmi2Real,
+) -> fmi2Status {
+    dispatch(c, "fmi2GetRealOutputDerivatives", inst::ANY, unsupported("not supported (maxOutputDerivativeOrder=0)"))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DoStep(
+    c: fmi2Component,
+    currentCommunicationPoint: fmi2Real,
+    communicationStepSize: fmi2Real,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+) -> fmi2Status {
+    dispatch(c, "fmi2DoStep", inst::M_DO_STEP, |i| i.do_step(currentCommunicationPoint, communicationStepSize))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+    dispatch(c, "fmi2CancelStep", inst::ANY, unsupported("no asynchronous step to cancel (canRunAsynchronuously=false)"))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
+    dispatch(c, "fmi2GetStatus", inst::M_STATUS, |i| {
+        let out = value.as_mut().ok_or("value is NULL")?;
+        match s {
+            fmi2DoStepStatus => *out = i.do_step_status(),
+            _ => return Err(format!("status kind {s} has no fmi2Status value")),
+        }
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
+    dispatch(c, "fmi2GetRealStatus", inst::M_STATUS, |i| {
+        let out = value.as_mut().ok_or("value is NULL")?;
+        match s {
+            fmi2LastSuccessfulTime => *out = i.last_successful_time(),
+            _ => return Err(format!("status kind {s} has no Real value")),
+        }
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, s: fmi2StatusKind, _value: *mut fmi2Integer) -> fmi2Status {
+    dispatch(c, "fmi2GetIntegerStatus", inst::M_STATUS, |_| Err(format!("status kind {s} has no Integer value")))
+}
+
+/// `fmi2Terminated` is always false: the estimator never asks to end the simulation.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
+    dispatch(c, "fmi2GetBooleanStatus", inst::M_STATUS, |_| {
+        let out = value.as_mut().ok_or("value is NULL")?;
+        match s {
+            fmi2Terminated => *out = fmi2False,
+            _ => return Err(format!("status kind {s} has no Boolean value")),
+        }
+        Ok(fmi2Status::fmi2OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, s: fmi2StatusKind, _value: *mut fmi2String) -> fmi2Status {
+    dispatch(c, "fmi2GetStringStatus", inst::M_STATUS, |_| Err(format!("status kind {s}: no asynchronous step is pending")))
+}
+
+// ---- Model Exchange: refused ----------------------------------------------------------
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+    dispatch(c, "fmi2EnterEventMode", inst::ANY, unsupported(NOT_ME))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, _eventInfo: *mut c_void) -> fmi2Status {
+    dispatch(c, "fmi2NewDiscreteStates", inst::ANY, unsupported(NOT_ME))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+    dispatch(c, "fmi2EnterContinuousTimeMode", inst::ANY, unsupported(NOT_ME))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    c: fmi2Component,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+    _enterEventMode: *mut fmi2Boolean,
+    _terminateSimulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    dispatch(c, "fmi2CompletedIntegratorStep", inst::ANY, unsupported(NOT_ME))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, _time: fmi2Real) -> fmi2Status {
+    dispatch(c, "fmi2SetTime", inst::ANY, unsupported(NOT_ME))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetContinuousStates(c: fmi2Component, _x: *const fmi2Real, _nx: usize) -> fmi2Status {
+    dispatch(c, "fmi2SetContinuousStates", inst::ANY, unsupported(NOT_ME))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDerivatives(c: fmi2Component, _derivatives: *mut fmi2Real, _nx: usize) -> fmi2Status {
+    dispatch(c, "fmi2GetDerivatives", inst::ANY, unsupported(NOT_ME))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetEventIndicators(c: fmi2Component, _eventIndicators: *mut fmi2Real, _ni: usize) -> fmi2Status {
+    dispatch(c, "fmi2GetEventIndicators", inst::ANY, unsupported(NOT_ME))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetContinuousStates(c: fmi2Component, _x: *mut fmi2Real, _nx: usize) -> fmi2Status {
+    dispatch(c, "fmi2GetContinuousStates", inst::ANY, unsupported(NOT_ME))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: fmi2Component, _x_nominal: *mut fmi2Real, _nx: usize) -> fmi2Status {
+    dispatch(c, "fmi2GetNominalsOfContinuousStates", inst::ANY, unsupported(NOT_ME))
+}

@@ -1,0 +1,471 @@
+//! One FMU instance: the FMI 2.0 Co-Simulation state machine, value access by value
+//! reference, sub-stepping of the core at `internalStepSize`, and FMU state
+//! save/restore. Knows nothing of C pointers; `api.rs` does that.
+
+use std::ffi::{CStr, CString};
+use std::path::PathBuf;
+
+use super::fmu_state::{self, Snapshot};
+use super::logger::{Category, Logger};
+use super::model_description::guid;
+use super::resources::{self, LoadedTable};
+use super::types::{fmi2CoSimulation, fmi2Status, fmi2Type};
+use super::variables::{by_vr, Binding, Causality, VarType, Variable, INPUTS, OUTPUTS};
+use crate::estimator::{Estimator, Inputs, Params, PARAMS};
+
+/// The FMI 2.0 CS states (FMI 2.0.x figure 6), without the asynchronous ones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Machine {
+    Instantiated = 0,
+    InitializationMode = 1,
+    StepComplete = 2,
+    Terminated = 3,
+    Error = 4,
+    Fatal = 5,
+}
+
+impl Machine {
+    fn from_u8(v: u8) -> Option<Machine> {
+        [Machine::Instantiated, Machine::InitializationMode, Machine::StepComplete, Machine::Terminated, Machine::Error]
+            .into_iter()
+            .find(|m| *m as u8 == v)
+    }
+    fn bit(self) -> u8 {
+        1 << self as u8
+    }
+}
+
+/// Which states allow a call, as a bit set over [`Machine`] (after Reference-FMUs).
+pub type Mask = u8;
+const INSTANTIATED: Mask = 1 << Machine::Instantiated as u8;
+const INIT: Mask = 1 << Machine::InitializationMode as u8;
+const STEP: Mask = 1 << Machine::StepComplete as u8;
+const TERMINATED: Mask = 1 << Machine::Terminated as u8;
+const ERROR: Mask = 1 << Machine::Error as u8;
+pub const ANY: Mask = INSTANTIATED | INIT | STEP | TERMINATED | ERROR | (1 << Machine::Fatal as u8);
+pub const NOT_FATAL: Mask = INSTANTIATED | INIT | STEP | TERMINATED | ERROR;
+pub const M_SETUP_EXPERIMENT: Mask = INSTANTIATED;
+pub const M_ENTER_INIT: Mask = INSTANTIATED;
+pub const M_EXIT_INIT: Mask = INIT;
+pub const M_DO_STEP: Mask = STEP;
+pub const M_TERMINATE: Mask = STEP;
+pub const M_GET: Mask = INIT | STEP | TERMINATED | ERROR;
+pub const M_SET: Mask = INSTANTIATED | INIT | STEP;
+pub const M_STATUS: Mask = STEP | TERMINATED | ERROR;
+
+/// The result of a call that did not fail: `fmi2OK` or `fmi2Warning`.
+pub type CallResult = Result<fmi2Status, String>;
+
+/// A communication point this close to the FMU's time (relative) is round-off.
+const TIME_ROUND_OFF: f64 = 1e-9;
+/// A tick within this fraction of a tick of the step's end belongs to the step; covers
+/// the round-off of `(t + h) / Ts` for a day of simulated time at 0.1 ms.
+const TICK_ROUND_OFF: f64 = 1e-6;
+
+pub struct Instance {
+    pub logger: Logger,
+    machine: Machine,
+    resources: PathBuf,
+    shipped: LoadedTable,
+    /// Digest of the table the core was built with.
+    active_digest: [u8; 32],
+    params: Params,
+    rack_table_file: CString,
+    inputs: Inputs,
+    core: Estimator,
+    /// Parameters or the table changed before initialization ended; rebuild on use.
+    core_stale: bool,
+    start_time: f64,
+    /// Internal ticks executed since `start_time`.
+    ticks: u64,
+    /// The FMU's communication time: where the next `fmi2DoStep` must start.
+    time: f64,
+    last_successful_time: f64,
+    last_step_status: fmi2Status,
+}
+
+fn start_inputs() -> Inputs {
+    let mut inputs = Inputs::default();
+    for spec in INPUTS {
+        (spec.set)(&mut inputs, spec.start);
+    }
+    inputs
+}
+
+impl Instance {
+    /// `fmi2Instantiate` after the C strings are read. Every refusal is logged.
+    pub fn new(logger: Logger, fmu_type: fmi2Type, fmu_guid: Option<&str>, resource_location: Option<&str>) -> Option<Instance> {
+        match Self::try_new(&logger, fmu_type, fmu_guid, resource_location) {
+            Ok((resources, shipped, core)) => {
+                let inst = Instance {
+                    logger,
+                    machine: Machine::Instantiated,
+                    resources,
+                    active_digest: shipped.digest,
+                    shipped,
+                    params: Params::default(),
+                    rack_table_file: CString::default(),
+                    inputs: start_inputs(),
+                    core,
+                    core_stale: false,
+                    start_time: 0.0,
+                    ticks: 0,
+                    time: 0.0,
+                    last_successful_time: 0.0,
+                    last_step_status: fmi2Status::fmi2OK,
+                };
+                inst.logger.log(Category::Events, &format!("instantiated, resources in {}", inst.resources.display()));
+                Some(inst)
+            }
+            Err(msg) => {
+                logger.log(Category::Error, &format!("fmi2Instantiate: {msg}"));
+                None
+            }
+        }
+    }
+
+    fn try_new(
+        logger: &Logger,
+        fmu_type: fmi2Type,
+        fmu_guid: Option<&str>,
+        resource_location: Option<&str>,
+    ) -> Result<(PathBuf, LoadedTable, Estimator), String> {
+        if logger.instance_name().to_bytes().is_empty() {
+            return Err("instanceName is NULL or empty".into());
+        }
+        if fmu_type != fmi2CoSimulation {
+            return Err(format!("fmuType {fmu_type} not supported: this FMU is Co-Simulation only"));
+        }
+        match fmu_guid {
+            Some(g) if g == guid() => {}
+            Some(g) => return Err(format!("GUID mismatch: host passed {g}, this binary is {}", guid())),
+            None => return Err("fmuGUID is NULL".into()),
+        }
+        let mut warn = |w: String| logger.log(Category::Warning, &format!("fmi2Instantiate: {w}"));
+        let resources = resources::resolve_resources_dir(resource_location, &mut warn)?;
+        let shipped = resources::load_table(&resources.join(resources::TABLE_FILE))?;
+        let core = Estimator::new(Params::default(), shipped.table.clone())?;
+        Ok((resources, shipped, core))
+    }
+
+    pub fn machine(&self) -> Machine {
+        self.machine
+    }
+
+    /// Called after a panic was caught: only `fmi2FreeInstance` is left.
+    pub fn set_fatal(&mut self) {
+        self.machine = Machine::Fatal;
+    }
+
+    pub fn check_state(&self, function: &str, mask: Mask) -> Result<(), String> {
+        if mask & self.machine.bit() != 0 {
+            Ok(())
+        } else {
+            Err(format!("{function} is not allowed in state {:?}", self.machine))
+        }
+    }
+
+    fn event(&self, msg: &str) {
+        self.logger.log(Category::Events, msg);
+    }
+
+    // ---- lifecycle --------------------------------------------------------------
+
+    pub fn setup_experiment(&mut self, start_time: f64) -> CallResult {
+        if !start_time.is_finite() {
+            return Err(format!("startTime {start_time} is not finite"));
+        }
+        // stopTime is not needed: the estimator runs for as long as the host steps it.
+        self.start_time = start_time;
+        self.time = start_time;
+        self.last_successful_time = start_time;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> CallResult {
+        self.machine = Machine::InitializationMode;
+        self.event("entered initialization mode");
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// Builds the core from the parameters set so far and the selected table; a bad
+    /// `rackTableFile` or parameter combination fails here and leaves the instance in
+    /// initialization mode so the host can correct it.
+    pub fn exit_initialization_mode(&mut self) -> CallResult {
+        self.params.validate()?;
+        self.ensure_core()?;
+        self.ticks = 0;
+        self.time = self.start_time;
+        self.last_successful_time = self.start_time;
+        self.machine = Machine::StepComplete;
+        self.event(&format!(
+            "initialized: internalStepSize {} s, rack table {}",
+            self.params.internal_step,
+            self.table_path().map(|p| p.display().to_string()).unwrap_or_default()
+        ));
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    pub fn terminate(&mut self) -> CallResult {
+        self.machine = Machine::Terminated;
+        self.event(&format!("terminated at t = {}", self.time));
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// Back to the instantiated state with every start value.
+    pub fn reset(&mut self) -> CallResult {
+        self.core = Estimator::new(Params::default(), self.shipped.table.clone())?;
+        self.active_digest = self.shipped.digest;
+        self.core_stale = false;
+        self.params = Params::default();
+        self.rack_table_file = CString::default();
+        self.inputs = start_inputs();
+        self.start_time = 0.0;
+        self.ticks = 0;
+        self.time = 0.0;
+        self.last_successful_time = 0.0;
+        self.last_step_status = fmi2Status::fmi2OK;
+        self.machine = Machine::Instantiated;
+        self.event("reset to the instantiated state");
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    // ---- stepping ----------------------------------------------------------------
+
+    /// Runs every internal tick whose time `start + k Ts` falls in `(t, t + h]`, inputs
+    /// held constant; the outputs are those of the last tick (zero-order hold).
+    pub fn do_step(&mut self, t: f64, h: f64) -> CallResult {
+        if !t.is_finite() || !h.is_finite() || h <= 0.0 {
+            return Err(format!("step from t = {t} with h = {h}: h must be finite and > 0, t finite"));
+        }
+        let ts = self.params.internal_step;
+        let deviation = t - self.time;
+        let mut status = fmi2Status::fmi2OK;
+        if deviation.abs() > TIME_ROUND_OFF * t.abs().max(1.0) {
+            if deviation.abs() > 0.5 * ts {
+                return Err(format!("currentCommunicationPoint {t} does not continue from the FMU time {}", self.time));
+            }
+            self.logger.log(
+                Category::Warning,
+                &format!("fmi2DoStep: currentCommunicationPoint {t} differs from the FMU time {} by {deviation:e} s; continuing from {t}", self.time),
+            );
+            status = fmi2Status::fmi2Warning;
+        }
+        let end = t + h;
+        let target = ((end - self.start_time) / ts + TICK_ROUND_OFF).floor().max(0.0) as u64;
+        while self.ticks < target {
+            self.core.step(&self.inputs, ts);
+            self.ticks += 1;
+        }
+        self.time = end;
+        self.last_successful_time = end;
+        self.last_step_status = status;
+        Ok(status)
+    }
+
+    pub fn do_step_status(&self) -> fmi2Status {
+        self.last_step_status
+    }
+
+    pub fn last_successful_time(&self) -> f64 {
+        self.last_successful_time
+    }
+
+    // ---- values --------------------------------------------------------------------
+
+    fn variable(vr: u32, ty: VarType) -> Result<&'static Variable, String> {
+        let v = by_vr(vr).ok_or_else(|| format!("unknown value reference {vr}"))?;
+        if v.ty != ty {
+            return Err(format!("value reference {vr} ({}) is {}, not {}", v.name, v.ty.xml_name(), ty.xml_name()));
+        }
+        Ok(v)
+    }
+
+    /// The value of a Real, Integer or Boolean variable as `f64`.
+    pub fn get_number(&mut self, vr: u32, ty: VarType) -> Result<f64, String> {
+        let v = Self::variable(vr, ty)?;
+        Ok(match v.binding {
+            Binding::Input(i) => (INPUTS[i].get)(&self.inputs),
+            Binding::Param(i) => (PARAMS[i].get)(&self.params),
+            Binding::Output(i) => {
+                self.ensure_core()?;
+                (OUTPUTS[i].get)(&self.core.outputs())
+            }
+            Binding::RackTableFile => unreachable!("a String variable is not a number"),
+        })
+    }
+
+    pub fn get_string(&self, vr: u32) -> Result<&CStr, String> {
+        let v = Self::variable(vr, VarType::String)?;
+        debug_assert_eq!(v.binding, Binding::RackTableFile);
+        Ok(&self.rack_table_file)
+    }
+
+    /// Why the variable may not be set now, if it may not.
+    fn refuse_set(&self, v: &Variable) -> Option<String> {
+        match (v.causality, self.machine) {
+            (Causality::Output, _) => Some(format!("{} is an output and cannot be set", v.name)),
+            (_, Machine::StepComplete) if !v.settable_while_stepping() => Some(format!(
+                "{} is a fixed parameter: set it before fmi2ExitInitializationMode",
+                v.name
+            )),
+            _ => None,
+        }
+    }
+
+    /// Sets Real, Integer or Boolean values, all or none. A parameter outside its
+    /// [min, max] is refused; inputs take any value, NaN included (the core holds its
+    /// estimate on non-finite inputs).
+    pub fn set_numbers(&mut self, vrs: &[u32], values: &[f64], ty: VarType) -> CallResult {
+        let mut params = self.params;
+        let mut inputs = self.inputs;
+        let mut params_changed = false;
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let v = Self::variable(vr, ty)?;
+            if let Some(why) = self.refuse_set(v) {
+                return Err(why);
+            }
+            match v.binding {
+                Binding::Input(i) => (INPUTS[i].set)(&mut inputs, x),
+                Binding::Param(i) => {
+                    let spec = &PARAMS[i];
+                    if !(x >= spec.min && x <= spec.max) {
+                        return Err(format!("{} = {x} outside [{}, {}]", spec.name, spec.min, spec.max));
+                    }
+                    (spec.set)(&mut params, x);
+                    params_changed = true;
+                }
+                Binding::Output(_) | Binding::RackTableFile => unreachable!("refused above or not a number"),
+            }
+        }
+        if params_changed && params != self.params {
+            if self.machine == Machine::StepComplete {
+                // Tunables take effect at the next tick; the cross-parameter rules must hold.
+                params.validate()?;
+                self.core.set_params(params)?;
+                self.event("tunable parameters changed");
+            } else {
+                self.core_stale = true;
+            }
+            self.params = params;
+        }
+        self.inputs = inputs;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    pub fn set_strings(&mut self, vrs: &[u32], values: &[&str]) -> CallResult {
+        let mut file = None;
+        for (&vr, &s) in vrs.iter().zip(values) {
+            let v = Self::variable(vr, VarType::String)?;
+            if self.machine == Machine::StepComplete {
+                return Err(format!("{} is a fixed parameter: set it before fmi2ExitInitializationMode", v.name));
+            }
+            file = Some(CString::new(s).map_err(|_| "rackTableFile contains NUL".to_string())?);
+        }
+        if let Some(f) = file {
+            if f != self.rack_table_file {
+                self.rack_table_file = f;
+                self.core_stale = true;
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    // ---- the core and its table --------------------------------------------------
+
+    fn table_path(&self) -> Result<PathBuf, String> {
+        let setting = self.rack_table_file.to_str().map_err(|_| "rackTableFile is not UTF-8".to_string())?;
+        resources::table_path(&self.resources, setting)
+    }
+
+    /// The table `rackTableFile` selects, read from disk unless it is the shipped one.
+    fn selected_table(&self) -> Result<LoadedTable, String> {
+        if self.rack_table_file.as_bytes().is_empty() {
+            return Ok(self.shipped.clone());
+        }
+        resources::load_table(&self.table_path()?).map_err(|e| format!("rackTableFile: {e}"))
+    }
+
+    fn ensure_core(&mut self) -> Result<(), String> {
+        if self.core_stale {
+            let table = self.selected_table()?;
+            self.core = Estimator::new(self.params, table.table)?;
+            self.active_digest = table.digest;
+            self.core_stale = false;
+        }
+        Ok(())
+    }
+
+    // ---- FMU state ---------------------------------------------------------------
+
+    pub fn serialize_state(&mut self) -> Result<Vec<u8>, String> {
+        self.ensure_core()?;
+        let mut core = Vec::new();
+        self.core.save_state(&mut core);
+        let snapshot = Snapshot {
+            machine: self.machine as u8,
+            start_time: self.start_time,
+            ticks: self.ticks,
+            time: self.time,
+            last_successful_time: self.last_successful_time,
+            params: PARAMS.iter().map(|p| (p.get)(&self.params)).collect(),
+            rack_table_file: self.rack_table_file.to_string_lossy().into_owned(),
+            table_digest: self.active_digest,
+            inputs: INPUTS.iter().map(|s| (s.get)(&self.inputs)).collect(),
+            core,
+        };
+        Ok(fmu_state::encode(guid(), &snapshot))
+    }
+
+    /// Checks a serialized state without applying it.
+    pub fn check_state_bytes(bytes: &[u8]) -> Result<(), String> {
+        fmu_state::decode(guid(), bytes, PARAMS.len(), INPUTS.len()).map(|_| ())
+    }
+
+    /// Restores everything or nothing.
+    pub fn restore_state(&mut self, bytes: &[u8]) -> CallResult {
+        let s = fmu_state::decode(guid(), bytes, PARAMS.len(), INPUTS.len())?;
+        let machine = Machine::from_u8(s.machine).ok_or_else(|| format!("FMU state has invalid machine state {}", s.machine))?;
+        let mut params = Params::default();
+        for (spec, &v) in PARAMS.iter().zip(&s.params) {
+            (spec.set)(&mut params, v);
+        }
+        let mut inputs = Inputs::default();
+        for (spec, &v) in INPUTS.iter().zip(&s.inputs) {
+            (spec.set)(&mut inputs, v);
+        }
+        let rack_table_file = CString::new(s.rack_table_file).map_err(|_| "FMU state: table file name has NUL".to_string())?;
+        let table = if rack_table_file.as_bytes().is_empty() {
+            self.shipped.clone()
+        } else {
+            let path = resources::table_path(&self.resources, rack_table_file.to_str().unwrap_or_default())?;
+            resources::load_table(&path)?
+        };
+        if table.digest != s.table_digest {
+            return Err(format!("the rack table {} differs from the one the state was saved with", table.path.display()));
+        }
+        // Rebuilding the core is only needed when its parameters or table differ.
+        if self.core_stale || *self.core.params() != params || self.active_digest != table.digest {
+            let mut core = Estimator::new(params, table.table)?;
+            core.load_state(&s.core)?;
+            self.core = core;
+        } else if let Err(e) = self.core.load_state(&s.core) {
+            // The core may be half-loaded: rebuild it from the parameters on next use.
+            self.core_stale = true;
+            return Err(e);
+        }
+        self.core_stale = false;
+        self.active_digest = table.digest;
+        self.params = params;
+        self.inputs = inputs;
+        self.rack_table_file = rack_table_file;
+        self.machine = machine;
+        self.start_time = s.start_time;
+        self.ticks = s.ticks;
+        self.time = s.time;
+        self.last_successful_time = s.last_successful_time;
+        self.event(&format!("FMU state restored at t = {}", self.time));
+        Ok(fmi2Status::fmi2OK)
+    }
+}
