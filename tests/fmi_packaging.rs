@@ -14,19 +14,36 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-const REGENERATE: &str = "run `cargo run --release -p build-fmu -- --out dist/RoadAdhesionEstimator.fmu` (or `make fmu`) and commit the result";
+const REGENERATE: &str = "run `cargo run -p build-fmu -- --sync-only` (or `make fmu`) and commit the result";
+
+/// The first line where `committed` and `generated` differ, for the failure message.
+fn first_difference(committed: &str, generated: &str) -> String {
+    let line = committed.lines().zip(generated.lines()).position(|(a, b)| a != b);
+    let line = line.unwrap_or(committed.lines().count().min(generated.lines().count()));
+    format!(
+        "line {}: committed {:?}, generated {:?}",
+        line + 1,
+        committed.lines().nth(line).unwrap_or("<end>"),
+        generated.lines().nth(line).unwrap_or("<end>")
+    )
+}
 
 #[test]
 fn committed_model_description_is_the_generated_one() {
     let committed = std::fs::read_to_string(root().join("modelDescription/modelDescription.xml")).unwrap_or_default();
-    assert!(committed == model_description_xml(), "modelDescription/modelDescription.xml is stale: {REGENERATE}");
+    let generated = model_description_xml();
+    assert!(
+        committed == generated,
+        "modelDescription/modelDescription.xml is stale ({}): {REGENERATE}",
+        first_difference(&committed, &generated)
+    );
 }
 
 #[test]
 fn docs_interface_tables_are_the_generated_ones() {
     let doc = std::fs::read_to_string(root().join("docs/fmi.md")).unwrap();
     let spliced = interface_doc::splice(&doc).expect("docs/fmi.md has the generated-table markers");
-    assert!(spliced == doc, "docs/fmi.md interface tables are stale: {REGENERATE}");
+    assert!(spliced == doc, "docs/fmi.md interface tables are stale ({}): {REGENERATE}", first_difference(&doc, &spliced));
 }
 
 #[test]

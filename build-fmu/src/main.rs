@@ -8,7 +8,7 @@
 //!    documentation/index.html (rendered from `docs/fmi.md`).
 //!
 //! Usage: `cargo run --release -p build-fmu -- --out dist/RoadAdhesionEstimator.fmu
-//! [--rack-table PATH]`. `--rack-table` packages another table as
+//! [--rack-table PATH]`; `--sync-only` does steps 2 only (no build, no archive). `--rack-table` packages another table as
 //! `resources/rack_table.json`, e.g. the synthetic test fixture to bootstrap the first
 //! calibration run (which itself needs an FMU).
 
@@ -28,24 +28,28 @@ use zip::{CompressionMethod, DateTime, ZipWriter};
 struct Args {
     out: PathBuf,
     rack_table: Option<PathBuf>,
+    /// Only regenerate the committed model description and docs tables.
+    sync_only: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
     let mut out = None;
     let mut rack_table = None;
+    let mut sync_only = false;
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
             "--out" => out = Some(PathBuf::from(it.next().ok_or("--out needs a path")?)),
             "--rack-table" => rack_table = Some(PathBuf::from(it.next().ok_or("--rack-table needs a path")?)),
+            "--sync-only" => sync_only = true,
             "-h" | "--help" => {
-                return Err("usage: build-fmu [--out dist/RoadAdhesionEstimator.fmu] [--rack-table PATH]".into())
+                return Err("usage: build-fmu [--out dist/RoadAdhesionEstimator.fmu] [--rack-table PATH] [--sync-only]".into())
             }
             other => return Err(format!("unknown argument {other:?} (try --help)")),
         }
     }
     let out = out.unwrap_or_else(|| PathBuf::from(format!("dist/{MODEL_IDENTIFIER}.fmu")));
-    Ok(Args { out, rack_table })
+    Ok(Args { out, rack_table, sync_only })
 }
 
 fn root() -> PathBuf {
@@ -141,14 +145,16 @@ fn write_fmu(out: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), String> {
 fn run() -> Result<(), String> {
     let args = parse_args()?;
     let root = root();
-    let table = rack_table(&root, args.rack_table.as_deref())?;
-
     let xml = model_description_xml();
     write_if_changed(&root.join("modelDescription/modelDescription.xml"), &xml)?;
     let doc_path = root.join("docs/fmi.md");
     let doc = fs::read_to_string(&doc_path).map_err(|e| format!("cannot read {}: {e}", doc_path.display()))?;
     let doc = interface_doc::splice(&doc).ok_or_else(|| format!("{} lacks the generated-table markers", doc_path.display()))?;
     write_if_changed(&doc_path, &doc)?;
+    if args.sync_only {
+        return Ok(());
+    }
+    let table = rack_table(&root, args.rack_table.as_deref())?;
 
     let lib = build_library(&root)?;
     let mut entries = vec![

@@ -345,42 +345,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, serializedSta
     })
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-    c: fmi2Component,
-    _vUnknown: *const fmi2ValueReference,
-    _nUnknown: usize,
-    _vKnown: *const fmi2ValueReference,
-    _nKnown: usize,
-    _dvKnown: *const fmi2Real,
-    _dvUnknown: *mut fmi2Real,
-) -> fmi2Status {
-    dispatch(c, "fmi2GetDirectionalDerivative", inst::ANY, unsupported("not supported (providesDirectionalDerivative=false)"))
-}
-
 // ---- Co-Simulation ------------------------------------------------------------------
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-    c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *const fmi2Real,
-) -> fmi2Status {
-    dispatch(c, "fmi2SetRealInputDerivatives", inst::ANY, unsupported("not supported (canInterpolateInputs=false)"))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-    c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *mut fmi2Real,
-) -> fmi2Status {
-    dispatch(c, "fmi2GetRealOutputDerivatives", inst::ANY, unsupported("not supported (maxOutputDerivativeOrder=0)"))
-}
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DoStep(
@@ -390,11 +355,6 @@ pub unsafe extern "C" fn fmi2DoStep(
     _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
     dispatch(c, "fmi2DoStep", inst::M_DO_STEP, |i| i.do_step(currentCommunicationPoint, communicationStepSize))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-    dispatch(c, "fmi2CancelStep", inst::ANY, unsupported("no asynchronous step to cancel (canRunAsynchronuously=false)"))
 }
 
 #[no_mangle]
@@ -444,59 +404,77 @@ pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, s: fmi2StatusKind
     dispatch(c, "fmi2GetStringStatus", inst::M_STATUS, |_| Err(format!("status kind {s}: no asynchronous step is pending")))
 }
 
-// ---- Model Exchange: refused ----------------------------------------------------------
+// ---- Refusals: unsupported CS extras and Model Exchange ------------------------------
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
-    dispatch(c, "fmi2EnterEventMode", inst::ANY, unsupported(NOT_ME))
+/// Exports that only log why they are unsupported and return fmi2Error.
+macro_rules! refuse {
+    ($($name:ident($($arg:ident: $ty:ty),*) => $why:expr;)*) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(c: fmi2Component, $($arg: $ty),*) -> fmi2Status {
+            dispatch(c, stringify!($name), inst::ANY, unsupported($why))
+        }
+    )*};
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, _eventInfo: *mut c_void) -> fmi2Status {
-    dispatch(c, "fmi2NewDiscreteStates", inst::ANY, unsupported(NOT_ME))
+refuse! {
+    fmi2GetDirectionalDerivative(_v_unknown: *const fmi2ValueReference, _n_unknown: usize, _v_known: *const fmi2ValueReference,
+        _n_known: usize, _dv_known: *const fmi2Real, _dv_unknown: *mut fmi2Real) => "not supported (providesDirectionalDerivative=false)";
+    fmi2SetRealInputDerivatives(_vr: *const fmi2ValueReference, _nvr: usize, _order: *const fmi2Integer, _value: *const fmi2Real)
+        => "not supported (canInterpolateInputs=false)";
+    fmi2GetRealOutputDerivatives(_vr: *const fmi2ValueReference, _nvr: usize, _order: *const fmi2Integer, _value: *mut fmi2Real)
+        => "not supported (maxOutputDerivativeOrder=0)";
+    fmi2CancelStep() => "no asynchronous step to cancel (canRunAsynchronuously=false)";
+    fmi2EnterEventMode() => NOT_ME;
+    fmi2NewDiscreteStates(_event_info: *mut c_void) => NOT_ME;
+    fmi2EnterContinuousTimeMode() => NOT_ME;
+    fmi2CompletedIntegratorStep(_no_set_prior: fmi2Boolean, _enter_event_mode: *mut fmi2Boolean, _terminate: *mut fmi2Boolean) => NOT_ME;
+    fmi2SetTime(_time: fmi2Real) => NOT_ME;
+    fmi2SetContinuousStates(_x: *const fmi2Real, _nx: usize) => NOT_ME;
+    fmi2GetDerivatives(_derivatives: *mut fmi2Real, _nx: usize) => NOT_ME;
+    fmi2GetEventIndicators(_indicators: *mut fmi2Real, _ni: usize) => NOT_ME;
+    fmi2GetContinuousStates(_x: *mut fmi2Real, _nx: usize) => NOT_ME;
+    fmi2GetNominalsOfContinuousStates(_x_nominal: *mut fmi2Real, _nx: usize) => NOT_ME;
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
-    dispatch(c, "fmi2EnterContinuousTimeMode", inst::ANY, unsupported(NOT_ME))
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Mutex;
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
-    c: fmi2Component,
-    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
-    _enterEventMode: *mut fmi2Boolean,
-    _terminateSimulation: *mut fmi2Boolean,
-) -> fmi2Status {
-    dispatch(c, "fmi2CompletedIntegratorStep", inst::ANY, unsupported(NOT_ME))
-}
+    static FATAL_LINES: Mutex<Vec<String>> = Mutex::new(Vec::new());
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, _time: fmi2Real) -> fmi2Status {
-    dispatch(c, "fmi2SetTime", inst::ANY, unsupported(NOT_ME))
-}
+    unsafe extern "C" fn record(_: fmi2ComponentEnvironment, _: fmi2String, status: fmi2Status, _: fmi2String, msg: fmi2String) {
+        if status == fmi2Status::fmi2Fatal {
+            FATAL_LINES.lock().unwrap().push(CStr::from_ptr(msg).to_string_lossy().into_owned());
+        }
+    }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetContinuousStates(c: fmi2Component, _x: *const fmi2Real, _nx: usize) -> fmi2Status {
-    dispatch(c, "fmi2SetContinuousStates", inst::ANY, unsupported(NOT_ME))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetDerivatives(c: fmi2Component, _derivatives: *mut fmi2Real, _nx: usize) -> fmi2Status {
-    dispatch(c, "fmi2GetDerivatives", inst::ANY, unsupported(NOT_ME))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetEventIndicators(c: fmi2Component, _eventIndicators: *mut fmi2Real, _ni: usize) -> fmi2Status {
-    dispatch(c, "fmi2GetEventIndicators", inst::ANY, unsupported(NOT_ME))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetContinuousStates(c: fmi2Component, _x: *mut fmi2Real, _nx: usize) -> fmi2Status {
-    dispatch(c, "fmi2GetContinuousStates", inst::ANY, unsupported(NOT_ME))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: fmi2Component, _x_nominal: *mut fmi2Real, _nx: usize) -> fmi2Status {
-    dispatch(c, "fmi2GetNominalsOfContinuousStates", inst::ANY, unsupported(NOT_ME))
+    /// A panic inside a call becomes fmi2Fatal with a log line, and the instance then
+    /// refuses everything but fmi2FreeInstance (checklist 12).
+    #[test]
+    fn a_panic_is_caught_and_becomes_fatal() {
+        let functions = fmi2CallbackFunctions {
+            // SAFETY: x86-64 SysV passes fixed arguments of a variadic call like a plain call.
+            logger: Some(unsafe { std::mem::transmute::<unsafe extern "C" fn(_, _, _, _, _), fmi2CallbackLogger>(record) }),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        let uri = format!("file://{}/tests/fixtures/fmi", env!("CARGO_MANIFEST_DIR"));
+        let uri = std::ffi::CString::new(uri).unwrap();
+        let guid = std::ffi::CString::new(super::super::model_description::guid()).unwrap();
+        unsafe {
+            let c = fmi2Instantiate(c"p".as_ptr(), fmi2CoSimulation, guid.as_ptr(), uri.as_ptr(), &functions, 0, 0);
+            assert!(!c.is_null());
+            let status = dispatch(c, "fmi2Test", inst::ANY, |_| panic!("deliberate"));
+            assert_eq!(status, fmi2Status::fmi2Fatal);
+            assert!(FATAL_LINES.lock().unwrap().iter().any(|m| m.contains("fmi2Test: internal error: deliberate")));
+            assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2Error);
+            let mut state: fmi2FMUstate = std::ptr::null_mut();
+            assert_eq!(fmi2GetFMUstate(c, &mut state), fmi2Status::fmi2Error);
+            assert_eq!(fmi2Reset(c), fmi2Status::fmi2Error);
+            fmi2FreeInstance(c);
+        }
+    }
 }

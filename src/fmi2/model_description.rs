@@ -7,7 +7,7 @@
 use std::io;
 use std::sync::OnceLock;
 
-use quick_xml::events::{BytesDecl, Event};
+use quick_xml::events::{BytesDecl, BytesText, Event};
 use quick_xml::Writer;
 use sha2::{Digest, Sha256};
 
@@ -79,173 +79,159 @@ fn render(guid: &str) -> String {
     xml
 }
 
-fn write_document(w: &mut Writer<Vec<u8>>, guid: &str) -> io::Result<()> {
-    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
-    w.create_element("fmiModelDescription")
-        .with_attributes([
-            ("fmiVersion", "2.0"),
-            ("modelName", MODEL_IDENTIFIER),
-            ("guid", guid),
-            ("description", env!("CARGO_PKG_DESCRIPTION")),
-            ("version", env!("CARGO_PKG_VERSION")),
-            ("generationTool", concat!("road_adhesion_estimator ", env!("CARGO_PKG_VERSION"), " (build-fmu)")),
-            ("variableNamingConvention", "flat"),
-            ("numberOfEventIndicators", "0"),
-        ])
-        .write_inner_content(|w| {
-            write_cosimulation(w)?;
-            write_units(w)?;
-            write_log_categories(w)?;
-            w.create_element("DefaultExperiment")
-                .with_attributes([("startTime", "0"), ("stopTime", DEFAULT_STOP_TIME), ("stepSize", DEFAULT_STEP_SIZE)])
-                .write_empty()?;
-            write_variables(w)?;
-            write_structure(w)
-        })?;
+type Xml = Writer<Vec<u8>>;
+type Attrs<'a> = [(&'a str, String)];
+
+fn attrs<'a>(pairs: &[(&'a str, &str)]) -> Vec<(&'a str, String)> {
+    pairs.iter().map(|(n, v)| (*n, v.to_string())).collect()
+}
+
+/// `<name a="..."/>`
+fn empty(w: &mut Xml, name: &str, attrs: &Attrs) -> io::Result<()> {
+    w.create_element(name).with_attributes(attrs.iter().map(|(n, v)| (*n, v.as_str()))).write_empty()?;
     Ok(())
+}
+
+/// `<name a="...">children</name>`
+fn parent(w: &mut Xml, name: &str, attrs: &Attrs, children: impl FnOnce(&mut Xml) -> io::Result<()>) -> io::Result<()> {
+    w.create_element(name).with_attributes(attrs.iter().map(|(n, v)| (*n, v.as_str()))).write_inner_content(children)?;
+    Ok(())
+}
+
+fn write_document(w: &mut Xml, guid: &str) -> io::Result<()> {
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
+    let root = attrs(&[
+        ("fmiVersion", "2.0"),
+        ("modelName", MODEL_IDENTIFIER),
+        ("guid", guid),
+        ("description", env!("CARGO_PKG_DESCRIPTION")),
+        ("version", env!("CARGO_PKG_VERSION")),
+        ("generationTool", concat!("road_adhesion_estimator ", env!("CARGO_PKG_VERSION"), " (build-fmu)")),
+        ("variableNamingConvention", "flat"),
+        ("numberOfEventIndicators", "0"),
+    ]);
+    parent(w, "fmiModelDescription", &root, |w| {
+        write_cosimulation(w)?;
+        write_units(w)?;
+        write_log_categories(w)?;
+        let experiment = attrs(&[("startTime", "0"), ("stopTime", DEFAULT_STOP_TIME), ("stepSize", DEFAULT_STEP_SIZE)]);
+        empty(w, "DefaultExperiment", &experiment)?;
+        write_variables(w)?;
+        write_structure(w)
+    })
 }
 
 /// Capability flags, each true only where the implementation does it (checklist 9).
-fn write_cosimulation(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
-    w.create_element("CoSimulation")
-        .with_attributes([
-            ("modelIdentifier", MODEL_IDENTIFIER),
-            ("needsExecutionTool", "false"),
-            ("canHandleVariableCommunicationStepSize", "true"),
-            ("canInterpolateInputs", "false"),
-            ("maxOutputDerivativeOrder", "0"),
-            ("canRunAsynchronuously", "false"),
-            ("canBeInstantiatedOnlyOncePerProcess", "false"),
-            ("canNotUseMemoryManagementFunctions", "true"),
-            ("canGetAndSetFMUstate", "true"),
-            ("canSerializeFMUstate", "true"),
-            ("providesDirectionalDerivative", "false"),
-        ])
-        .write_empty()?;
-    Ok(())
+fn write_cosimulation(w: &mut Xml) -> io::Result<()> {
+    let flags = attrs(&[
+        ("modelIdentifier", MODEL_IDENTIFIER),
+        ("needsExecutionTool", "false"),
+        ("canHandleVariableCommunicationStepSize", "true"),
+        ("canInterpolateInputs", "false"),
+        ("maxOutputDerivativeOrder", "0"),
+        ("canRunAsynchronuously", "false"),
+        ("canBeInstantiatedOnlyOncePerProcess", "false"),
+        ("canNotUseMemoryManagementFunctions", "true"),
+        ("canGetAndSetFMUstate", "true"),
+        ("canSerializeFMUstate", "true"),
+        ("providesDirectionalDerivative", "false"),
+    ]);
+    empty(w, "CoSimulation", &flags)
 }
 
-fn write_units(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
-    w.create_element("UnitDefinitions").write_inner_content(|w| {
+fn write_units(w: &mut Xml) -> io::Result<()> {
+    parent(w, "UnitDefinitions", &[], |w| {
         for unit in used_units() {
             let base = base_units(unit)
                 .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidData, format!("unit {unit} has no SI decomposition")))?;
-            w.create_element("Unit").with_attribute(("name", unit)).write_inner_content(|w| {
-                let exps = [("kg", base.kg), ("m", base.m), ("s", base.s), ("rad", base.rad)];
-                let attrs: Vec<(&str, String)> =
-                    exps.iter().filter(|(_, e)| *e != 0).map(|(n, e)| (*n, e.to_string())).collect();
-                w.create_element("BaseUnit")
-                    .with_attributes(attrs.iter().map(|(n, e)| (*n, e.as_str())))
-                    .write_empty()?;
+            parent(w, "Unit", &attrs(&[("name", unit)]), |w| {
+                let exponents = [("kg", base.kg), ("m", base.m), ("s", base.s), ("rad", base.rad)];
+                let base_attrs: Vec<(&str, String)> =
+                    exponents.iter().filter(|(_, e)| *e != 0).map(|(n, e)| (*n, e.to_string())).collect();
+                empty(w, "BaseUnit", &base_attrs)?;
                 for (name, _, factor) in DISPLAY_UNITS.iter().filter(|d| d.1 == unit) {
-                    w.create_element("DisplayUnit")
-                        .with_attributes([("name", *name), ("factor", format!("{factor}").as_str())])
-                        .write_empty()?;
+                    empty(w, "DisplayUnit", &[("name", name.to_string()), ("factor", format!("{factor}"))])?;
                 }
                 Ok(())
             })?;
         }
         Ok(())
-    })?;
-    Ok(())
+    })
 }
 
-fn write_log_categories(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
-    w.create_element("LogCategories").write_inner_content(|w| {
+fn write_log_categories(w: &mut Xml) -> io::Result<()> {
+    parent(w, "LogCategories", &[], |w| {
         for (name, description) in LOG_CATEGORIES {
-            w.create_element("Category")
-                .with_attributes([("name", *name), ("description", *description)])
-                .write_empty()?;
+            empty(w, "Category", &attrs(&[("name", name), ("description", description)]))?;
         }
         Ok(())
-    })?;
-    Ok(())
+    })
 }
 
-fn write_variables(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
-    w.create_element("ModelVariables").write_inner_content(|w| {
+fn write_variables(w: &mut Xml) -> io::Result<()> {
+    parent(w, "ModelVariables", &[], |w| {
         for (index, v) in variables().iter().enumerate() {
-            w.write_event(Event::Comment(quick_xml::events::BytesText::new(&format!(" index {} ", index + 1))))?;
-            let vr = v.vr.to_string();
-            let mut attrs = vec![
-                ("name", v.name.to_string()),
-                ("valueReference", vr),
-                ("description", v.description.to_string()),
-                ("causality", causality(v.causality).to_string()),
-                ("variability", variability(v.variability).to_string()),
-            ];
-            if let Some(initial) = v.initial {
-                let s = match initial {
-                    Initial::Exact => "exact",
-                    Initial::Calculated => "calculated",
-                };
-                attrs.push(("initial", s.to_string()));
-            }
-            let mut type_attrs: Vec<(&str, String)> = Vec::new();
-            if !v.unit.is_empty() {
-                type_attrs.push(("unit", v.unit.to_string()));
-            }
-            if !v.display_unit.is_empty() {
-                type_attrs.push(("displayUnit", v.display_unit.to_string()));
-            }
-            match &v.start {
-                Some(Start::Number(x)) => type_attrs.push(("start", number(v.ty, *x))),
-                Some(Start::Text(t)) => type_attrs.push(("start", t.to_string())),
+            w.write_event(Event::Comment(BytesText::new(&format!(" index {} ", index + 1))))?;
+            let mut sv = attrs(&[
+                ("name", v.name),
+                ("valueReference", &v.vr.to_string()),
+                ("description", v.description),
+                ("causality", causality(v.causality)),
+                ("variability", variability(v.variability)),
+            ]);
+            match v.initial {
+                Some(Initial::Exact) => sv.push(("initial", "exact".into())),
+                Some(Initial::Calculated) => sv.push(("initial", "calculated".into())),
                 None => {}
             }
-            if let Some(min) = v.min {
-                type_attrs.push(("min", number(v.ty, min)));
+            let mut ty: Vec<(&str, String)> = Vec::new();
+            if !v.unit.is_empty() {
+                ty.push(("unit", v.unit.to_string()));
             }
-            if let Some(max) = v.max {
-                type_attrs.push(("max", number(v.ty, max)));
+            if !v.display_unit.is_empty() {
+                ty.push(("displayUnit", v.display_unit.to_string()));
             }
-            w.create_element("ScalarVariable")
-                .with_attributes(attrs.iter().map(|(n, s)| (*n, s.as_str())))
-                .write_inner_content(|w| {
-                    w.create_element(v.ty.xml_name())
-                        .with_attributes(type_attrs.iter().map(|(n, s)| (*n, s.as_str())))
-                        .write_empty()?;
-                    Ok(())
-                })?;
+            match &v.start {
+                Some(Start::Number(x)) => ty.push(("start", number(v.ty, *x))),
+                Some(Start::Text(t)) => ty.push(("start", t.to_string())),
+                None => {}
+            }
+            ty.extend(v.min.map(|m| ("min", number(v.ty, m))));
+            ty.extend(v.max.map(|m| ("max", number(v.ty, m))));
+            parent(w, "ScalarVariable", &sv, |w| empty(w, v.ty.xml_name(), &ty))?;
         }
         Ok(())
-    })?;
-    Ok(())
+    })
 }
 
-/// Outputs come from the last internal tick, so they have no direct feedthrough from
-/// the inputs (`dependencies=""`); as initial unknowns they depend on all parameters.
-fn write_structure(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
-    let outputs: Vec<String> = variables()
+/// 1-based indices of the outputs in `<ModelVariables>`.
+fn output_indices() -> Vec<String> {
+    variables()
         .iter()
         .enumerate()
         .filter(|(_, v)| v.causality == Causality::Output)
         .map(|(i, _)| (i + 1).to_string())
-        .collect();
-    let initial_unknowns: Vec<String> = variables()
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| {
-            v.causality == Causality::Output && v.initial == Some(Initial::Calculated)
-        })
-        .map(|(i, _)| (i + 1).to_string())
-        .collect();
-    w.create_element("ModelStructure").write_inner_content(|w| {
-        w.create_element("Outputs").write_inner_content(|w| {
+        .collect()
+}
+
+/// Outputs come from the last internal tick, so they have no direct feedthrough from
+/// the inputs (`dependencies=""`). All outputs are `initial="calculated"`, so all are
+/// initial unknowns, depending on all parameters (no `dependencies` attribute).
+fn write_structure(w: &mut Xml) -> io::Result<()> {
+    debug_assert!(variables().iter().all(|v| v.causality != Causality::Output || v.initial == Some(Initial::Calculated)));
+    let outputs = output_indices();
+    parent(w, "ModelStructure", &[], |w| {
+        parent(w, "Outputs", &[], |w| {
             for index in &outputs {
-                w.create_element("Unknown")
-                    .with_attributes([("index", index.as_str()), ("dependencies", ""), ("dependenciesKind", "")])
-                    .write_empty()?;
+                empty(w, "Unknown", &attrs(&[("index", index), ("dependencies", ""), ("dependenciesKind", "")]))?;
             }
             Ok(())
         })?;
-        w.create_element("InitialUnknowns").write_inner_content(|w| {
-            for index in &initial_unknowns {
-                w.create_element("Unknown").with_attribute(("index", index.as_str())).write_empty()?;
+        parent(w, "InitialUnknowns", &[], |w| {
+            for index in &outputs {
+                empty(w, "Unknown", &attrs(&[("index", index)]))?;
             }
             Ok(())
-        })?;
-        Ok(())
-    })?;
-    Ok(())
+        })
+    })
 }
