@@ -177,3 +177,29 @@ fn main() -> ExitCode {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_table_fails_with_what_to_do() {
+        let e = rack_table(Path::new("/nonexistent-root"), None).unwrap_err();
+        assert!(e.contains("/nonexistent-root/resources/rack_table.json is missing"), "{e}");
+        assert!(e.contains("make calibrate") && e.contains("--rack-table"), "{e}");
+    }
+
+    #[test]
+    fn an_invalid_table_fails_with_the_parser_reason() {
+        let path = std::env::temp_dir().join(format!("build-fmu-bad-table-{}.json", std::process::id()));
+        fs::write(&path, r#"{"format": "road-adhesion-rack-table", "version": 2}"#).unwrap();
+        let e = rack_table(Path::new("/"), Some(&path)).unwrap_err();
+        fs::remove_file(&path).unwrap();
+        assert!(e.starts_with(&path.display().to_string()), "{e}");
+    }
+
+    #[test]
+    fn the_fixture_table_is_accepted() {
+        assert!(rack_table(&root(), Some(&root().join("tests/fixtures/fmi/rack_table.json"))).is_ok());
+    }
+}

@@ -72,6 +72,36 @@ fn list_item(line: &str) -> Option<(&'static str, &str)> {
     None
 }
 
+fn indent(line: &str) -> usize {
+    line.len() - line.trim_start().len()
+}
+
+/// Renders the list starting at `lines[i]` (and lists nested deeper inside it);
+/// returns the index after it.
+fn list(lines: &[&str], mut i: usize, body: &mut String) -> usize {
+    let (kind, _) = list_item(lines[i]).expect("called on a list item");
+    let level = indent(lines[i]);
+    body.push_str(&format!("<{kind}>\n"));
+    while i < lines.len() {
+        let Some((_, first)) = list_item(lines[i]).filter(|_| indent(lines[i]) == level) else { break };
+        let mut text = vec![first.trim()];
+        i += 1;
+        // Deeper-indented plain lines continue the item's text.
+        while i < lines.len() && indent(lines[i]) > level && list_item(lines[i]).is_none() && !lines[i].trim().is_empty() {
+            text.push(lines[i].trim());
+            i += 1;
+        }
+        body.push_str(&format!("<li>{}", inline(&text.join(" "))));
+        if i < lines.len() && list_item(lines[i]).is_some() && indent(lines[i]) > level {
+            body.push('\n');
+            i = list(lines, i, body);
+        }
+        body.push_str("</li>\n");
+    }
+    body.push_str(&format!("</{kind}>\n"));
+    i
+}
+
 /// A complete HTML page titled `title` from Markdown `md`.
 pub fn to_html(title: &str, md: &str) -> String {
     let mut body = String::new();
@@ -109,20 +139,8 @@ pub fn to_html(title: &str, md: &str) -> String {
                 i += 1;
             }
             body.push_str("</tbody>\n</table>\n");
-        } else if let Some((kind, _)) = list_item(line) {
-            body.push_str(&format!("<{kind}>\n"));
-            while i < lines.len() {
-                let Some((_, first)) = list_item(lines[i]) else { break };
-                let mut item = vec![first.trim()];
-                i += 1;
-                // Indented continuation lines belong to the item.
-                while i < lines.len() && lines[i].starts_with("  ") && list_item(lines[i]).is_none() && !lines[i].trim().is_empty() {
-                    item.push(lines[i].trim());
-                    i += 1;
-                }
-                body.push_str(&format!("<li>{}</li>\n", inline(&item.join(" "))));
-            }
-            body.push_str(&format!("</{kind}>\n"));
+        } else if list_item(line).is_some() {
+            i = list(&lines, i, &mut body);
         } else {
             let mut para = Vec::new();
             while i < lines.len() {
@@ -153,7 +171,7 @@ mod tests {
 
     #[test]
     fn renders_each_construct() {
-        let html = to_html("t", "# Title\n\nSome `a<b` and **bold** [x](y.html).\n\n| a | b \\| c |\n|---|---|\n| 1 | 2 |\n\n- one\n  more\n- two\n\n```\nx < y\n```\n");
+        let html = to_html("t", "# Title\n\nSome `a<b` and **bold** [x](y.html).\n\n| a | b \\| c |\n|---|---|\n| 1 | 2 |\n\n- one\n  more\n- two\n  - nested\n- three\n\n```\nx < y\n```\n");
         assert!(html.contains("<h1>Title</h1>"));
         assert!(html.contains("<code>a&lt;b</code>"));
         assert!(html.contains("<strong>bold</strong>"));
@@ -161,6 +179,7 @@ mod tests {
         assert!(html.contains("<th>b | c</th>"));
         assert!(html.contains("<td>2</td>"));
         assert!(html.contains("<li>one more</li>"));
+        assert!(html.contains("<li>two\n<ul>\n<li>nested</li>\n</ul>\n</li>\n<li>three</li>"), "{html}");
         assert!(html.contains("<pre><code>x &lt; y</code></pre>"));
     }
 }
