@@ -199,6 +199,41 @@ def test_serialize_round_trip_continues_identically(md, unzipped):
     assert np.array_equal(continued, expected)
 
 
+def _save_in_this_process(fmu_path, out_dir):
+    """Runs 0.5 s, saves the serialized state, then runs 0.5 s more and saves the outputs."""
+    md = read_model_description(fmu_path)
+    unzipped = extract(fmu_path, unzipdir=str(Path(out_dir) / "fmu"))
+    a = new_slave(md, unzipped, "saver")
+    initialize(a)
+    _, t = drive(a, md, 0.0, 50)
+    state = a.getFMUstate()
+    (Path(out_dir) / "state.bin").write_bytes(a.serializeFMUstate(state))
+    a.freeFMUstate(state)
+    expected, _ = drive(a, md, t, 50)
+    np.save(Path(out_dir) / "expected.npy", expected)
+    (Path(out_dir) / "t.txt").write_text(repr(t))
+    a.terminate()
+    a.freeInstance()
+
+
+def test_serialized_state_restores_in_another_process(fmu_path, md, unzipped, tmp_path):
+    # Checklist 17: the bytes are self-contained, no pointers into the saving process.
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); import test_fmi_hosts as t; "
+            "t._save_in_this_process(sys.argv[2], sys.argv[3])")
+    run = subprocess.run([sys.executable, "-c", code, str(Path(__file__).parent), fmu_path, str(tmp_path)],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    t = float((tmp_path / "t.txt").read_text())
+    b = new_slave(md, unzipped, "restorer")
+    restored = b.deSerializeFMUstate((tmp_path / "state.bin").read_bytes())
+    b.setFMUstate(restored)
+    b.freeFMUstate(restored)
+    continued, _ = drive(b, md, t, 50)
+    b.terminate()
+    b.freeInstance()
+    assert np.array_equal(continued, np.load(tmp_path / "expected.npy"))
+
+
 def test_logger_callback_receives_the_categories(md, unzipped):
     rec = Recorder(printf_proxy=True)
     s = new_slave(md, unzipped, recorder=rec, logging_on=True)
