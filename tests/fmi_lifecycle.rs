@@ -250,6 +250,10 @@ fn instantiate_refuses_wrong_guid_type_name_with_a_logged_reason() {
     assert!(log.iter().any(|l| l.message.contains("Co-Simulation only")));
     let log = instantiate(Options { name: "", ..Default::default() }).err().unwrap();
     assert!(log.iter().any(|l| l.message.contains("instanceName")));
+    let guid = CString::new(RoadAdhesionEstimator::fmi2::model_description::guid()).unwrap();
+    let uri = CString::new(file_uri(&fixtures())).unwrap();
+    let c = unsafe { fmi2Instantiate(c"x".as_ptr(), fmi2CoSimulation, guid.as_ptr(), uri.as_ptr(), std::ptr::null(), 0, 0) };
+    assert!(c.is_null(), "NULL callback functions are refused");
     // Errors are reported even with loggingOn = false.
     let log = instantiate(Options { guid: Some("{bad}"), logging_on: false, ..Default::default() }).err().unwrap();
     assert!(log.iter().any(|l| l.category == "logStatusError"), "{log:?}");

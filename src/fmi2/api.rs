@@ -120,7 +120,8 @@ pub unsafe extern "C" fn fmi2Instantiate(
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
     let created = catch_unwind(|| {
-        let functions = functions.as_ref();
+        // FMI requires the callbacks; without them there is not even a logger to say why.
+        let functions = functions.as_ref()?;
         let name = if instanceName.is_null() { c"" } else { CStr::from_ptr(instanceName) };
         let logger = Logger::new(functions, name, loggingOn != fmi2False);
         let text = |p: fmi2String| (!p.is_null()).then(|| CStr::from_ptr(p).to_string_lossy().into_owned());

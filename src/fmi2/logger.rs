@@ -58,10 +58,10 @@ unsafe impl Send for Logger {}
 impl Logger {
     /// `loggingOn=false` still reports errors and faults, so that a refused instantiate
     /// or call is never silent; `fmi2SetDebugLogging` can turn those off too.
-    pub fn new(functions: Option<&fmi2CallbackFunctions>, instance_name: &CStr, logging_on: bool) -> Self {
+    pub fn new(functions: &fmi2CallbackFunctions, instance_name: &CStr, logging_on: bool) -> Self {
         Logger {
-            callback: functions.and_then(|f| f.logger),
-            env: functions.map_or(std::ptr::null_mut(), |f| f.componentEnvironment),
+            callback: functions.logger,
+            env: functions.componentEnvironment,
             instance_name: instance_name.to_owned(),
             enabled: [logging_on, logging_on, true, true],
         }
