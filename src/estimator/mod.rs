@@ -31,7 +31,7 @@ use rack_observer::RackForceObserver;
 use rack_table::RackMu;
 use state_io::{StateReader, StateWriter};
 use ukf::{Adaptive, Bounds, SigmaSpread, Ukf};
-use vehicle::YawAccelerationFilter;
+use vehicle::{LowPass, YawAccelerationFilter};
 
 /// Sensor and actuator signals for one sample (SI units).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -91,15 +91,20 @@ const STATE_MAGIC: u64 = u64::from_le_bytes(*b"RAESTAT1");
 /// Q̂ may shrink 100× (trust the model more) or grow 10⁴× (σ per step 100× nominal) but
 /// never lose definiteness or explode.
 const Q_HAT_FLOOR: f64 = 1.0e-2;
-const Q_HAT_CEILING: f64 = 1.0e4;
+const Q_HAT_CEILING: f64 = 1.0e2;
 /// Largest adaptive weighting ρ_k of one step.
 const RHO_MAX: f64 = 100.0;
 /// The yaw-rate derivative is trusted after this many filter time constants of sane
 /// input (e⁻⁵ of a start-up transient left).
 const YAW_SETTLE_TIME_CONSTANTS: f64 = 5.0;
 
+/// σ²·(c·11ᵀ + (1 − c)·I): equal variances σ² per wheel, correlation c between wheels.
+fn wheel_covariance(variance: f64, correlation: f64) -> SMatrix<f64, 4, 4> {
+    (SMatrix::<f64, 4, 4>::repeat(correlation) + SMatrix::<f64, 4, 4>::identity() * (1.0 - correlation)) * variance
+}
+
 fn filter_settings(p: &Params) -> (SMatrix<f64, 4, 4>, SMatrix<f64, 3, 3>, SigmaSpread, Adaptive, Bounds) {
-    let q = SMatrix::<f64, 4, 4>::identity() * p.q_mu;
+    let q = wheel_covariance(p.q_mu, p.wheel_corr);
     let r = SMatrix::<f64, 3, 3>::from_diagonal(&Vector3::new(p.r_ax, p.r_ay, p.r_rdot));
     let spread = SigmaSpread { alpha: p.ut_alpha, beta: p.ut_beta, kappa: p.ut_kappa };
     let adaptive = Adaptive {
@@ -123,6 +128,9 @@ pub struct Estimator {
     filter: MuFilter,
     observer: RackForceObserver,
     yaw_acc: YawAccelerationFilter,
+    /// Low-passed (a_x, a_y, r): the operating point at which loads, slip angles and H
+    /// are evaluated.
+    operating_point: LowPass<3>,
     selector: SegmentSelector,
     recovery: RecoveryTimer,
     /// Last μ identified from the rack force and its 1-σ (held while not identifiable).
@@ -137,12 +145,13 @@ impl Estimator {
         params.validate()?;
         let (q, r, spread, adaptive, bounds) = filter_settings(&params);
         let x0 = SVector::<f64, 4>::repeat(params.mu_init);
-        let p0 = SMatrix::<f64, 4, 4>::identity() * params.p0;
+        let p0 = wheel_covariance(params.p0, params.wheel_corr);
         let filter = Ukf::new(x0, p0, q, r, spread, adaptive, bounds);
         let mut e = Estimator {
             observer: RackForceObserver::new(&params, params.internal_step),
             filter,
             yaw_acc: YawAccelerationFilter::default(),
+            operating_point: LowPass::default(),
             selector: SegmentSelector::default(),
             recovery: RecoveryTimer::default(),
             mu_rack: params.mu_init,
@@ -202,12 +211,18 @@ impl Estimator {
         if !sane {
             self.observer.hold();
             self.yaw_acc.reset();
+            self.operating_point.reset();
             self.outputs.valid = false;
             return self.outputs;
         }
         let force = self.observer.step(u.motor_angle, u.rack_position, u.motor_torque, dt);
         let yaw_acc = self.yaw_acc.update(u.yaw_rate, dt, self.params.yaw_acc_tau);
-        let aukf_valid = self.step_aukf(u, yaw_acc);
+        let operating_point = self.operating_point.update(
+            [u.longitudinal_acceleration, u.lateral_acceleration, u.yaw_rate],
+            dt,
+            self.params.load_tau,
+        );
+        let aukf_valid = self.step_aukf(u, yaw_acc, operating_point, dt);
         let rack_valid = self.step_rack(u, force);
         let weighting = self.selector.weigh(u.front_wheel_angle.abs(), &self.params);
         self.outputs = self.publish(weighting, aukf_valid, rack_valid);
@@ -216,7 +231,10 @@ impl Estimator {
 
     /// AUKF predict + update when the excitation gate allows it; otherwise μ is held and
     /// its covariance ages. Returns whether the estimate is supported this sample.
-    fn step_aukf(&mut self, u: &Inputs, yaw_acc: f64) -> bool {
+    /// H is evaluated at the low-passed operating point `[a_x, a_y, r]`: with the raw
+    /// signals the same noise would sit in H and in y, and their correlation drives the
+    /// weakly observed left/right μ split (errors in variables).
+    fn step_aukf(&mut self, u: &Inputs, yaw_acc: f64, operating_point: [f64; 3], dt: f64) -> bool {
         let p = &self.params;
         let yaw_settled = self.recovery.sane_for >= YAW_SETTLE_TIME_CONSTANTS * p.yaw_acc_tau;
         let (a_x, a_y) = (u.longitudinal_acceleration, u.lateral_acceleration);
@@ -226,9 +244,10 @@ impl Estimator {
         let mut sensitivity = 0.0;
         if v_x >= p.v_min && v_x > 0.0 {
             let d = u.front_wheel_angle;
-            let loads = vehicle::wheel_loads(p, a_x, a_y);
-            let alpha = vehicle::slip_angles(p, d, v_x, u.sideslip_angle, u.yaw_rate);
-            let lambda = vehicle::slip_ratios(p, d, v_x, u.sideslip_angle, u.yaw_rate, &u.wheel_speed);
+            let [ax_op, ay_op, r_op] = operating_point;
+            let loads = vehicle::wheel_loads(p, ax_op, ay_op);
+            let alpha = vehicle::slip_angles(p, d, v_x, u.sideslip_angle, r_op);
+            let lambda = vehicle::slip_ratios(p, d, v_x, u.sideslip_angle, r_op, &u.wheel_speed);
             let f0 = vehicle::normalized_forces(p, &loads, &lambda, &alpha);
             h = vehicle::measurement_matrix(p, d, &f0);
             sensitivity = h.column_iter().map(|c| c.norm()).fold(0.0, f64::max);
@@ -239,8 +258,14 @@ impl Estimator {
             return false;
         }
         let y = Vector3::new(a_x, a_y, yaw_acc);
-        // Random walk x_k = x_{k−1} + w_k; measurement y = H μ (linear in μ: F = μ F0).
-        self.filter.predict(|x| *x);
+        // Process: the common μ is a random walk; each wheel's deviation from it decays
+        // with `wheelSplitTime` (deviation from the paper's pure random walk). Measurement
+        // y = H μ (linear in μ: F = μ F0).
+        let decay = (-dt / p.split_tau).exp();
+        self.filter.predict(|x| {
+            let mean = x.mean();
+            x.map(|v| mean + (v - mean) * decay)
+        });
         self.filter.update(&y, |x| h * x)
     }
 
@@ -257,7 +282,9 @@ impl Estimator {
         match self.table.invert(folded, d.abs(), u.vehicle_speed, p.force_resolution) {
             RackMu::Identified { mu, dmu_dforce } => {
                 self.mu_rack = mu.clamp(p.mu_min, p.mu_max);
-                self.mu_rack_std = dmu_dforce.abs() * self.observer.force_std();
+                // Force uncertainty: the ESO's 1-σ plus the table's own, taken as the force
+                // resolution (the smallest difference the calibration claims to resolve).
+                self.mu_rack_std = dmu_dforce.abs() * self.observer.force_std().hypot(p.force_resolution);
                 true
             }
             RackMu::NotIdentifiable => false,
@@ -297,6 +324,7 @@ impl Estimator {
         self.filter.save(&mut w);
         self.observer.save(&mut w);
         w.f64s(&self.yaw_acc.words());
+        self.operating_point.save(&mut w);
         w.f64(self.selector.play);
         w.bool(self.selector.primed);
         w.f64(self.mu_rack);
@@ -336,9 +364,10 @@ impl Estimator {
         next.recovery.sane_for = r.f64()?;
         next.filter.load(&mut r)?;
         next.observer.load(&mut r)?;
-        let mut yaw = [0.0; 3];
-        r.f64s(&mut yaw)?;
-        next.yaw_acc = YawAccelerationFilter::from_words(yaw);
+        let mut words = [0.0; 3];
+        r.f64s(&mut words)?;
+        next.yaw_acc = YawAccelerationFilter::from_words(words);
+        next.operating_point.load(&mut r)?;
         next.selector.play = r.f64()?;
         next.selector.primed = r.bool()?;
         next.mu_rack = r.f64()?;

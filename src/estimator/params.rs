@@ -98,10 +98,12 @@ params! {
     filter_type: i32 = 1; "filterType", Integer, "", false, [0.0, 1.0], "0: plain UKF, 1: AUKF (adaptive weighting, Sage-Husa noise estimator).";
     mu_init: f64 = 0.5; "muInitial", Real, "1", false, [0.05, 1.2], "Initial mu estimate per wheel; choice: 0.5 (the paper starts at 0).";
     p0: f64 = 1.0; "muInitialVariance", Real, "1", false, [1.0e-6, 10.0], "Initial variance of each wheel's mu (the paper's P_0 = I).";
+    wheel_corr: f64 = 0.99; "wheelMuCorrelation", Real, "1", false, [0.0, 0.999], "Correlation between the four wheel mu's in P0 and Q; choice: 0.99, one road under all wheels (the paper's P0 = I is 0). Keeps the mean mu observable when H (3 rows, 4 wheels) leaves a wheel-split direction unobserved.";
+    split_tau: f64 = 0.5; "wheelSplitTime", Real, "s", true, [1.0e-2, 1.0e4], "Time constant with which the wheel mu's revert to their common mean (process model: common random walk plus a mean-reverting split); choice: 0.5 s. A pure random walk integrates any small model error into the left/right split, which 3 measurements barely observe.";
     q_mu: f64 = 1.0e-6; "processNoiseMu", Real, "1", true, [1.0e-12, 1.0], "Random-walk process noise variance of mu per step; choice.";
     r_ax: f64 = 0.05; "measNoiseAx", Real, "m2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of a_x; choice.";
     r_ay: f64 = 0.05; "measNoiseAy", Real, "m2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of a_y; choice.";
-    r_rdot: f64 = 0.05; "measNoiseYawAcc", Real, "rad2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of the yaw acceleration; choice.";
+    r_rdot: f64 = 1.0; "measNoiseYawAcc", Real, "rad2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of the filtered yaw acceleration; choice: 1.0, its white-noise equivalent: a 0.002 rad/s gyro at 1 kHz gives about 0.1 rad2/s4 through the 20 ms derivative filter, correlated over about 2 tau/dt = 40 samples, which the white-noise filter must see as about 10x larger.";
     mu_min: f64 = 0.05; "muMin", Real, "1", false, [0.0, 1.0], "Lower clamp of mu.";
     mu_max: f64 = 1.2; "muMax", Real, "1", false, [0.5, 2.0], "Upper clamp of mu.";
     ut_alpha: f64 = 1.0; "utAlpha", Real, "1", false, [1.0e-4, 1.0], "Unscented transform spread alpha.";
@@ -110,6 +112,7 @@ params! {
     zeta: f64 = 3.0; "divergenceThreshold", Real, "1", true, [1.0, 100.0], "Covariance-matching divergence threshold zeta (> 1); choice: 3, a false-alarm rate of about 3 % for the 3-dof innovation on consistent data.";
     decay_b: f64 = 0.95; "innovationDecay", Real, "1", true, [0.0, 0.9999], "Decay coefficient b of the running innovation covariance.";
     forget_c: f64 = 0.98; "forgettingFactor", Real, "1", true, [0.5, 0.9999], "Sage-Husa forgetting factor c.";
+    load_tau: f64 = 0.05; "loadTransferFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the low-pass on a_x, a_y and yaw rate at which the wheel loads, slip angles and H are evaluated; choice: 0.05 s, the body's roll time scale. Raw signals would put the same noise into H and y, whose correlation biases mu (errors in variables).";
     yaw_acc_tau: f64 = 0.02; "yawAccFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the filtered yaw-rate derivative; choice.";
 
     // --- Rack-force ESO (Section 3.3.1) ---

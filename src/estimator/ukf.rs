@@ -116,6 +116,15 @@ pub fn project_spd<const N: usize>(m: &SMatrix<f64, N, N>, lo: f64, hi: f64) -> 
     if !m.iter().all(|v| v.is_finite()) {
         return SMatrix::<f64, N, N>::identity() * lo;
     }
+    // Fast path, the common case at every step: when sym − lo·I and hi·I − sym are both
+    // positive definite, every eigenvalue already lies in (lo, hi) and the projection is the
+    // symmetrized matrix itself. Two Cholesky factorizations certify that for a fraction of
+    // the Jacobi sweeps (profiled: they were over half of an estimator step's instructions).
+    let sym = (m + m.transpose()) * 0.5;
+    let eye = SMatrix::<f64, N, N>::identity();
+    if (sym - eye * lo).cholesky().is_some() && (eye * hi - sym).cholesky().is_some() {
+        return sym;
+    }
     let (v, lambda) = symmetric_eigen(m);
     let clipped = SMatrix::<f64, N, N>::from_diagonal(&lambda.map(|l| l.clamp(lo, hi)));
     let r = v * clipped * v.transpose();
@@ -400,5 +409,42 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         self.diverged = r.bool()?;
         r.f64s(self.innovation.as_mut_slice())?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Matrix4;
+
+    /// The eigen-decomposition path of `project_spd`, without the Cholesky fast path.
+    fn project_by_eigen(m: &Matrix4<f64>, lo: f64, hi: f64) -> Matrix4<f64> {
+        let (v, lambda) = symmetric_eigen(m);
+        let r = v * Matrix4::from_diagonal(&lambda.map(|l| l.clamp(lo, hi))) * v.transpose();
+        (r + r.transpose()) * 0.5
+    }
+
+    #[test]
+    fn cholesky_fast_path_agrees_with_eigenvalue_clipping() {
+        // Covariances inside the bounds (fast path), straddling them and outside (eigen
+        // path): the two must agree to rounding, 1e-13 relative to the bound (the Jacobi
+        // reconstruction V Λ Vᵀ itself carries errors of a few ε·‖m‖).
+        let mut seed = 1_u64;
+        let mut uniform = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for scale in [1e-6, 1e-3, 0.1, 0.5, 2.0] {
+            for _ in 0..50 {
+                let a = Matrix4::from_fn(|_, _| uniform());
+                let m = a * a.transpose() * scale + Matrix4::identity() * 1e-9;
+                for (lo, hi) in [(0.0, 1.0), (1e-8, 1e-2), (1e-4, 1e4)] {
+                    let fast = project_spd(&m, lo, hi);
+                    let slow = project_by_eigen(&m, lo, hi);
+                    let err = (fast - slow).abs().max();
+                    assert!(err <= 1e-13 * hi.max(m.abs().max()), "scale {scale} [{lo}, {hi}]: {err:e}");
+                }
+            }
+        }
     }
 }

@@ -8,6 +8,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::params::Params;
+use super::state_io::{StateReader, StateWriter};
 use super::tire::{self, TireForce, MAX_SLIP_RATIO};
 
 /// H: rows a_x, a_y, ṙ; columns the wheel μ's FL, FR, RL, RR.
@@ -158,6 +159,49 @@ impl YawAccelerationFilter {
 
     pub(crate) fn from_words(w: [f64; 3]) -> Self {
         Self { last_rate: w[0], output: w[1], primed: w[2] != 0.0 }
+    }
+}
+
+/// First-order low-pass 1/(τ s + 1) on N signals, backward Euler so it is stable for
+/// every step size. Used for the operating point (a_x, a_y, r) at which H is evaluated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LowPass<const N: usize> {
+    state: [f64; N],
+    primed: bool,
+}
+
+impl<const N: usize> Default for LowPass<N> {
+    fn default() -> Self {
+        Self { state: [0.0; N], primed: false }
+    }
+}
+
+impl<const N: usize> LowPass<N> {
+    pub fn update(&mut self, x: [f64; N], dt: f64, tau: f64) -> [f64; N] {
+        if self.primed {
+            for (s, v) in self.state.iter_mut().zip(x) {
+                *s = (tau * *s + dt * v) / (tau + dt);
+            }
+        } else {
+            self.state = x;
+            self.primed = true;
+        }
+        self.state
+    }
+
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
+
+    pub(crate) fn save(&self, w: &mut StateWriter) {
+        w.f64s(&self.state);
+        w.bool(self.primed);
+    }
+
+    pub(crate) fn load(&mut self, r: &mut StateReader) -> Result<(), String> {
+        r.f64s(&mut self.state)?;
+        self.primed = r.bool()?;
+        Ok(())
     }
 }
 

@@ -1,0 +1,115 @@
+//! Segment selection: the paper's hard switch, its average band, and the smooth blend with
+//! hysteresis (continuous, chatter-free); validity and 1-σ combination.
+
+use RoadAdhesionEstimator::estimator::fusion::{fuse, SegmentSelector, Source, Weighting};
+use RoadAdhesionEstimator::estimator::{Params, Segment};
+
+fn deg(d: f64) -> f64 {
+    d.to_radians()
+}
+
+#[test]
+fn hard_switch_uses_the_paper_thresholds_and_averages_between() {
+    let p = Params::default();
+    let mut s = SegmentSelector::default();
+    // Defaults are the paper's 2.78° and 3.2° (to the 1e-5 rad the table stores them).
+    assert!((p.theta_low - deg(2.78)).abs() < 1e-5 && (p.theta_high - deg(3.2)).abs() < 1e-5);
+    for (angle, w, seg) in [
+        (deg(1.0), 0.0, Segment::Aukf),
+        (deg(2.77), 0.0, Segment::Aukf),
+        (deg(2.79), 0.5, Segment::Blend),
+        (deg(3.0), 0.5, Segment::Blend),
+        (deg(3.19), 0.5, Segment::Blend),
+        (deg(3.21), 1.0, Segment::Rack),
+        (deg(11.0), 1.0, Segment::Rack),
+    ] {
+        assert_eq!(s.weigh(angle, &p), Weighting { w_rack: w, segment: seg }, "{angle}");
+    }
+}
+
+#[test]
+fn average_band_gives_the_mean_of_the_two_methods() {
+    let w = Weighting { w_rack: 0.5, segment: Segment::Blend };
+    let a = Source { mu: 0.8, std: 0.04, valid: true };
+    let r = Source { mu: 0.6, std: 0.03, valid: true };
+    let f = fuse(a, r, &w);
+    assert!((f.mu - 0.7).abs() < 1e-15);
+    // Independent errors: σ = sqrt(0.25·0.04² + 0.25·0.03²) = 0.025.
+    assert!((f.std - 0.025).abs() < 1e-15);
+    assert!(f.valid);
+}
+
+#[test]
+fn validity_requires_every_weighted_source() {
+    let good = Source { mu: 0.5, std: 0.01, valid: true };
+    let bad = Source { valid: false, ..good };
+    let aukf_only = Weighting { w_rack: 0.0, segment: Segment::Aukf };
+    let rack_only = Weighting { w_rack: 1.0, segment: Segment::Rack };
+    let blend = Weighting { w_rack: 0.5, segment: Segment::Blend };
+    assert!(fuse(good, bad, &aukf_only).valid, "an unweighted rack does not matter");
+    assert!(fuse(bad, good, &rack_only).valid, "an unweighted AUKF does not matter");
+    assert!(!fuse(good, bad, &blend).valid && !fuse(bad, good, &blend).valid);
+    assert!(!fuse(bad, good, &aukf_only).valid && !fuse(good, bad, &rack_only).valid);
+}
+
+#[test]
+fn smooth_blend_has_no_jump_anywhere() {
+    // Sweep |δ| from 0 to 6° and back in 0.001° steps: the rack weight may change by at
+    // most the ramp slope times the step (plus rounding), i.e. it is continuous, and it
+    // spans the full 0 → 1 → 0.
+    let p = Params { smooth_blend: true, ..Params::default() };
+    let mut s = SegmentSelector::default();
+    let step = deg(0.001);
+    let slope = 1.0 / (p.theta_high - p.theta_low);
+    let mut last = s.weigh(0.0, &p).w_rack;
+    let (mut lo, mut hi) = (1.0_f64, 0.0_f64);
+    let up = (0..=6000).map(|i| i as f64 * step);
+    let down = (0..=6000).rev().map(|i| i as f64 * step);
+    for a in up.chain(down) {
+        let w = s.weigh(a, &p).w_rack;
+        assert!((w - last).abs() <= slope * step + 1e-12, "jump {last} → {w} at {a}");
+        last = w;
+        lo = lo.min(w);
+        hi = hi.max(w);
+    }
+    assert_eq!((lo, hi), (0.0, 1.0));
+}
+
+/// Sweeps |δ| with `step` from `from` towards `to`; returns the first angle at which the
+/// segment becomes `target`.
+fn switch_point(s: &mut SegmentSelector, p: &Params, from: f64, to: f64, step: f64, target: Segment) -> f64 {
+    let n = ((to - from) / step).abs().ceil() as usize;
+    let dir = (to - from).signum();
+    (0..=n)
+        .map(|i| from + dir * i as f64 * step)
+        .find(|&a| s.weigh(a, p).segment == target)
+        .expect("segment reached")
+}
+
+#[test]
+fn hysteresis_stops_chatter_and_shifts_the_switching_points() {
+    let p = Params { smooth_blend: true, ..Params::default() };
+    let h = p.hysteresis;
+    let step = deg(0.0005);
+    // Mid-band: once a ±h/4 dither (peak-to-peak h/2, inside the play) has pushed the play
+    // operator to one edge, the blend weight stays bit-identical: no chatter.
+    let mut s = SegmentSelector::default();
+    let mid = 0.5 * (p.theta_low + p.theta_high);
+    for i in 0..=((mid / step) as usize) {
+        s.weigh(i as f64 * step, &p);
+    }
+    s.weigh(mid + 0.25 * h, &p);
+    let w0 = s.weigh(mid - 0.25 * h, &p).w_rack;
+    assert!(w0 > 0.0 && w0 < 1.0);
+    for k in 0..1000 {
+        let d = if k % 2 == 0 { 0.25 * h } else { -0.25 * h };
+        assert_eq!(s.weigh(mid + d, &p).w_rack, w0, "chatter at dither {k}");
+    }
+    // Rising, the rack segment starts at θ_high + h/2; falling, it ends at θ_high − h/2:
+    // the two switching points differ by the hysteresis (to two sweep steps).
+    let mut s = SegmentSelector::default();
+    let up = switch_point(&mut s, &p, 0.0, deg(6.0), step, Segment::Rack);
+    let down = switch_point(&mut s, &p, deg(6.0), 0.0, step, Segment::Blend);
+    assert!((up - down - h).abs() <= 2.0 * step, "up {up}, down {down}, h {h}");
+    assert!((up - (p.theta_high + 0.5 * h)).abs() <= 2.0 * step);
+}
