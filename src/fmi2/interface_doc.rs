@@ -22,7 +22,6 @@ fn unit(v: &Variable) -> String {
 fn start(v: &Variable) -> String {
     match &v.start {
         Some(Start::Number(x)) => format!("{x}"),
-        Some(Start::Text(t)) if t.is_empty() => "\"\"".into(),
         Some(Start::Text(t)) => format!("\"{t}\""),
         None => "-".into(),
     }
