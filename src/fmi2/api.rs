@@ -358,51 +358,48 @@ pub unsafe extern "C" fn fmi2DoStep(
     dispatch(c, "fmi2DoStep", inst::M_DO_STEP, |i| i.do_step(currentCommunicationPoint, communicationStepSize))
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
-    dispatch(c, "fmi2GetStatus", inst::M_STATUS, |i| {
+/// A status query: `answer` gives the value for the kinds it knows, `None` otherwise.
+unsafe fn status_query<T>(
+    c: fmi2Component,
+    function: &str,
+    kind: fmi2StatusKind,
+    value: *mut T,
+    type_name: &str,
+    answer: impl FnOnce(&Instance, fmi2StatusKind) -> Option<T>,
+) -> fmi2Status {
+    dispatch(c, function, inst::M_STATUS, |i| {
         let out = value.as_mut().ok_or("value is NULL")?;
-        match s {
-            fmi2DoStepStatus => *out = i.do_step_status(),
-            _ => return Err(format!("status kind {s} has no fmi2Status value")),
-        }
+        *out = answer(i, kind).ok_or_else(|| format!("status kind {kind} has no {type_name} value"))?;
         Ok(fmi2Status::fmi2OK)
     })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
+    status_query(c, "fmi2GetStatus", s, value, "fmi2Status", |i, k| (k == fmi2DoStepStatus).then(|| i.do_step_status()))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
-    dispatch(c, "fmi2GetRealStatus", inst::M_STATUS, |i| {
-        let out = value.as_mut().ok_or("value is NULL")?;
-        match s {
-            fmi2LastSuccessfulTime => *out = i.last_successful_time(),
-            _ => return Err(format!("status kind {s} has no Real value")),
-        }
-        Ok(fmi2Status::fmi2OK)
-    })
+    status_query(c, "fmi2GetRealStatus", s, value, "Real", |i, k| (k == fmi2LastSuccessfulTime).then(|| i.last_successful_time()))
 }
 
+/// FMI 2.0 defines no Integer status.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, s: fmi2StatusKind, _value: *mut fmi2Integer) -> fmi2Status {
-    dispatch(c, "fmi2GetIntegerStatus", inst::M_STATUS, |_| Err(format!("status kind {s} has no Integer value")))
+pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
+    status_query(c, "fmi2GetIntegerStatus", s, value, "Integer", |_, _| None)
 }
 
 /// `fmi2Terminated` is always false: the estimator never asks to end the simulation.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
-    dispatch(c, "fmi2GetBooleanStatus", inst::M_STATUS, |_| {
-        let out = value.as_mut().ok_or("value is NULL")?;
-        match s {
-            fmi2Terminated => *out = fmi2False,
-            _ => return Err(format!("status kind {s} has no Boolean value")),
-        }
-        Ok(fmi2Status::fmi2OK)
-    })
+    status_query(c, "fmi2GetBooleanStatus", s, value, "Boolean", |_, k| (k == fmi2Terminated).then_some(fmi2False))
 }
 
+/// `fmi2PendingStatus` exists only for asynchronous steps, which this FMU never runs.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, s: fmi2StatusKind, _value: *mut fmi2String) -> fmi2Status {
-    dispatch(c, "fmi2GetStringStatus", inst::M_STATUS, |_| Err(format!("status kind {s}: no asynchronous step is pending")))
+pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
+    status_query(c, "fmi2GetStringStatus", s, value, "String", |_, _| None)
 }
 
 // ---- Refusals: unsupported CS extras and Model Exchange ------------------------------
