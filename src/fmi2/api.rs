@@ -214,20 +214,26 @@ unsafe fn set_numbers<T: Copy>(
     })
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
-    get_numbers(c, "fmi2GetReal", vr, nvr, value, VarType::Real, |x| x)
+/// fmi2Get<T> and fmi2Set<T> for a numeric type: C value <-> the instance's f64.
+macro_rules! numeric_access {
+    ($get:ident, $set:ident, $c:ty, $ty:ident, to_c: $to_c:expr, from_c: $from_c:expr) => {
+        #[no_mangle]
+        pub unsafe extern "C" fn $get(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut $c) -> fmi2Status {
+            get_numbers(c, stringify!($get), vr, nvr, value, VarType::$ty, $to_c)
+        }
+
+        #[no_mangle]
+        pub unsafe extern "C" fn $set(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const $c) -> fmi2Status {
+            set_numbers(c, stringify!($set), vr, nvr, value, VarType::$ty, $from_c)
+        }
+    };
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
-    get_numbers(c, "fmi2GetInteger", vr, nvr, value, VarType::Integer, |x| x as fmi2Integer)
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
-    get_numbers(c, "fmi2GetBoolean", vr, nvr, value, VarType::Boolean, |x| if x != 0.0 { fmi2True } else { fmi2False })
-}
+numeric_access!(fmi2GetReal, fmi2SetReal, fmi2Real, Real, to_c: |x| x, from_c: |x| x);
+numeric_access!(fmi2GetInteger, fmi2SetInteger, fmi2Integer, Integer, to_c: |x| x as fmi2Integer, from_c: |x| x as f64);
+// Any non-zero fmi2Boolean is true.
+numeric_access!(fmi2GetBoolean, fmi2SetBoolean, fmi2Boolean, Boolean,
+    to_c: |x| if x != 0.0 { fmi2True } else { fmi2False }, from_c: |x| if x != fmi2False { 1.0 } else { 0.0 });
 
 /// The returned pointers stay valid until the next call on this instance.
 #[no_mangle]
@@ -240,22 +246,6 @@ pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueRef
         }
         Ok(fmi2Status::fmi2OK)
     })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
-    set_numbers(c, "fmi2SetReal", vr, nvr, value, VarType::Real, |x| x)
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
-    set_numbers(c, "fmi2SetInteger", vr, nvr, value, VarType::Integer, |x| x as f64)
-}
-
-/// Any non-zero fmi2Boolean is true.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
-    set_numbers(c, "fmi2SetBoolean", vr, nvr, value, VarType::Boolean, |x| if x != fmi2False { 1.0 } else { 0.0 })
 }
 
 #[no_mangle]
