@@ -256,3 +256,30 @@ fn two_instances_on_two_threads_equal_one_after_the_other() {
     let parallel = (ukf.join().unwrap(), aukf.join().unwrap());
     assert_eq!(parallel, sequential);
 }
+
+#[test]
+fn internal_step_size_sets_the_tick_rate() {
+    let at_rate = |ts: f64, h: f64| {
+        let f = new_fmu();
+        assert_eq!(f.set_real("internalStepSize", ts), fmi2OK);
+        assert_eq!(f.init(), fmi2OK);
+        run(&f, 0.0, (0.5 / h).round() as usize, |_| h).0.pop().unwrap()
+    };
+    let half_ms = at_rate(0.0005, 0.0005);
+    // Same rate, other communication step: the same ticks, bit-identical.
+    assert_eq!(at_rate(0.0005, 0.01), half_ms);
+    // The parameter is live: another rate gives another trajectory.
+    assert_ne!(at_rate(0.001, 0.01), half_ms);
+}
+
+#[test]
+fn a_tunable_change_takes_effect_at_the_next_tick() {
+    let f = Fmu::initialized();
+    let inputs = cornering(20.0, 0.05); // between angleLow (2.78 deg) and angleHigh (3.2 deg)
+    assert_eq!(f.set_reals(INPUT_NAMES, &inputs), fmi2OK);
+    assert_eq!(f.do_step(0.0, 0.01), fmi2OK);
+    assert_eq!(f.integer("segment"), 1, "blend between the default thresholds");
+    assert_eq!(f.set_reals(&["angleLow", "angleHigh"], &[0.01, 0.02]), fmi2OK);
+    assert_eq!(f.do_step(0.01, 0.01), fmi2OK);
+    assert_eq!(f.integer("segment"), 2, "0.05 rad is above the new angleHigh");
+}
