@@ -132,6 +132,7 @@ fn non_finite_and_absurd_inputs_never_reach_an_output() {
     let f = Fmu::initialized();
     run(&f, 0.0, 50, |_| 0.01);
     let t = 0.5;
+    let held_mu = f.real("mu");
     for (k, bad) in [f64::NAN, f64::INFINITY, -f64::INFINITY, 1e300].into_iter().enumerate() {
         for name in INPUT_NAMES {
             let mut inputs = manoeuvre(t);
@@ -142,6 +143,7 @@ fn non_finite_and_absurd_inputs_never_reach_an_output() {
             let out = f.outputs();
             assert!(out.iter().all(|x| x.is_finite()), "{name} = {bad}: outputs {out:?}");
             assert!(!f.boolean("valid"), "{name} = {bad}: a garbage input must make the estimate invalid");
+            assert_eq!(f.real("mu"), held_mu, "{name} = {bad}: mu is held at its last value");
         }
     }
 }
