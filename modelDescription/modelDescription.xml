@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{0b47302d-5bee-287d-e4ce-1b8faa778639}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{ce08979a-6168-32f9-301f-df06c490cb94}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -50,14 +50,14 @@
     <Unit name="rad/m">
       <BaseUnit m="-1" rad="1"/>
     </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
     <Unit name="m2/s4">
       <BaseUnit m="2" s="-4"/>
     </Unit>
     <Unit name="rad2/s4">
       <BaseUnit s="-4" rad="2"/>
-    </Unit>
-    <Unit name="s">
-      <BaseUnit s="1"/>
     </Unit>
     <Unit name="N/s">
       <BaseUnit kg="1" m="1" s="-3"/>
@@ -253,122 +253,130 @@
       <Real unit="1" start="1" min="0.000001" max="10"/>
     </ScalarVariable>
     <!-- index 46 -->
-    <ScalarVariable name="wheelMuCorrelation" valueReference="1021" description="Correlation between the four wheel mu&apos;s in P0 and Q; choice: 0.9, one road under all wheels (the paper&apos;s P0 = I is 0). Keeps the mean mu observable when H (3 rows, 4 wheels) leaves a wheel-split direction unobserved." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="0.9" min="0" max="0.999"/>
+    <ScalarVariable name="wheelMuCorrelation" valueReference="1021" description="Correlation between the four wheel mu&apos;s in P0 and Q; choice: 0.99, one road under all wheels (the paper&apos;s P0 = I is 0). Keeps the mean mu observable when H (3 rows, 4 wheels) leaves a wheel-split direction unobserved." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.99" min="0" max="0.999"/>
     </ScalarVariable>
     <!-- index 47 -->
-    <ScalarVariable name="processNoiseMu" valueReference="1022" description="Random-walk process noise variance of mu per step; choice." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" start="0.000001" min="0.000000000001" max="1"/>
+    <ScalarVariable name="wheelSplitTime" valueReference="1022" description="Time constant with which the wheel mu&apos;s revert to their common mean (process model: common random walk plus a mean-reverting split); choice: 0.5 s. A pure random walk integrates any small model error into the left/right split, which 3 measurements barely observe." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="s" start="0.5" min="0.01" max="10000"/>
     </ScalarVariable>
     <!-- index 48 -->
-    <ScalarVariable name="measNoiseAx" valueReference="1023" description="Measurement noise variance of a_x; choice." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="m2/s4" start="0.05" min="0.00000001" max="100"/>
+    <ScalarVariable name="processNoiseMu" valueReference="1023" description="Random-walk process noise variance of the common mu per step, the nominal Q (the Sage-Husa Q-hat stays within 0.01x..100x of it); choice: 1e-6, about 0.03 per second at 1 kHz." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.000001" min="0.000000000001" max="1"/>
     </ScalarVariable>
     <!-- index 49 -->
-    <ScalarVariable name="measNoiseAy" valueReference="1024" description="Measurement noise variance of a_y; choice." causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="measNoiseAx" valueReference="1024" description="Measurement noise variance of a_x; choice: 0.05 (0.22 m/s2 1-sigma: IMU noise plus tire-model error)." causality="parameter" variability="tunable" initial="exact">
       <Real unit="m2/s4" start="0.05" min="0.00000001" max="100"/>
     </ScalarVariable>
     <!-- index 50 -->
-    <ScalarVariable name="measNoiseYawAcc" valueReference="1025" description="Measurement noise variance of the filtered yaw acceleration; choice: 1.0, its white-noise equivalent: a 0.002 rad/s gyro at 1 kHz gives about 0.1 rad2/s4 through the 20 ms derivative filter, correlated over about 2 tau/dt = 40 samples, which the white-noise filter must see as about 10x larger." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="rad2/s4" start="1" min="0.00000001" max="100"/>
+    <ScalarVariable name="measNoiseAy" valueReference="1025" description="Measurement noise variance of a_y; choice: 0.05 (0.22 m/s2 1-sigma: IMU noise plus tire-model error)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="m2/s4" start="0.05" min="0.00000001" max="100"/>
     </ScalarVariable>
     <!-- index 51 -->
-    <ScalarVariable name="muMin" valueReference="1026" description="Lower clamp of mu." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="0.05" min="0" max="1"/>
+    <ScalarVariable name="measNoiseYawAcc" valueReference="1026" description="Measurement noise variance of the filtered yaw acceleration; choice: 1.0, its white-noise equivalent: a 0.002 rad/s gyro at 1 kHz gives about 0.1 rad2/s4 through the 20 ms derivative filter, correlated over about 2 tau/dt = 40 samples, which the white-noise filter must see as about 10x larger." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="rad2/s4" start="1" min="0.00000001" max="100"/>
     </ScalarVariable>
     <!-- index 52 -->
-    <ScalarVariable name="muMax" valueReference="1027" description="Upper clamp of mu." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="1.2" min="0.5" max="2"/>
+    <ScalarVariable name="muMin" valueReference="1027" description="Lower clamp of mu." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.05" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 53 -->
-    <ScalarVariable name="utAlpha" valueReference="1028" description="Unscented transform spread alpha." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="1" min="0.0001" max="1"/>
+    <ScalarVariable name="muMax" valueReference="1028" description="Upper clamp of mu." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.2" min="0.5" max="2"/>
     </ScalarVariable>
     <!-- index 54 -->
-    <ScalarVariable name="utBeta" valueReference="1029" description="Unscented transform prior-knowledge beta." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="2" min="0" max="10"/>
+    <ScalarVariable name="utAlpha" valueReference="1029" description="Unscented transform spread alpha." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1" min="0.0001" max="1"/>
     </ScalarVariable>
     <!-- index 55 -->
-    <ScalarVariable name="utKappa" valueReference="1030" description="Unscented transform secondary scaling kappa." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="0" min="-3" max="10"/>
+    <ScalarVariable name="utBeta" valueReference="1030" description="Unscented transform prior-knowledge beta." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="2" min="0" max="10"/>
     </ScalarVariable>
     <!-- index 56 -->
-    <ScalarVariable name="divergenceThreshold" valueReference="1031" description="Covariance-matching divergence threshold zeta (&gt; 1); choice: 3, a false-alarm rate of about 3 % for the 3-dof innovation on consistent data." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" start="3" min="1" max="100"/>
+    <ScalarVariable name="utKappa" valueReference="1031" description="Unscented transform secondary scaling kappa." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0" min="-3" max="10"/>
     </ScalarVariable>
     <!-- index 57 -->
-    <ScalarVariable name="innovationDecay" valueReference="1032" description="Decay coefficient b of the running innovation covariance." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" start="0.95" min="0" max="0.9999"/>
+    <ScalarVariable name="divergenceThreshold" valueReference="1032" description="Covariance-matching divergence threshold zeta (&gt; 1); choice: 3, a false-alarm rate of about 3 % for the 3-dof innovation on consistent data." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="3" min="1" max="100"/>
     </ScalarVariable>
     <!-- index 58 -->
-    <ScalarVariable name="forgettingFactor" valueReference="1033" description="Sage-Husa forgetting factor c." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" start="0.98" min="0.5" max="0.9999"/>
+    <ScalarVariable name="innovationDecay" valueReference="1033" description="Decay coefficient b of the running innovation covariance." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.95" min="0" max="0.9999"/>
     </ScalarVariable>
     <!-- index 59 -->
-    <ScalarVariable name="yawAccFilterTime" valueReference="1034" description="Time constant of the filtered yaw-rate derivative; choice." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="s" start="0.02" min="0.0001" max="1"/>
+    <ScalarVariable name="forgettingFactor" valueReference="1034" description="Sage-Husa forgetting factor c." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.98" min="0.5" max="0.9999"/>
     </ScalarVariable>
     <!-- index 60 -->
-    <ScalarVariable name="esoMotorAngleNoise" valueReference="1035" description="Motor-angle sensor noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0.0002" min="0.000000001" max="1"/>
+    <ScalarVariable name="loadTransferFilterTime" valueReference="1035" description="Time constant of the low-pass on a_x, a_y and yaw rate at which the wheel loads, slip angles and H are evaluated; choice: 0.05 s, the body&apos;s roll time scale. Raw signals would put the same noise into H and y, whose correlation biases mu (errors in variables)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="s" start="0.05" min="0.0001" max="1"/>
     </ScalarVariable>
     <!-- index 61 -->
-    <ScalarVariable name="esoRackPositionNoise" valueReference="1036" description="Rack-position sensor noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.000002" min="0.0000000001" max="0.01"/>
+    <ScalarVariable name="yawAccFilterTime" valueReference="1036" description="Time constant of the filtered yaw-rate derivative; choice: 0.02 s, noise of a raw difference falls by about 30x at 1 kHz." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="s" start="0.02" min="0.0001" max="1"/>
     </ScalarVariable>
     <!-- index 62 -->
-    <ScalarVariable name="esoMotorTorqueNoise" valueReference="1037" description="Motor-torque noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" start="0.02" min="0.000000001" max="10"/>
+    <ScalarVariable name="esoMotorAngleNoise" valueReference="1037" description="Motor-angle sensor noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.0002" min="0.000000001" max="1"/>
     </ScalarVariable>
     <!-- index 63 -->
-    <ScalarVariable name="esoForceRateNoise" valueReference="1038" description="Drift of the rack-force rate used to choose the ESO gains (the rate is a random walk whose std grows by this much in 1 s); sets its bandwidth. Choice: 3e4 N/s minimises the noisy 2 Hz, 1 kN tracking error." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/s" start="30000" min="1" max="1000000000"/>
+    <ScalarVariable name="esoRackPositionNoise" valueReference="1038" description="Rack-position sensor noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.000002" min="0.0000000001" max="0.01"/>
     </ScalarVariable>
     <!-- index 64 -->
-    <ScalarVariable name="rackForceResolution" valueReference="1039" description="Curves closer than this are not distinguishable: mu from rack force is not identifiable there." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="N" start="40" min="0" max="100000"/>
+    <ScalarVariable name="esoMotorTorqueNoise" valueReference="1039" description="Motor-torque noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" start="0.02" min="0.000000001" max="10"/>
     </ScalarVariable>
     <!-- index 65 -->
-    <ScalarVariable name="angleLow" valueReference="1040" description="Below this |delta| mu comes from the AUKF (2.78 deg)." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0.04852" min="0" max="0.5"/>
+    <ScalarVariable name="esoForceRateNoise" valueReference="1040" description="Drift of the rack-force rate used to choose the ESO gains (the rate is a random walk whose std grows by this much in 1 s); sets its bandwidth. Choice: 3e4 N/s minimises the noisy 2 Hz, 1 kN tracking error." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N/s" start="30000" min="1" max="1000000000"/>
     </ScalarVariable>
     <!-- index 66 -->
-    <ScalarVariable name="angleHigh" valueReference="1041" description="Above this |delta| mu comes from the rack force (3.2 deg)." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0.055851" min="0" max="0.5"/>
+    <ScalarVariable name="rackForceResolution" valueReference="1041" description="Curves closer than this are not distinguishable: mu from rack force is not identifiable there." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="N" start="40" min="0" max="100000"/>
     </ScalarVariable>
     <!-- index 67 -->
-    <ScalarVariable name="smoothBlend" valueReference="1042" description="Smooth blend with hysteresis instead of the paper&apos;s hard switch." causality="parameter" variability="tunable" initial="exact">
-      <Boolean start="false"/>
+    <ScalarVariable name="angleLow" valueReference="1042" description="Below this |delta| mu comes from the AUKF (2.78 deg)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.04852" min="0" max="0.5"/>
     </ScalarVariable>
     <!-- index 68 -->
-    <ScalarVariable name="angleHysteresis" valueReference="1043" description="Hysteresis on the segment thresholds when smoothBlend is on (0.2 deg)." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0.0035" min="0" max="0.1"/>
+    <ScalarVariable name="angleHigh" valueReference="1043" description="Above this |delta| mu comes from the rack force (3.2 deg)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.055851" min="0" max="0.5"/>
     </ScalarVariable>
     <!-- index 69 -->
-    <ScalarVariable name="minSpeed" valueReference="1044" description="Below this speed (or reversing) the estimate is held." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="m/s" displayUnit="km/h" start="3" min="0" max="50"/>
+    <ScalarVariable name="smoothBlend" valueReference="1044" description="Smooth blend with hysteresis instead of the paper&apos;s hard switch." causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 70 -->
-    <ScalarVariable name="minSensitivity" valueReference="1045" description="Minimum |dh/dmu| (largest column norm of H) for the AUKF to move mu." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="m/s2" start="0.5" min="0" max="100"/>
+    <ScalarVariable name="angleHysteresis" valueReference="1045" description="Hysteresis on the segment thresholds when smoothBlend is on (0.2 deg)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.0035" min="0" max="0.1"/>
     </ScalarVariable>
     <!-- index 71 -->
-    <ScalarVariable name="minTireUtilisation" valueReference="1046" description="Minimum tire utilisation (|F|/(mu F_z)) of the most loaded wheel for the AUKF to move mu." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" start="0.3" min="0" max="1"/>
+    <ScalarVariable name="minSpeed" valueReference="1046" description="Below this speed (or reversing) the estimate is held." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="m/s" displayUnit="km/h" start="3" min="0" max="50"/>
     </ScalarVariable>
     <!-- index 72 -->
-    <ScalarVariable name="recoveryTime" valueReference="1047" description="Sane input must persist this long before validity returns." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="s" start="0.2" min="0" max="10"/>
+    <ScalarVariable name="minSensitivity" valueReference="1047" description="Minimum |dh/dmu| (largest column norm of H, m/s2 and rad/s2 rows) for the AUKF to move mu." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="m/s2" start="0.5" min="0" max="100"/>
     </ScalarVariable>
     <!-- index 73 -->
-    <ScalarVariable name="maxValidStd" valueReference="1048" description="The estimate is flagged valid only while its 1-sigma (muStd) is at most this; choice." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" start="0.1" min="0" max="10"/>
+    <ScalarVariable name="minTireUtilisation" valueReference="1048" description="Minimum friction utilisation sqrt(a_x^2 + a_y^2)/(mu_hat g) for the AUKF to move mu: a physical tire hides mu in its linear range. Set 0 for a plant whose whole tire curve scales with mu (CarSim-like force mode)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.3" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 74 -->
-    <ScalarVariable name="internalStepSize" valueReference="1049" description="Fixed rate of the estimator; doStep runs every tick that falls inside the step." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" start="0.001" min="0.0001" max="0.01"/>
+    <ScalarVariable name="recoveryTime" valueReference="1049" description="Sane input must persist this long before validity returns." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="s" start="0.2" min="0" max="10"/>
     </ScalarVariable>
     <!-- index 75 -->
+    <ScalarVariable name="maxValidStd" valueReference="1050" description="The estimate is flagged valid only while its 1-sigma (muStd) is at most this; choice." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.1" min="0" max="10"/>
+    </ScalarVariable>
+    <!-- index 76 -->
+    <ScalarVariable name="internalStepSize" valueReference="1051" description="Fixed rate of the estimator; doStep runs every tick that falls inside the step." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.001" min="0.0001" max="0.01"/>
+    </ScalarVariable>
+    <!-- index 77 -->
     <ScalarVariable name="rackTableFile" valueReference="2000" description="Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>

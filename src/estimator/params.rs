@@ -100,9 +100,9 @@ params! {
     p0: f64 = 1.0; "muInitialVariance", Real, "1", false, [1.0e-6, 10.0], "Initial variance of each wheel's mu (the paper's P_0 = I).";
     wheel_corr: f64 = 0.99; "wheelMuCorrelation", Real, "1", false, [0.0, 0.999], "Correlation between the four wheel mu's in P0 and Q; choice: 0.99, one road under all wheels (the paper's P0 = I is 0). Keeps the mean mu observable when H (3 rows, 4 wheels) leaves a wheel-split direction unobserved.";
     split_tau: f64 = 0.5; "wheelSplitTime", Real, "s", true, [1.0e-2, 1.0e4], "Time constant with which the wheel mu's revert to their common mean (process model: common random walk plus a mean-reverting split); choice: 0.5 s. A pure random walk integrates any small model error into the left/right split, which 3 measurements barely observe.";
-    q_mu: f64 = 1.0e-6; "processNoiseMu", Real, "1", true, [1.0e-12, 1.0], "Random-walk process noise variance of mu per step; choice.";
-    r_ax: f64 = 0.05; "measNoiseAx", Real, "m2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of a_x; choice.";
-    r_ay: f64 = 0.05; "measNoiseAy", Real, "m2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of a_y; choice.";
+    q_mu: f64 = 1.0e-6; "processNoiseMu", Real, "1", true, [1.0e-12, 1.0], "Random-walk process noise variance of the common mu per step, the nominal Q (the Sage-Husa Q-hat stays within 0.01x..100x of it); choice: 1e-6, about 0.03 per second at 1 kHz.";
+    r_ax: f64 = 0.05; "measNoiseAx", Real, "m2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of a_x; choice: 0.05 (0.22 m/s2 1-sigma: IMU noise plus tire-model error).";
+    r_ay: f64 = 0.05; "measNoiseAy", Real, "m2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of a_y; choice: 0.05 (0.22 m/s2 1-sigma: IMU noise plus tire-model error).";
     r_rdot: f64 = 1.0; "measNoiseYawAcc", Real, "rad2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of the filtered yaw acceleration; choice: 1.0, its white-noise equivalent: a 0.002 rad/s gyro at 1 kHz gives about 0.1 rad2/s4 through the 20 ms derivative filter, correlated over about 2 tau/dt = 40 samples, which the white-noise filter must see as about 10x larger.";
     mu_min: f64 = 0.05; "muMin", Real, "1", false, [0.0, 1.0], "Lower clamp of mu.";
     mu_max: f64 = 1.2; "muMax", Real, "1", false, [0.5, 2.0], "Upper clamp of mu.";
@@ -113,7 +113,7 @@ params! {
     decay_b: f64 = 0.95; "innovationDecay", Real, "1", true, [0.0, 0.9999], "Decay coefficient b of the running innovation covariance.";
     forget_c: f64 = 0.98; "forgettingFactor", Real, "1", true, [0.5, 0.9999], "Sage-Husa forgetting factor c.";
     load_tau: f64 = 0.05; "loadTransferFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the low-pass on a_x, a_y and yaw rate at which the wheel loads, slip angles and H are evaluated; choice: 0.05 s, the body's roll time scale. Raw signals would put the same noise into H and y, whose correlation biases mu (errors in variables).";
-    yaw_acc_tau: f64 = 0.02; "yawAccFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the filtered yaw-rate derivative; choice.";
+    yaw_acc_tau: f64 = 0.02; "yawAccFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the filtered yaw-rate derivative; choice: 0.02 s, noise of a raw difference falls by about 30x at 1 kHz.";
 
     // --- Rack-force ESO (Section 3.3.1) ---
     eso_sigma_theta: f64 = 2.0e-4; "esoMotorAngleNoise", Real, "rad", false, [1.0e-9, 1.0], "Motor-angle sensor noise std used to choose the ESO gains.";
@@ -132,8 +132,8 @@ params! {
 
     // --- Validity / excitation gate (method notes 7) ---
     v_min: f64 = 3.0; "minSpeed", Real, "m/s", true, [0.0, 50.0], "Below this speed (or reversing) the estimate is held.";
-    min_sensitivity: f64 = 0.5; "minSensitivity", Real, "m/s2", true, [0.0, 100.0], "Minimum |dh/dmu| (largest column norm of H) for the AUKF to move mu.";
-    min_saturation: f64 = 0.3; "minTireUtilisation", Real, "1", true, [0.0, 1.0], "Minimum tire utilisation (|F|/(mu F_z)) of the most loaded wheel for the AUKF to move mu.";
+    min_sensitivity: f64 = 0.5; "minSensitivity", Real, "m/s2", true, [0.0, 100.0], "Minimum |dh/dmu| (largest column norm of H, m/s2 and rad/s2 rows) for the AUKF to move mu.";
+    min_saturation: f64 = 0.3; "minTireUtilisation", Real, "1", true, [0.0, 1.0], "Minimum friction utilisation sqrt(a_x^2 + a_y^2)/(mu_hat g) for the AUKF to move mu: a physical tire hides mu in its linear range. Set 0 for a plant whose whole tire curve scales with mu (CarSim-like force mode).";
     hold_timeout: f64 = 0.2; "recoveryTime", Real, "s", true, [0.0, 10.0], "Sane input must persist this long before validity returns.";
     max_valid_std: f64 = 0.1; "maxValidStd", Real, "1", true, [0.0, 10.0], "The estimate is flagged valid only while its 1-sigma (muStd) is at most this; choice.";
 
