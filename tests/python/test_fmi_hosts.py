@@ -199,6 +199,23 @@ def test_serialize_round_trip_continues_identically(md, unzipped):
     assert np.array_equal(continued, expected)
 
 
+@pytest.mark.parametrize("location", [None, b"http://example.com/resources"])
+def test_resources_fall_back_to_the_folder_beside_the_library(md, unzipped, location):
+    # Checklist 15: no or an unusable fmuResourceLocation -> binaries/linux64/../../resources.
+    rec = Recorder()
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="fallback")
+    s.callbacks = rec.callbacks
+    s.component = s.fmi2Instantiate(b"fallback", 1, md.guid.encode(), location, byref(rec.callbacks), 0, 1)
+    assert s.component, rec.lines
+    initialize(s)
+    s.doStep(0.0, 0.01)
+    assert math.isfinite(s.getReal(vrs(md, ["mu"]))[0])
+    s.terminate()
+    s.freeInstance()
+    assert any(c == "logStatusWarning" and "beside the library" in m for _, c, m in rec.lines), rec.lines
+
+
 def _save_in_this_process(fmu_path, out_dir):
     """Runs 0.5 s, saves the serialized state, then runs 0.5 s more and saves the outputs."""
     md = read_model_description(fmu_path)
