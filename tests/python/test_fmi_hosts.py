@@ -3,6 +3,7 @@
 
 Run: `.venv/bin/python -m pytest -q tests/python/test_fmi_hosts.py --fmu dist/RoadAdhesionEstimator.fmu`
 """
+import json
 import math
 import shutil
 import subprocess
@@ -110,14 +111,20 @@ def drive(slave, md, t, steps, h=0.01):
     return np.array(trace), t
 
 
-def test_archive_layout(fmu_path):
+def test_archive_layout(fmu_path, md):
     with zipfile.ZipFile(fmu_path) as z:
         names = z.namelist()
+        table = json.loads(z.read("resources/rack_table.json"))
+        html = z.read("documentation/index.html").decode()
     for required in ["modelDescription.xml", "binaries/linux64/RoadAdhesionEstimator.so",
                      "resources/rack_table.json", "resources/README.md", "documentation/index.html"]:
         assert required in names
     # Checklist 19: no leading ./ or /, no backslashes.
     assert not [n for n in names if n.startswith(("/", "./")) or "\\" in n]
+    assert table["format"] == "road-adhesion-rack-table"
+    # The documentation lists every variable of the interface.
+    missing = [v.name for v in md.modelVariables if f"<code>{v.name}</code>" not in html]
+    assert not missing, missing
 
 
 def test_fmpy_validate_reports_no_problems(fmu_path):
