@@ -68,12 +68,17 @@ pub struct Instance {
     machine: Machine,
     resources: PathBuf,
     shipped: LoadedTable,
-    /// Digest of the table the core was built with.
-    active_digest: [u8; 32],
+    run: Run,
+}
+
+/// Everything `fmi2Reset` returns to its start value.
+struct Run {
     params: Params,
     rack_table_file: CString,
     inputs: Inputs,
     core: Estimator,
+    /// Digest of the table the core was built with.
+    active_digest: [u8; 32],
     /// Parameters or the table changed before initialization ended; rebuild on use.
     core_stale: bool,
     start_time: f64,
@@ -83,6 +88,25 @@ pub struct Instance {
     time: f64,
     last_successful_time: f64,
     last_step_status: fmi2Status,
+}
+
+impl Run {
+    /// Start values everywhere, the core built from the defaults and the shipped table.
+    fn at_start(shipped: &LoadedTable) -> Result<Run, String> {
+        Ok(Run {
+            params: Params::default(),
+            rack_table_file: CString::default(),
+            inputs: start_inputs(),
+            core: Estimator::new(Params::default(), shipped.table.clone())?,
+            active_digest: shipped.digest,
+            core_stale: false,
+            start_time: 0.0,
+            ticks: 0,
+            time: 0.0,
+            last_successful_time: 0.0,
+            last_step_status: fmi2Status::fmi2OK,
+        })
+    }
 }
 
 fn start_inputs() -> Inputs {
@@ -97,24 +121,8 @@ impl Instance {
     /// `fmi2Instantiate` after the C strings are read. Every refusal is logged.
     pub fn new(logger: Logger, fmu_type: fmi2Type, fmu_guid: Option<&str>, resource_location: Option<&str>) -> Option<Instance> {
         match Self::try_new(&logger, fmu_type, fmu_guid, resource_location) {
-            Ok((resources, shipped, core)) => {
-                let inst = Instance {
-                    logger,
-                    machine: Machine::Instantiated,
-                    resources,
-                    active_digest: shipped.digest,
-                    shipped,
-                    params: Params::default(),
-                    rack_table_file: CString::default(),
-                    inputs: start_inputs(),
-                    core,
-                    core_stale: false,
-                    start_time: 0.0,
-                    ticks: 0,
-                    time: 0.0,
-                    last_successful_time: 0.0,
-                    last_step_status: fmi2Status::fmi2OK,
-                };
+            Ok((resources, shipped, run)) => {
+                let inst = Instance { logger, machine: Machine::Instantiated, resources, shipped, run };
                 inst.logger.log(Category::Events, &format!("instantiated, resources in {}", inst.resources.display()));
                 Some(inst)
             }
@@ -130,7 +138,7 @@ impl Instance {
         fmu_type: fmi2Type,
         fmu_guid: Option<&str>,
         resource_location: Option<&str>,
-    ) -> Result<(PathBuf, LoadedTable, Estimator), String> {
+    ) -> Result<(PathBuf, LoadedTable, Run), String> {
         if logger.instance_name().to_bytes().is_empty() {
             return Err("instanceName is NULL or empty".into());
         }
@@ -145,8 +153,8 @@ impl Instance {
         let mut warn = |w: String| logger.log(Category::Warning, &format!("fmi2Instantiate: {w}"));
         let resources = resources::resolve_resources_dir(resource_location, &mut warn)?;
         let shipped = resources::load_table(&resources.join(resources::TABLE_FILE))?;
-        let core = Estimator::new(Params::default(), shipped.table.clone())?;
-        Ok((resources, shipped, core))
+        let run = Run::at_start(&shipped)?;
+        Ok((resources, shipped, run))
     }
 
     pub fn machine(&self) -> Machine {
@@ -177,9 +185,9 @@ impl Instance {
             return Err(format!("startTime {start_time} is not finite"));
         }
         // stopTime is not needed: the estimator runs for as long as the host steps it.
-        self.start_time = start_time;
-        self.time = start_time;
-        self.last_successful_time = start_time;
+        self.run.start_time = start_time;
+        self.run.time = start_time;
+        self.run.last_successful_time = start_time;
         Ok(fmi2Status::fmi2OK)
     }
 
@@ -193,39 +201,29 @@ impl Instance {
     /// `rackTableFile` or parameter combination fails here and leaves the instance in
     /// initialization mode so the host can correct it.
     pub fn exit_initialization_mode(&mut self) -> CallResult {
-        self.params.validate()?;
+        self.run.params.validate()?;
         self.ensure_core()?;
-        self.ticks = 0;
-        self.time = self.start_time;
-        self.last_successful_time = self.start_time;
+        self.run.ticks = 0;
+        self.run.time = self.run.start_time;
+        self.run.last_successful_time = self.run.start_time;
         self.machine = Machine::StepComplete;
         self.event(&format!(
             "initialized: internalStepSize {} s, rack table {}",
-            self.params.internal_step,
-            self.table_path().map(|p| p.display().to_string()).unwrap_or_default()
+            self.run.params.internal_step,
+            self.table_path(&self.run.rack_table_file).map(|p| p.display().to_string()).unwrap_or_default()
         ));
         Ok(fmi2Status::fmi2OK)
     }
 
     pub fn terminate(&mut self) -> CallResult {
         self.machine = Machine::Terminated;
-        self.event(&format!("terminated at t = {}", self.time));
+        self.event(&format!("terminated at t = {}", self.run.time));
         Ok(fmi2Status::fmi2OK)
     }
 
     /// Back to the instantiated state with every start value.
     pub fn reset(&mut self) -> CallResult {
-        self.core = Estimator::new(Params::default(), self.shipped.table.clone())?;
-        self.active_digest = self.shipped.digest;
-        self.core_stale = false;
-        self.params = Params::default();
-        self.rack_table_file = CString::default();
-        self.inputs = start_inputs();
-        self.start_time = 0.0;
-        self.ticks = 0;
-        self.time = 0.0;
-        self.last_successful_time = 0.0;
-        self.last_step_status = fmi2Status::fmi2OK;
+        self.run = Run::at_start(&self.shipped)?;
         self.machine = Machine::Instantiated;
         self.event("reset to the instantiated state");
         Ok(fmi2Status::fmi2OK)
@@ -242,37 +240,37 @@ impl Instance {
         if !t.is_finite() || !h.is_finite() || h <= 0.0 {
             return Err(format!("step from t = {t} with h = {h}: h must be finite and > 0, t finite"));
         }
-        let ts = self.params.internal_step;
-        let deviation = t - self.time;
+        let ts = self.run.params.internal_step;
+        let deviation = t - self.run.time;
         let mut status = fmi2Status::fmi2OK;
         if deviation.abs() > TIME_ROUND_OFF * t.abs().max(1.0) {
             if deviation.abs() > 0.5 * ts {
-                return Err(format!("currentCommunicationPoint {t} does not continue from the FMU time {}", self.time));
+                return Err(format!("currentCommunicationPoint {t} does not continue from the FMU time {}", self.run.time));
             }
             self.logger.log(
                 Category::Warning,
-                &format!("fmi2DoStep: currentCommunicationPoint {t} differs from the FMU time {} by {deviation:e} s; continuing from {t}", self.time),
+                &format!("fmi2DoStep: currentCommunicationPoint {t} differs from the FMU time {} by {deviation:e} s; continuing from {t}", self.run.time),
             );
             status = fmi2Status::fmi2Warning;
         }
         let end = t + h;
-        let target = ((end - self.start_time) / ts + TICK_ROUND_OFF).floor().max(0.0) as u64;
-        while self.ticks < target {
-            self.core.step(&self.inputs, ts);
-            self.ticks += 1;
+        let target = ((end - self.run.start_time) / ts + TICK_ROUND_OFF).floor().max(0.0) as u64;
+        while self.run.ticks < target {
+            self.run.core.step(&self.run.inputs, ts);
+            self.run.ticks += 1;
         }
-        self.time = end;
-        self.last_successful_time = end;
-        self.last_step_status = status;
+        self.run.time = end;
+        self.run.last_successful_time = end;
+        self.run.last_step_status = status;
         Ok(status)
     }
 
     pub fn do_step_status(&self) -> fmi2Status {
-        self.last_step_status
+        self.run.last_step_status
     }
 
     pub fn last_successful_time(&self) -> f64 {
-        self.last_successful_time
+        self.run.last_successful_time
     }
 
     // ---- values --------------------------------------------------------------------
@@ -289,11 +287,11 @@ impl Instance {
     pub fn get_number(&mut self, vr: u32, ty: VarType) -> Result<f64, String> {
         let v = Self::variable(vr, ty)?;
         Ok(match v.binding {
-            Binding::Input(i) => (INPUTS[i].get)(&self.inputs),
-            Binding::Param(i) => (PARAMS[i].get)(&self.params),
+            Binding::Input(i) => (INPUTS[i].get)(&self.run.inputs),
+            Binding::Param(i) => (PARAMS[i].get)(&self.run.params),
             Binding::Output(i) => {
                 self.ensure_core()?;
-                (OUTPUTS[i].get)(&self.core.outputs())
+                (OUTPUTS[i].get)(&self.run.core.outputs())
             }
             Binding::RackTableFile => unreachable!("a String variable is not a number"),
         })
@@ -302,7 +300,7 @@ impl Instance {
     pub fn get_string(&self, vr: u32) -> Result<&CStr, String> {
         let v = Self::variable(vr, VarType::String)?;
         debug_assert_eq!(v.binding, Binding::RackTableFile);
-        Ok(&self.rack_table_file)
+        Ok(&self.run.rack_table_file)
     }
 
     /// Why the variable may not be set now, if it may not.
@@ -321,8 +319,8 @@ impl Instance {
     /// [min, max] is refused; inputs take any value, NaN included (the core holds its
     /// estimate on non-finite inputs).
     pub fn set_numbers(&mut self, vrs: &[u32], values: &[f64], ty: VarType) -> CallResult {
-        let mut params = self.params;
-        let mut inputs = self.inputs;
+        let mut params = self.run.params;
+        let mut inputs = self.run.inputs;
         let mut params_changed = false;
         for (&vr, &x) in vrs.iter().zip(values) {
             let v = Self::variable(vr, ty)?;
@@ -342,18 +340,18 @@ impl Instance {
                 Binding::Output(_) | Binding::RackTableFile => unreachable!("refused above or not a number"),
             }
         }
-        if params_changed && params != self.params {
+        if params_changed && params != self.run.params {
             if self.machine == Machine::StepComplete {
                 // Tunables take effect at the next tick; the cross-parameter rules must hold.
                 params.validate()?;
-                self.core.set_params(params)?;
+                self.run.core.set_params(params)?;
                 self.event("tunable parameters changed");
             } else {
-                self.core_stale = true;
+                self.run.core_stale = true;
             }
-            self.params = params;
+            self.run.params = params;
         }
-        self.inputs = inputs;
+        self.run.inputs = inputs;
         Ok(fmi2Status::fmi2OK)
     }
 
@@ -367,9 +365,9 @@ impl Instance {
             file = Some(CString::new(s).map_err(|_| "rackTableFile contains NUL".to_string())?);
         }
         if let Some(f) = file {
-            if f != self.rack_table_file {
-                self.rack_table_file = f;
-                self.core_stale = true;
+            if f != self.run.rack_table_file {
+                self.run.rack_table_file = f;
+                self.run.core_stale = true;
             }
         }
         Ok(fmi2Status::fmi2OK)
@@ -377,25 +375,26 @@ impl Instance {
 
     // ---- the core and its table --------------------------------------------------
 
-    fn table_path(&self) -> Result<PathBuf, String> {
-        let setting = self.rack_table_file.to_str().map_err(|_| "rackTableFile is not UTF-8".to_string())?;
+    fn table_path(&self, setting: &CStr) -> Result<PathBuf, String> {
+        let setting = setting.to_str().map_err(|_| "rackTableFile is not UTF-8".to_string())?;
         resources::table_path(&self.resources, setting)
     }
 
-    /// The table `rackTableFile` selects, read from disk unless it is the shipped one.
-    fn selected_table(&self) -> Result<LoadedTable, String> {
-        if self.rack_table_file.as_bytes().is_empty() {
+    /// The table a `rackTableFile` setting selects, read from disk unless it is the
+    /// shipped one.
+    fn load_table(&self, setting: &CStr) -> Result<LoadedTable, String> {
+        if setting.to_bytes().is_empty() {
             return Ok(self.shipped.clone());
         }
-        resources::load_table(&self.table_path()?).map_err(|e| format!("rackTableFile: {e}"))
+        resources::load_table(&self.table_path(setting)?).map_err(|e| format!("rackTableFile: {e}"))
     }
 
     fn ensure_core(&mut self) -> Result<(), String> {
-        if self.core_stale {
-            let table = self.selected_table()?;
-            self.core = Estimator::new(self.params, table.table)?;
-            self.active_digest = table.digest;
-            self.core_stale = false;
+        if self.run.core_stale {
+            let table = self.load_table(&self.run.rack_table_file)?;
+            self.run.core = Estimator::new(self.run.params, table.table)?;
+            self.run.active_digest = table.digest;
+            self.run.core_stale = false;
         }
         Ok(())
     }
@@ -405,17 +404,17 @@ impl Instance {
     pub fn serialize_state(&mut self) -> Result<Vec<u8>, String> {
         self.ensure_core()?;
         let mut core = Vec::new();
-        self.core.save_state(&mut core);
+        self.run.core.save_state(&mut core);
         let snapshot = Snapshot {
             machine: self.machine as u8,
-            start_time: self.start_time,
-            ticks: self.ticks,
-            time: self.time,
-            last_successful_time: self.last_successful_time,
-            params: PARAMS.iter().map(|p| (p.get)(&self.params)).collect(),
-            rack_table_file: self.rack_table_file.to_string_lossy().into_owned(),
-            table_digest: self.active_digest,
-            inputs: INPUTS.iter().map(|s| (s.get)(&self.inputs)).collect(),
+            start_time: self.run.start_time,
+            ticks: self.run.ticks,
+            time: self.run.time,
+            last_successful_time: self.run.last_successful_time,
+            params: PARAMS.iter().map(|p| (p.get)(&self.run.params)).collect(),
+            rack_table_file: self.run.rack_table_file.to_string_lossy().into_owned(),
+            table_digest: self.run.active_digest,
+            inputs: INPUTS.iter().map(|s| (s.get)(&self.run.inputs)).collect(),
             core,
         };
         Ok(fmu_state::encode(guid(), &snapshot))
@@ -439,36 +438,32 @@ impl Instance {
             (spec.set)(&mut inputs, v);
         }
         let rack_table_file = CString::new(s.rack_table_file).map_err(|_| "FMU state: table file name has NUL".to_string())?;
-        let table = if rack_table_file.as_bytes().is_empty() {
-            self.shipped.clone()
-        } else {
-            let path = resources::table_path(&self.resources, rack_table_file.to_str().unwrap_or_default())?;
-            resources::load_table(&path)?
-        };
+        let table = self.load_table(&rack_table_file)?;
         if table.digest != s.table_digest {
             return Err(format!("the rack table {} differs from the one the state was saved with", table.path.display()));
         }
         // Rebuilding the core is only needed when its parameters or table differ.
-        if self.core_stale || *self.core.params() != params || self.active_digest != table.digest {
+        if self.run.core_stale || *self.run.core.params() != params || self.run.active_digest != table.digest {
             let mut core = Estimator::new(params, table.table)?;
             core.load_state(&s.core)?;
-            self.core = core;
-        } else if let Err(e) = self.core.load_state(&s.core) {
+            self.run.core = core;
+        } else if let Err(e) = self.run.core.load_state(&s.core) {
             // The core may be half-loaded: rebuild it from the parameters on next use.
-            self.core_stale = true;
+            self.run.core_stale = true;
             return Err(e);
         }
-        self.core_stale = false;
-        self.active_digest = table.digest;
-        self.params = params;
-        self.inputs = inputs;
-        self.rack_table_file = rack_table_file;
+        self.run.core_stale = false;
+        self.run.active_digest = table.digest;
+        self.run.params = params;
+        self.run.inputs = inputs;
+        self.run.rack_table_file = rack_table_file;
         self.machine = machine;
-        self.start_time = s.start_time;
-        self.ticks = s.ticks;
-        self.time = s.time;
-        self.last_successful_time = s.last_successful_time;
-        self.event(&format!("FMU state restored at t = {}", self.time));
+        self.run.start_time = s.start_time;
+        self.run.ticks = s.ticks;
+        self.run.time = s.time;
+        self.run.last_successful_time = s.last_successful_time;
+        self.run.last_step_status = fmi2Status::fmi2OK;
+        self.event(&format!("FMU state restored at t = {}", self.run.time));
         Ok(fmi2Status::fmi2OK)
     }
 }
