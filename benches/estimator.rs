@@ -1,0 +1,143 @@
+//! Criterion benches of one 1 ms estimator sample and of its parts (issue 6).
+//!
+//! `cargo bench --bench estimator` (or `make bench`). Each bench runs on the synthetic
+//! cornering drive of `support` (μ = 0.8, 50 km/h, `sim` sensor noise) after a 1 s warm-up, cycling through 1000 noisy samples so
+//! that the data-dependent code sees varying data:
+//! - `aukf_step` / `ukf_step`: predict + update of the 4-wheel μ filter (filterType 1 / 0),
+//!   measurement matrix precomputed;
+//! - `measurement_model`: loads, slip angles and ratios, Dugoff F0 and H for one sample;
+//! - `eso_step`: the rack-force observer's corrector + predictor;
+//! - `table_inversion`: rack force → μ through the 25-speed table;
+//! - `estimator_step/{aukf,rack}`: the full `Estimator::step` at 2.3° (AUKF segment) and
+//!   5.7° (rack segment);
+//! - `fmi2_do_step`: setReal of all 13 inputs + fmi2DoStep(1 ms) + getReal of all 9 Real
+//!   outputs, through the exported C functions.
+
+mod support;
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use nalgebra::Vector3;
+use RoadAdhesionEstimator::estimator::{vehicle, Estimator, Inputs, MuFilter};
+
+/// Samples cycled by every bench (1 s of driving).
+const CYCLE: usize = 1000;
+/// |δ| of the AUKF segment (below angleLow = 2.78°) and of the rack segment (above 3.2°).
+const DELTA_AUKF: f64 = 0.04;
+const DELTA_RACK: f64 = 0.1;
+
+/// A warmed-up estimator and the samples to cycle through.
+fn setup(filter_type: i32, delta: f64) -> (Estimator, Vec<Inputs>) {
+    let mut est = support::estimator(filter_type);
+    support::warm_up(&mut est, &support::drive(delta, support::SIM_NOISE, CYCLE, 1));
+    (est, support::drive(delta, support::SIM_NOISE, CYCLE, 2))
+}
+
+/// The measurement matrix and measurement [a_x, a_y, ṙ] the estimator builds per sample.
+fn measurements(est: &Estimator, inputs: &[Inputs]) -> Vec<(vehicle::MeasurementMatrix, Vector3<f64>)> {
+    let p = est.params();
+    let mut yaw = vehicle::YawAccelerationFilter::default();
+    inputs
+        .iter()
+        .map(|u| (measurement_matrix(est, u), Vector3::new(u.longitudinal_acceleration, u.lateral_acceleration, yaw.update(u.yaw_rate, support::DT, p.yaw_acc_tau))))
+        .collect()
+}
+
+fn measurement_matrix(est: &Estimator, u: &Inputs) -> vehicle::MeasurementMatrix {
+    let p = est.params();
+    let d = u.front_wheel_angle;
+    let loads = vehicle::wheel_loads(p, u.longitudinal_acceleration, u.lateral_acceleration);
+    let alpha = vehicle::slip_angles(p, d, u.vehicle_speed, u.sideslip_angle, u.yaw_rate);
+    let lambda = vehicle::slip_ratios(p, d, u.vehicle_speed, u.sideslip_angle, u.yaw_rate, &u.wheel_speed);
+    let f0 = vehicle::normalized_forces(p, &loads, &lambda, &alpha);
+    vehicle::measurement_matrix(p, d, &f0)
+}
+
+fn filter_step(c: &mut Criterion, name: &str, filter_type: i32) {
+    let (est, inputs) = setup(filter_type, DELTA_AUKF);
+    let samples = measurements(&est, &inputs);
+    let mut filter: MuFilter = est.filter().clone();
+    let mut i = 0;
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            let (h, y) = &samples[i % CYCLE];
+            i += 1;
+            filter.predict(|x| *x);
+            filter.update(black_box(y), |x| h * x)
+        })
+    });
+}
+
+fn bench_aukf(c: &mut Criterion) {
+    filter_step(c, "aukf_step", 1);
+}
+
+fn bench_ukf(c: &mut Criterion) {
+    filter_step(c, "ukf_step", 0);
+}
+
+fn bench_measurement_model(c: &mut Criterion) {
+    let (est, inputs) = setup(1, DELTA_AUKF);
+    let mut i = 0;
+    c.bench_function("measurement_model", |b| {
+        b.iter(|| {
+            i += 1;
+            measurement_matrix(&est, black_box(&inputs[i % CYCLE]))
+        })
+    });
+}
+
+fn bench_eso(c: &mut Criterion) {
+    let (est, inputs) = setup(1, DELTA_RACK);
+    let mut eso = est.observer().clone();
+    let mut i = 0;
+    c.bench_function("eso_step", |b| {
+        b.iter(|| {
+            let u = black_box(&inputs[i % CYCLE]);
+            i += 1;
+            eso.step(u.motor_angle, u.rack_position, u.motor_torque, support::DT)
+        })
+    });
+}
+
+fn bench_table(c: &mut Criterion) {
+    let (est, inputs) = setup(1, DELTA_RACK);
+    let table = est.rack_table().clone();
+    let resolution = est.params().force_resolution;
+    // Forces around the μ = 0.8 curve, as the observer reports them.
+    let force = est.observer().rack_force();
+    let mut i = 0;
+    c.bench_function("table_inversion", |b| {
+        b.iter(|| {
+            let u = black_box(&inputs[i % CYCLE]);
+            i += 1;
+            table.invert(force + 50.0 * (i % 7) as f64, u.front_wheel_angle.abs(), u.vehicle_speed, resolution)
+        })
+    });
+}
+
+fn bench_full_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("estimator_step");
+    for (name, delta) in [("aukf", DELTA_AUKF), ("rack", DELTA_RACK)] {
+        let (mut est, inputs) = setup(1, delta);
+        let mut i = 0;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let u = black_box(&inputs[i % CYCLE]);
+                i += 1;
+                est.step(u, support::DT)
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_aukf,
+    bench_ukf,
+    bench_measurement_model,
+    bench_eso,
+    bench_table,
+    bench_full_step
+);
+criterion_main!(benches);

@@ -1,0 +1,37 @@
+//! Runs `Estimator::step` a given number of times on the bench drive, for instruction
+//! counting under callgrind (`tools/profile/callgrind.sh`): the difference between two runs
+//! with different step counts is the cost of the steps alone, set-up and warm-up cancel.
+//!
+//! `cargo run --release --example step_profile -- STEPS [DELTA_RAD] [FILTER_TYPE] [NOISE]`
+//! (defaults 10000, 0.04 rad, 1 = AUKF, 0.1 = the `sim` sensor preset; see benches/support).
+
+#[path = "../benches/support/mod.rs"]
+mod support;
+
+use std::hint::black_box;
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let steps: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(10_000);
+    let delta: f64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(0.04);
+    let filter_type: i32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(1);
+    let noise: f64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(support::SIM_NOISE);
+    let mut est = support::estimator(filter_type);
+    support::warm_up(&mut est, &support::drive(delta, noise, 1000, 1));
+    let inputs = support::drive(delta, noise, 1000, 2);
+    let updates_before = est.filter().k;
+    let mut mu = 0.0;
+    let mut valid = 0;
+    for k in 0..steps {
+        let o = black_box(est.step(black_box(&inputs[k % inputs.len()]), support::DT));
+        mu += o.mu;
+        valid += o.valid as usize;
+    }
+    // What ran matters as much as what it cost: a closed excitation gate skips the filter.
+    println!(
+        "steps {steps} delta {delta} filterType {filter_type} noise {noise}: filter updates {}, valid {valid}, mean mu {:.6}, last {:?}",
+        est.filter().k - updates_before,
+        mu / steps.max(1) as f64,
+        est.outputs()
+    );
+}
