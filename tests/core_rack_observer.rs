@@ -133,6 +133,16 @@ fn error_dynamics_eigenvalues_lie_in_the_open_left_half_plane() {
         }
         println!("dt {dt}: slowest error time constant {:.2} ms", 1e3 * d.time_constant());
     }
+    // Eq. 41's gains (Z_1…Z_6) of the documented design at 1 ms, for the record.
+    let eso = RackForceObserver::new(&p, 1.0e-3);
+    let l = eso.injection_gains();
+    println!(
+        "Z1..Z6 = {:.3e} {:.3e} {:.3e} {:.3e} {:.3e} {:.3e}",
+        l[(0, 0)], l[(1, 0)], l[(2, 1)], l[(3, 1)], l[(4, 0)], l[(4, 1)]
+    );
+    for v in l.iter() {
+        assert!(v.is_finite());
+    }
 }
 
 #[test]
@@ -171,8 +181,7 @@ fn bandwidth_only_gains_amplify_position_noise_into_kilonewtons() {
     // pretends F_e may change arbitrarily fast (force-rate drift 10⁹ N/s) leans on the
     // noisy positions; its error on the same noisy run exceeds 300 N (30 %), over ten times
     // the documented design's.
-    let mut p = Params::default();
-    p.eso_force_rate = 1.0e9;
+    let p = Params { eso_force_rate: 1.0e9, ..Params::default() };
     let run = simulate(&p, 1.0e-3, Force::Sine, &REALISTIC, 2.0, 1);
     println!("bandwidth-only rms error {:.0} N", run.rms_error(0.6));
     assert!(run.rms_error(0.6) > 300.0);

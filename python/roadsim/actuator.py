@@ -24,8 +24,10 @@ class SteerController:
     Gains place the rigid motor+rack (mass M = m_r + J_m (G_m/r_p)², damping B) at the natural
     frequency `steer_bandwidth_hz` with damping `steer_damping`; the integrator carries the
     steady rack force. The derivative acts on the filtered measured position; T_m saturates at
-    `motor_torque_max` with conditional integration (anti-windup). A commanded step therefore
-    becomes the actuator's real, torque-limited response.
+    `motor_torque_max` with conditional integration (anti-windup). The reference is shaped with
+    a slew-rate limit `steer_rate_max` (a production SbW road-wheel rate) and an acceleration
+    limit `steer_acc_max` (about half of what the torque limit can give the 3.8 t equivalent
+    rack), so a commanded step becomes the actuator's real, rate- and torque-limited response.
     """
 
     def __init__(self, p):
@@ -39,6 +41,8 @@ class SteerController:
 
     def reset(self, x_r: float, rack_force: float = 0.0):
         self.integral = rack_force / self.ki
+        self.ref = x_r * self.p.rack_to_wheel
+        self.ref_rate = 0.0
         self.x_prev = x_r
         self.v_filt = 0.0
 
@@ -47,8 +51,20 @@ class SteerController:
         v_raw = (x_r_meas - self.x_prev) / dt
         self.x_prev = x_r_meas
         self.v_filt += (v_raw - self.v_filt) * dt / (p.steer_deriv_tau + dt)
-        err = delta_ref / p.rack_to_wheel - x_r_meas
-        force = self.kp * err + self.ki * self.integral - self.kd * self.v_filt
+        # Reference shaping: slew-rate and acceleration limited, braking in time to stop at δ_cmd.
+        gap = delta_ref - self.ref
+        v_goal = math.copysign(min(p.steer_rate_max, math.sqrt(2.0 * p.steer_acc_max * abs(gap))), gap)
+        dv = p.steer_acc_max * dt
+        self.ref_rate += max(-dv, min(dv, v_goal - self.ref_rate))
+        if abs(self.ref_rate * dt) >= abs(gap):
+            self.ref, self.ref_rate = delta_ref, 0.0
+        else:
+            self.ref += self.ref_rate * dt
+        v_ref = self.ref_rate / p.rack_to_wheel
+        err = self.ref / p.rack_to_wheel - x_r_meas
+        # PD on the tracking error plus the damping feed-forward of the reference velocity.
+        force = (self.kp * err + self.ki * self.integral + self.kd * (v_ref - self.v_filt)
+                 + p.rack_damping_eq * v_ref)
         torque = force / p.rack_gain
         limit = p.motor_torque_max
         saturated = abs(torque) > limit

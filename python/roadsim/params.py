@@ -93,10 +93,12 @@ class PlantParams:
     v_reg: float = 0.5  # [m/s]
     # Actuator limits and position controller (δ tracking).
     motor_torque_max: float = 10.0  # [N m]
-    steer_bandwidth_hz: float = 6.0
+    steer_bandwidth_hz: float = 10.0
     steer_damping: float = 0.8
-    steer_integral: float = 4.0  # integral corner [1/s]
+    steer_integral: float = 6.0  # integral corner [1/s]
     steer_deriv_tau: float = 0.004  # derivative filter [s]
+    steer_rate_max: float = 0.7  # reference slew rate of δ [rad/s] (40°/s at the road wheels)
+    steer_acc_max: float = 20.0  # reference acceleration of δ [rad/s²]
     # Drive/brake PI on v_x, equal torque on the four wheels (AWD keeps it symmetric).
     speed_kp: float = 2.0  # [1/s] (times m·R)
     speed_ki: float = 1.0  # [1/s²] (times m·R)

@@ -22,6 +22,10 @@ from .params import PlantParams
 from .scenario import Scenario
 from .sensors import Sensors
 
+# Steps between Jacobian refreshes of the ROS2 integrator (a W-method: order 2 with any
+# Jacobian approximation; the Jacobian drifts slowly with speed, δ and loads).
+JACOBIAN_EVERY = 5
+
 
 class PlantProtocol(Protocol):
     def reset(self, scenario: Scenario, dt: float) -> None: ...
@@ -70,6 +74,7 @@ class VehiclePlant:
         self.delta_cmd = scenario.delta(0.0)
         self._refresh()
         self._meas = None
+        self._jac_age = 0
 
     def sensors(self) -> dict:
         self._meas = self.sens.measure(self._clean())
@@ -80,15 +85,25 @@ class VehiclePlant:
         meas = self._meas if self._meas is not None else self.sensors()
         self._meas = None
         self.delta_cmd = sc.delta(self.t)
-        self.t_motor = self.steer.command(self.delta_cmd, meas["rackPosition"], dt)
-        self.t_wheel = np.full(4, self.drive.command(sc.speed, self.x[vehicle.VX], dt))
-        self.mu = _mu4(sc.mu(self.t))
-        self.x = vehicle.ros2_step(p, self.x, dt, self.fz, self.mu, self.t_wheel, self.t_motor, self.mode)
+        t_motor = self.steer.command(self.delta_cmd, meas["rackPosition"], dt)
+        t_wheel = np.full(4, self.drive.command(sc.speed, self.x[vehicle.VX], dt))
+        mu = _mu4(sc.mu(self.t))
+        # f(x) from the last refresh (same state and loads), corrected for the new torques.
+        f0 = self.xdot + vehicle.input_gain(p, t_wheel - self.t_wheel, t_motor - self.t_motor)
+        if not np.array_equal(mu, self.mu):
+            f0 = None
+        self.t_motor, self.t_wheel, self.mu = t_motor, t_wheel, mu
+        if self._jac_age % JACOBIAN_EVERY == 0:
+            jac = vehicle.jacobian(p, self.x, self.fz, mu, t_wheel, t_motor, self.mode)
+            self._w_inv = vehicle.ros2_matrix(jac, dt)
+        self._jac_age += 1
+        self.x = vehicle.ros2_step(p, self.x, dt, self.fz, mu, t_wheel, t_motor, self.mode, self._w_inv, f0)
         self.t += dt
-        self._refresh()
-        # Loads for the next step from this step's accelerations: quasi-static transfer, lagged
-        # one step to break the algebraic loop (stands in for the suspension's fast dynamics).
+        # Loads for the next step from the accelerations at this step's start: quasi-static
+        # transfer lagged one step to break the algebraic loop (it stands in for the
+        # suspension's much slower dynamics).
         self.fz = vehicle.loads(p, self.ax, self.ay)
+        self._refresh()
 
     def truth(self) -> dict:
         p, x, a = self.p, self.x, self.aux

@@ -102,22 +102,42 @@ def evaluate(p, x, fz, mu, t_wheel, t_motor, mode):
     return xdot, aux
 
 
-def ros2_step(p, x, dt, fz, mu, t_wheel, t_motor, mode):
-    """One L-stable 2-stage Rosenbrock step (ROS2, γ = 1 + 1/√2) with a finite-difference Jacobian.
+def jacobian(p, x, fz, mu, t_wheel, t_motor, mode):
+    """Finite-difference Jacobian ∂f/∂x (one batched evaluation of the 9 perturbed states)."""
+    scale = np.array([1.0, 0.1, 0.1, 10.0, 10.0, 10.0, 10.0, 1e-3, 1e-2])
+    h = 1e-7 * np.maximum(np.abs(x), scale)
+    fb, _ = evaluate(p, np.vstack([x, x + np.diag(h)]), fz, mu, t_wheel, t_motor, mode)
+    return ((fb[1:] - fb[0]) / h[:, None]).T
+
+
+def input_gain(p, d_wheel, d_motor):
+    """Change of xdot for a change of the (linear) torque inputs: wheel torques and T_m."""
+    out = np.zeros(N_STATE)
+    out[W0:W0 + 4] = d_wheel / p.wheel_inertia
+    out[VR] = d_motor * p.rack_gain / p.rack_mass_eq
+    return out
+
+
+ROS2_GAMMA = 1.0 + 1.0 / np.sqrt(2.0)
+
+
+def ros2_matrix(jac, dt):
+    """W⁻¹ = (I − γ dt J)⁻¹ of the ROS2 step (reused while the Jacobian is)."""
+    return np.linalg.inv(np.eye(N_STATE) - ROS2_GAMMA * dt * jac)
+
+
+def ros2_step(p, x, dt, fz, mu, t_wheel, t_motor, mode, w_inv, f0=None):
+    """One L-stable 2-stage Rosenbrock step (ROS2, γ = 1 + 1/√2, Verwer et al. 1999).
 
     The longitudinal slip dynamics are stiff (C_κ R²/(I_w v) ≈ 10⁵ 1/s with Table 2's C_x), so
     explicit schemes at 1 ms fail; ROS2 is second order on the slow body and rack modes and damps
-    the stiff slip mode to its quasi-static value. The Jacobian costs one batched evaluation.
+    the stiff slip mode to its quasi-static value. ROS2 keeps order 2 for any approximation of
+    the Jacobian (it is a W-method), so `w_inv` (`ros2_matrix`) may be a few steps old. `f0`, if
+    given, is f(x) with these inputs (saves one evaluation).
     """
-    scale = np.array([1.0, 0.1, 0.1, 10.0, 10.0, 10.0, 10.0, 1e-3, 1e-2])
-    h = 1e-7 * np.maximum(np.abs(x), scale)
-    batch = np.vstack([x, x + np.diag(h)])
-    fb, _ = evaluate(p, batch, fz, mu, t_wheel, t_motor, mode)
-    f0 = fb[0]
-    jac = ((fb[1:] - f0) / h[:, None]).T
-    gamma = 1.0 + 1.0 / np.sqrt(2.0)
-    a_inv = np.linalg.inv(np.eye(N_STATE) - gamma * dt * jac)
-    k1 = a_inv @ f0
+    if f0 is None:
+        f0 = evaluate(p, x, fz, mu, t_wheel, t_motor, mode)[0][0]
+    k1 = w_inv @ f0
     f1, _ = evaluate(p, x + dt * k1, fz, mu, t_wheel, t_motor, mode)
-    k2 = a_inv @ (f1[0] - 2.0 * k1)
+    k2 = w_inv @ (f1[0] - 2.0 * k1)
     return x + dt * (1.5 * k1 + 0.5 * k2)

@@ -62,14 +62,14 @@ pub enum Hold {
 /// need. Using μ̂ means a μ over-estimate under-reads utilisation, so the gate errs on the
 /// side of holding.
 pub fn aukf_excitation(p: &Params, v_x: f64, sensitivity: f64, a_x: f64, a_y: f64, mu_hat: f64) -> Result<(), Hold> {
-    if !(v_x >= p.v_min) || v_x <= 0.0 {
+    if v_x.is_nan() || v_x < p.v_min || v_x <= 0.0 {
         return Err(Hold::Speed);
     }
-    if !(sensitivity >= p.min_sensitivity) {
+    if sensitivity.is_nan() || sensitivity < p.min_sensitivity {
         return Err(Hold::Sensitivity);
     }
     let utilisation = a_x.hypot(a_y) / (mu_hat.max(p.mu_min) * p.gravity);
-    if !(utilisation >= p.min_saturation) {
+    if utilisation.is_nan() || utilisation < p.min_saturation {
         return Err(Hold::Utilisation);
     }
     Ok(())

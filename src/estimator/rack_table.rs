@@ -198,7 +198,7 @@ impl RackTable {
         // Bracket j with f[j] <= force <= f[j+1]; the outermost brackets extrapolate.
         let j = f[..n].partition_point(|&v| v <= force).clamp(1, n - 1) - 1;
         let gap = f[j + 1] - f[j];
-        if !(gap >= resolution) || gap <= 0.0 {
+        if gap.is_nan() || gap < resolution || gap <= 0.0 {
             return RackMu::NotIdentifiable;
         }
         let dmu_dforce = (mu[j + 1] - mu[j]) / gap;

@@ -315,7 +315,7 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
     pub fn adaptive_weight(&self, p_yy: &SMatrix<f64, M, M>) -> f64 {
         let den = (p_yy - self.r).trace();
         let num = (self.innovation_cov - self.r).trace();
-        if !(den > 1e-300) || !num.is_finite() {
+        if den.is_nan() || den <= 1e-300 || !num.is_finite() {
             return 1.0;
         }
         (num / den).clamp(1.0, self.adaptive.rho_max)

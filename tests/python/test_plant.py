@@ -114,7 +114,8 @@ def test_steer_step_is_a_fast_real_actuator_response():
     p = PlantParams.from_estimator()
     assert np.abs(res["motorTorque"]).max() <= p.motor_torque_max + 1e-12  # torque limit respected
     rise = t[np.argmax(d >= 0.9 * 2.22)] - 0.5
-    assert 0.01 < rise < 0.15  # torque-limited, not instantaneous, but a fast SbW (< 150 ms to 90 %)
+    # Rate-limited (40 °/s: 50 ms for 2.22°) and torque-limited, yet a fast SbW: < 150 ms to 90 %.
+    assert 0.04 < rise < 0.15
     assert abs(d[t > 1.5].mean() / 2.22 - 1) < 0.01  # settles within 1 %
 
 

@@ -1,0 +1,184 @@
+#!/usr/bin/env python3
+"""Reproduce the paper's experiments (Tables 3/4, Figs. 7, 9, 13, 14) with the FMU under fmpy.
+
+    python examples/paper_scenarios.py --fmu dist/RoadAdhesionEstimator.fmu --out results
+
+Runs S1 and S2 at 50 km/h, μ ∈ {0.85, 0.32}, sensor presets sim and hil, AUKF+rack and (S2)
+the plain UKF, for both plant tire modes (force: CarSim-like, peak: physical). Writes
+results/table.md (ours beside the paper's), PNG plots and per-run CSV files, and prints the table.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from multiprocessing import Pool
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python"))
+
+from roadsim import paper  # noqa: E402
+from roadsim.metrics import WINDOW, scenario_metrics, valid_violations  # noqa: E402
+from roadsim.scenario import DEG  # noqa: E402
+
+SEGMENT_NAMES = {"S1": ("2.22°", "11.11°"), "S2": ("2.78°", "3.89°")}
+
+
+def _run(args):
+    fmu, case, out = args
+    res = paper.run_case(fmu, case, out)
+    # Keep only what the report and plots need (smaller pickles between processes).
+    keep_t = {k: res.truth[k] for k in ("time", "mu", "delta", "utilMax")}
+    return case, keep_t, dict(res.outputs), res.wall_time
+
+
+def pct(x):
+    return "—" if x is None or not math.isfinite(x) else f"{100 * x:.1f}%"
+
+
+def num(x, fmt="{:.3f}"):
+    return "—" if x is None or not math.isfinite(x) else fmt.format(x)
+
+
+class Run:
+    def __init__(self, case, truth, outputs, wall):
+        self.case, self.truth, self.outputs, self.wall_time = case, truth, outputs, wall
+        self.m = scenario_metrics(self, paper.segments(case.scenario))
+        self.m_aukf = scenario_metrics(self, paper.segments(case.scenario), signal="muAukf")
+        self.m_rack = scenario_metrics(self, paper.segments(case.scenario), signal="muRack")
+        self.violations = valid_violations(self)
+
+    @property
+    def time(self):
+        return self.truth["time"]
+
+
+def comparison_table(runs, preset, scenario, mode, title):
+    lines = [f"### {title}", "",
+             f"Scenario {scenario} ({' → '.join(('0°',) + SEGMENT_NAMES[scenario])}), 50 km/h, preset `{preset}`, "
+             f"plant mode `{mode}`, AUKF + rack (segmented). Steady-state window: last {WINDOW:g} s of each level.", "",
+             "| μ | segment | paper rel. | ours rel. | paper abs. | ours abs. | ours bias | t to ±10% | valid share |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for mu in paper.MUS:
+        r = runs[paper.Case(scenario, mu, preset, 1, mode)]
+        for seg, label in zip(("small", "large"), SEGMENT_NAMES[scenario]):
+            pr, pa = paper.PAPER[(preset, mu)][seg]
+            m = r.m[seg]
+            lines.append(f"| {mu} | {seg} ({label}) | {pct(pr)} | **{pct(m.rel_err)}** | {pa} | {num(m.abs_err)} | "
+                         f"{num(m.bias, '{:+.3f}')} | {num(m.t_conv, '{:.2f} s')} | {pct(m.valid_share)} |")
+    return lines
+
+
+def full_table(runs, mode):
+    lines = [f"### All runs, plant mode `{mode}`", "",
+             "Fused μ (`mu`), and the AUKF (`muAukf`) and rack (`muRack`) estimates alone; rel. = mean |error| / μ "
+             f"over the last {WINDOW:g} s of the level.", "",
+             "| run | segment | fused rel. | fused abs. | AUKF rel. | rack rel. | t to ±10% | valid share | valid & >10% off |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for case, r in runs.items():
+        if case.mode != mode:
+            continue
+        for seg in ("small", "large"):
+            m = r.m[seg]
+            lines.append(f"| {case.name} | {seg} | {pct(m.rel_err)} | {num(m.abs_err)} | {pct(r.m_aukf[seg].rel_err)} | "
+                         f"{pct(r.m_rack[seg].rel_err)} | {num(m.t_conv, '{:.2f} s')} | {pct(m.valid_share)} | "
+                         f"{r.violations['violations']} |")
+    return lines
+
+
+def ukf_table(runs, mode):
+    lines = [f"### S2: AUKF + rack vs plain UKF (filterType 0), plant mode `{mode}`", "",
+             "| preset | μ | segment | AUKF+rack rel. | UKF rel. | AUKF+rack better |", "|---|---|---|---|---|---|"]
+    for preset in paper.PRESETS:
+        for mu in paper.MUS:
+            a = runs[paper.Case("S2", mu, preset, 1, mode)]
+            u = runs[paper.Case("S2", mu, preset, 0, mode)]
+            for seg in ("small", "large"):
+                ea, eu = a.m[seg].rel_err, u.m[seg].rel_err
+                lines.append(f"| {preset} | {mu} | {seg} | {pct(ea)} | {pct(eu)} | {'yes' if ea < eu else 'no'} |")
+    return lines
+
+
+def plot(runs, mode, fig, scenario, preset, with_ukf, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig_, axes = plt.subplots(1, 2, figsize=(13, 4.6), sharey=False)
+    for ax, mu in zip(axes, paper.MUS):
+        r = runs[paper.Case(scenario, mu, preset, 1, mode)]
+        t, o = r.time, r.outputs
+        seg = o["segment"]
+        for code, color in ((1, "#fff2cc"), (2, "#dde8f8")):
+            ax.fill_between(t, 0, 1.3, where=seg == code, color=color, step="post", lw=0,
+                            label={1: "blend segment", 2: "rack segment"}[code])
+        ax.plot(t, r.truth["mu"], "k--", lw=1.5, label="true μ")
+        ax.plot(t, o["muAukf"], color="tab:green", lw=0.9, alpha=0.8, label="AUKF μ")
+        ax.plot(t, o["muRack"], color="tab:purple", lw=0.9, alpha=0.8, label="rack μ")
+        ax.plot(t, o["mu"], color="tab:red", lw=1.6, label="fused μ (AUKF + rack)")
+        if with_ukf:
+            u = runs[paper.Case(scenario, mu, preset, 0, mode)]
+            ax.plot(u.time, u.outputs["mu"], color="tab:orange", lw=1.2, label="plain UKF μ")
+        inval = o["valid"] < 0.5
+        ax.fill_between(t, 0, 0.04, where=inval, color="grey", step="post", lw=0, label="valid = false")
+        ax.set_ylim(0, 1.3)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("road adhesion coefficient μ")
+        ax.set_title(f"({'ab'[paper.MUS.index(mu)]}) μ = {mu}, {scenario}, {preset}, plant `{mode}`")
+        ax2 = ax.twinx()
+        ax2.plot(t, r.truth["delta"] / DEG, color="tab:blue", lw=0.8, alpha=0.6)
+        ax2.set_ylabel("front wheel angle δ [°]", color="tab:blue")
+        ax2.set_ylim(0, max(12.0, 1.1 * r.truth["delta"].max() / DEG))
+    axes[0].legend(loc="upper left", fontsize=7, ncol=2)
+    fig_.suptitle(f"Fig. {fig} analogue")
+    fig_.tight_layout()
+    fig_.savefig(path, dpi=110)
+    plt.close(fig_)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[1])
+    ap.add_argument("--fmu", default="dist/RoadAdhesionEstimator.fmu")
+    ap.add_argument("--out", default="results")
+    ap.add_argument("--modes", default="force,peak", help="plant tire modes, comma separated")
+    ap.add_argument("--processes", type=int, default=2)
+    args = ap.parse_args(argv)
+    modes = tuple(args.modes.split(","))
+    os.makedirs(args.out, exist_ok=True)
+    t0 = time.time()
+    todo = [(os.path.abspath(args.fmu), c, args.out) for c in paper.cases(modes)]
+    with Pool(args.processes) as pool:
+        raw = pool.map(_run, todo)
+    runs = {case: Run(case, tr, out, wall) for case, tr, out, wall in raw}
+    wall = time.time() - t0
+
+    lines = ["# Paper experiments: ours vs the paper", "",
+             f"Generated by `python examples/paper_scenarios.py --fmu {args.fmu} --out {args.out}` "
+             f"({len(runs)} runs, {wall:.0f} s wall). Reproducing mode: `force` (see docs/experiments.md).", ""]
+    for mode in modes:
+        lines += comparison_table(runs, "sim", "S1", mode, f"Table 3 analogue (simulation), plant `{mode}`") + [""]
+        lines += comparison_table(runs, "hil", "S2", mode, f"Table 4 analogue (HIL preset), plant `{mode}`") + [""]
+        lines += ukf_table(runs, mode) + [""]
+    for mode in modes:
+        lines += full_table(runs, mode) + [""]
+    text = "\n".join(lines)
+    Path(args.out, "table.md").write_text(text + "\n")
+
+    for mode in modes:
+        plot(runs, mode, 7, "S1", "sim", False, os.path.join(args.out, f"fig7_S1_sim_{mode}.png"))
+        plot(runs, mode, 9, "S2", "sim", True, os.path.join(args.out, f"fig9_S2_sim_vs_ukf_{mode}.png"))
+        plot(runs, mode, 13, "S2", "hil", False, os.path.join(args.out, f"fig13_S2_hil_{mode}.png"))
+        plot(runs, mode, 14, "S2", "hil", True, os.path.join(args.out, f"fig14_S2_hil_vs_ukf_{mode}.png"))
+    print(text)
+    print(f"\nwrote {args.out}/table.md and plots; {len(runs)} runs in {wall:.0f} s "
+          f"(mean FMU co-simulation {np.mean([r.wall_time for r in runs.values()]):.1f} s per 13 s run)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,98 @@
+"""The paper's experiments (Sections 4.1–5.3) as scenarios, estimator set-ups and reference values.
+
+- S1 (Figs. 6–7, Table 3): δ = 0 → 2.22° → 11.11° at 50 km/h.
+- S2 (Figs. 8–9, 12–14, Table 4): δ = 0 → 2.78° → 3.89° at 50 km/h, AUKF+rack vs plain UKF.
+Each at μ ∈ {0.85, 0.32}, sensor preset `sim` (CarSim co-simulation) or `hil` (the HIL rig).
+
+Timing (the paper's figures give none we can read): 1 s straight, then each steering level is
+held for SEGMENT seconds; metrics use the last `metrics.WINDOW` seconds of each level.
+
+Estimator set-up per plant mode (`setup(mode)`):
+- `force` (CarSim-like, μ scales the whole tire curve): μ is observable at small slip, so the
+  excitation gate is opened (minTireUtilisation = 0) and the rack table calibrated in this mode
+  (resources/rack_table_force.json) is selected through rackTableFile.
+- `peak` (physical): the FMU's defaults and its shipped table (resources/rack_table.json).
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+from .params import ROOT
+from .scenario import DEG, KMH, Scenario, Steps, constant
+
+SPEED = 50 * KMH
+STRAIGHT = 1.0
+SEGMENT = 6.0
+MUS = (0.85, 0.32)
+PRESETS = ("sim", "hil")
+LEVELS = {"S1": (2.22, 11.11), "S2": (2.78, 3.89)}
+TABLES = {"peak": ROOT / "resources" / "rack_table.json", "force": ROOT / "resources" / "rack_table_force.json"}
+
+# Paper values: relative and absolute error per segment (Table 3: simulation of S1; Table 4: HIL
+# of S2). Table 4's 9.4 % at μ = 0.32 does not match its own 0.017 absolute error (= 5.3 %).
+PAPER = {
+    ("sim", 0.85): {"small": (0.029, 0.025), "large": (0.059, 0.05)},
+    ("sim", 0.32): {"small": (0.053, 0.017), "large": (0.0625, 0.02)},
+    ("hil", 0.85): {"small": (0.023, 0.02), "large": (0.059, 0.05)},
+    ("hil", 0.32): {"small": (0.094, 0.017), "large": (0.0625, 0.02)},
+}
+
+
+@dataclass(frozen=True)
+class Case:
+    scenario: str  # S1 / S2
+    mu: float
+    preset: str
+    filter_type: int = 1  # 1 AUKF (+rack, segmented), 0 plain UKF
+    mode: str = "force"
+
+    @property
+    def name(self) -> str:
+        f = "aukf" if self.filter_type == 1 else "ukf"
+        return f"{self.scenario}_mu{self.mu:g}_{self.preset}_{f}_{self.mode}"
+
+
+def segments(name: str = "S1"):
+    """[(segment name, t0, t1)] of a paper scenario."""
+    t1 = STRAIGHT + SEGMENT
+    return [("straight", 0.0, STRAIGHT), ("small", STRAIGHT, t1), ("large", t1, t1 + SEGMENT)]
+
+
+def scenario(case: Case) -> Scenario:
+    small, large = LEVELS[case.scenario]
+    prof = Steps([(0.0, 0.0), (STRAIGHT, small * DEG), (STRAIGHT + SEGMENT, large * DEG)])
+    return Scenario(name=case.name, duration=STRAIGHT + 2 * SEGMENT, speed=SPEED, delta=prof,
+                    mu=constant(case.mu), preset=case.preset, seed=7, segments=segments(case.scenario))
+
+
+def setup(mode: str, filter_type: int = 1) -> dict:
+    """FMU parameters for a plant mode (see module docstring for why)."""
+    params = {"filterType": filter_type}
+    if mode == "force":
+        params["minTireUtilisation"] = 0.0
+    table = TABLES[mode]
+    if mode != "peak" and os.path.isfile(table):
+        params["rackTableFile"] = str(table)
+    return params
+
+
+def cases(modes=("force", "peak")):
+    out = []
+    for mode in modes:
+        for preset in PRESETS:
+            for mu in MUS:
+                out.append(Case("S1", mu, preset, 1, mode))
+                out.append(Case("S2", mu, preset, 1, mode))
+                out.append(Case("S2", mu, preset, 0, mode))
+    return out
+
+
+def run_case(fmu_path: str, case: Case, csv_dir: str | None = None):
+    """Run one case; returns roadsim.driver.Results."""
+    from .driver import run_scenario
+    from .plant import VehiclePlant
+
+    csv_path = os.path.join(csv_dir, case.name + ".csv") if csv_dir else None
+    return run_scenario(fmu_path, VehiclePlant(mode=case.mode), scenario(case), 1e-3,
+                        setup(case.mode, case.filter_type), csv_path)
