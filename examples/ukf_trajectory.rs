@@ -1,0 +1,157 @@
+//! The plain UKF's μ trajectory on recorded inputs, for the filterpy cross-check
+//! (`examples/peer_ukf_filterpy.py`, `tests/python/test_peer_ukf.py`).
+//!
+//! ```text
+//! cargo run --release --example ukf_trajectory -- INPUTS.csv OUT_PREFIX [REPEATS]
+//! ```
+//!
+//! INPUTS.csv has one row per 1 ms sample and a header with the FMU input names (roadsim's
+//! `SIGNALS`). Writes `OUT_PREFIX.json` (every setting the filter runs with: Q, R, P0, x0,
+//! the sigma-point spread, the bounds, the process decay and the vehicle parameters of the
+//! measurement model) and `OUT_PREFIX.csv` (per sample: H, y and the four wheel μ's after the
+//! update). Prints the median over REPEATS runs of the predict + update time per sample.
+//!
+//! The filter is the estimator's own `MuFilter`, taken from an `Estimator` built with
+//! filterType 0, and it is driven the way `Estimator::step_aukf` drives it (H at the
+//! low-passed operating point, y = [a_x, a_y, filtered ṙ], the mean-reverting wheel process),
+//! with one difference: no excitation gate. Every sample is a predict + update, since the
+//! gate is the estimator's and not part of the UKF being compared.
+
+use std::error::Error;
+use std::time::Instant;
+
+use nalgebra::Vector3;
+use RoadAdhesionEstimator::estimator::{vehicle, Estimator, Inputs, MuFilter, Params, RackTable};
+
+const DT: f64 = 1.0e-3;
+
+/// The sample's inputs from a CSV row, by the FMU input names.
+fn parse_inputs(path: &str) -> Result<Vec<Inputs>, Box<dyn Error>> {
+    let text = std::fs::read_to_string(path)?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().ok_or("empty CSV")?.split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).ok_or(format!("CSV has no column {name}"));
+    let names = [
+        "frontWheelAngle", "vehicleSpeed", "longitudinalAcceleration", "lateralAcceleration", "yawRate",
+        "sideslipAngle", "wheelSpeedFL", "wheelSpeedFR", "wheelSpeedRL", "wheelSpeedRR", "motorAngle",
+        "rackPosition", "motorTorque",
+    ];
+    let idx: Vec<usize> = names.iter().map(|n| col(n)).collect::<Result<_, _>>()?;
+    lines
+        .map(|line| {
+            let v: Vec<f64> = line.split(',').map(str::parse).collect::<Result<_, _>>()?;
+            let g = |i: usize| v[idx[i]];
+            Ok(Inputs {
+                front_wheel_angle: g(0),
+                vehicle_speed: g(1),
+                longitudinal_acceleration: g(2),
+                lateral_acceleration: g(3),
+                yaw_rate: g(4),
+                sideslip_angle: g(5),
+                wheel_speed: [g(6), g(7), g(8), g(9)],
+                motor_angle: g(10),
+                rack_position: g(11),
+                motor_torque: g(12),
+            })
+        })
+        .collect()
+}
+
+/// A one-speed, two-curve table: the plain UKF does not read it, `Estimator::new` needs one.
+fn placeholder_table() -> RackTable {
+    RackTable::from_json_str(
+        r#"{"format": "road-adhesion-rack-table", "version": 1, "description": "unused by the UKF",
+            "mu": [0.2, 1.0], "speeds": [0.0], "angles": [0.0, 0.1], "force": [[[0.0, 100.0], [0.0, 500.0]]]}"#,
+    )
+    .expect("placeholder table is valid")
+}
+
+/// Per sample: the measurement matrix and the measurement, as `Estimator::step_aukf` builds them.
+fn measurements(p: &Params, inputs: &[Inputs]) -> Vec<(vehicle::MeasurementMatrix, Vector3<f64>)> {
+    let mut yaw = vehicle::YawAccelerationFilter::default();
+    let mut op = vehicle::LowPass::<3>::default();
+    inputs
+        .iter()
+        .map(|u| {
+            let yaw_acc = yaw.update(u.yaw_rate, DT, p.yaw_acc_tau);
+            let [ax, ay, r] = op.update([u.longitudinal_acceleration, u.lateral_acceleration, u.yaw_rate], DT, p.load_tau);
+            let d = u.front_wheel_angle;
+            let loads = vehicle::wheel_loads(p, ax, ay);
+            let alpha = vehicle::slip_angles(p, d, u.vehicle_speed, u.sideslip_angle, r);
+            let lambda = vehicle::slip_ratios(p, d, u.vehicle_speed, u.sideslip_angle, r, &u.wheel_speed);
+            let f0 = vehicle::normalized_forces(p, &loads, &lambda, &alpha);
+            let y = Vector3::new(u.longitudinal_acceleration, u.lateral_acceleration, yaw_acc);
+            (vehicle::measurement_matrix(p, d, &f0), y)
+        })
+        .collect()
+}
+
+/// Runs the filter over every sample; returns the μ's after each update.
+fn run(filter: &mut MuFilter, samples: &[(vehicle::MeasurementMatrix, Vector3<f64>)], decay: f64) -> Vec<[f64; 4]> {
+    samples
+        .iter()
+        .map(|(h, y)| {
+            filter.predict(|x| {
+                let mean = x.mean();
+                x.map(|v| mean + (v - mean) * decay)
+            });
+            filter.update(y, |x| h * x);
+            [filter.x[0], filter.x[1], filter.x[2], filter.x[3]]
+        })
+        .collect()
+}
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() < 3 {
+        return Err("usage: ukf_trajectory INPUTS.csv OUT_PREFIX [REPEATS]".into());
+    }
+    let repeats: usize = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(5).max(1);
+    let inputs = parse_inputs(&args[1])?;
+    let params = Params { filter_type: 0, ..Params::default() };
+    let est = Estimator::new(params, placeholder_table())?;
+    let p = est.params();
+    let initial: MuFilter = est.filter().clone();
+    let decay = (-DT / p.split_tau).exp();
+    let samples = measurements(p, &inputs);
+
+    let mut times = Vec::with_capacity(repeats);
+    let mut mu = Vec::new();
+    for _ in 0..repeats {
+        let mut filter = initial.clone();
+        let t0 = Instant::now();
+        mu = std::hint::black_box(run(&mut filter, &samples, decay));
+        times.push(t0.elapsed().as_secs_f64() / samples.len() as f64);
+    }
+    times.sort_by(f64::total_cmp);
+
+    let f = &initial;
+    let settings = serde_json::json!({
+        "dt": DT,
+        "x0": f.x.as_slice(), "P0": f.p.as_slice(), "Q": f.q.as_slice(), "R": f.r.as_slice(),
+        "alpha": f.spread.alpha, "beta": f.spread.beta, "kappa": f.spread.kappa,
+        "x_min": f.bounds.x_min, "x_max": f.bounds.x_max, "p_max": f.bounds.p_max,
+        "decay": decay,
+        "vehicle": {
+            "mass": p.mass, "a": p.a, "b": p.b, "h_cg": p.h_cg, "track": p.track,
+            "wheel_radius": p.wheel_radius, "c_x": p.c_x, "c_y": p.c_y, "i_z": p.i_z, "gravity": p.gravity,
+            "yaw_acc_tau": p.yaw_acc_tau, "load_tau": p.load_tau,
+        },
+    });
+    std::fs::write(format!("{}.json", args[2]), serde_json::to_string_pretty(&settings)?)?;
+    let mut csv = String::from("h00,h01,h02,h03,h10,h11,h12,h13,h20,h21,h22,h23,y0,y1,y2,muFL,muFR,muRL,muRR\n");
+    for ((h, y), m) in samples.iter().zip(&mu) {
+        let row: Vec<String> = (0..3)
+            .flat_map(|r| (0..4).map(move |c| (r, c)))
+            .map(|(r, c)| h[(r, c)])
+            .chain(y.iter().copied())
+            .chain(m.iter().copied())
+            .map(|v| format!("{v:.17e}"))
+            .collect();
+        csv.push_str(&row.join(","));
+        csv.push('\n');
+    }
+    std::fs::write(format!("{}.csv", args[2]), csv)?;
+    println!("rust_ukf_step_seconds_median {:.6e} samples {} repeats {}", times[times.len() / 2], samples.len(), repeats);
+    Ok(())
+}
