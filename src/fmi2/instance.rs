@@ -62,6 +62,10 @@ const TIME_ROUND_OFF: f64 = 1e-9;
 /// A tick within this fraction of a tick of the step's end belongs to the step; covers
 /// the round-off of `(t + h) / Ts` for a day of simulated time at 0.1 ms.
 const TICK_ROUND_OFF: f64 = 1e-6;
+/// Most internal ticks one `fmi2DoStep` may run: 1000 s at 1 ms, a few seconds of CPU.
+/// A larger step (1e300 s, or an hour at 0.1 ms) is refused rather than left to run
+/// for hours with the host blocked (found by tests/hardening_call_sequences.rs).
+const MAX_TICKS_PER_STEP: f64 = 1.0e6;
 
 pub struct Instance {
     pub logger: Logger,
@@ -254,7 +258,11 @@ impl Instance {
             status = fmi2Status::fmi2Warning;
         }
         let end = t + h;
-        let target = ((end - self.run.start_time) / ts + TICK_ROUND_OFF).floor().max(0.0) as u64;
+        let ticks = ((end - self.run.start_time) / ts + TICK_ROUND_OFF).floor().max(0.0);
+        if ticks - self.run.ticks as f64 > MAX_TICKS_PER_STEP {
+            return Err(format!("step from t = {t} with h = {h} would run more than {MAX_TICKS_PER_STEP:e} internal ticks; use smaller steps"));
+        }
+        let target = ticks as u64;
         while self.run.ticks < target {
             self.run.core.step(&self.run.inputs, ts);
             self.run.ticks += 1;
