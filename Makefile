@@ -30,8 +30,10 @@ paper: fmu venv
 # Every test: Rust unit and integration tests, then the Python tests against the FMU.
 test: test-rust test-python
 
+# The cdylib is built first: a test checks its exported symbols with nm.
 test-rust:
-	$(CARGO) test --workspace
+	$(CARGO) build --lib
+	$(CARGO) test --workspace --no-fail-fast
 
 test-python: fmu venv
 	$(PY) -m pytest -q tests/python --fmu $(FMU)
