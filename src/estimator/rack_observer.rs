@@ -86,6 +86,12 @@ impl ActuatorModel {
         Self { a, b }
     }
 
+    /// The rack force that balances motor torque `t_m` at rest: F_e = T_m G_m / r_p
+    /// (shaft twist K_m⁻¹ T_m, read from A: G_m/r_p = A[1,2] / −A[1,0]).
+    pub fn static_force(&self, t_m: f64) -> f64 {
+        t_m * self.a[(1, 2)] / -self.a[(1, 0)]
+    }
+
     /// Zero-order-hold discretization over `dt`: x_{k+1} = Φ x_k + Γ T_m,k, from
     /// exp([[A, b], [0, 0]]·dt). Because F_e is a state, a plant simulation with a known,
     /// piecewise-constant rack force uses the same Φ (set x[4] = F_e).
@@ -198,6 +204,13 @@ impl ObserverDesign {
 /// initial error left).
 const SETTLE_TIME_CONSTANTS: f64 = 5.0;
 
+/// Innovations beyond this many steady-state 1-σ are a measurement jump (a dropout
+/// ending, a glitch), which no steering motion explains: with the default noise that is
+/// 0.2 rad of motor angle or 2 mm of rack in one sample. Found by
+/// tests/hardening_signals.rs: without it the ESO rang through ±1e6 N after a dropout
+/// while the estimate stayed flagged valid.
+const JUMP_SIGMAS: f64 = 1000.0;
+
 /// The rack-force ESO with its design cached for the current step size.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RackForceObserver {
@@ -257,11 +270,27 @@ impl RackForceObserver {
             self.since_sync = 0.0;
         }
         let y = nalgebra::Vector2::new(motor_angle, rack_position);
-        let innovation = y - output_matrix() * self.x_prior;
+        let mut innovation = y - output_matrix() * self.x_prior;
+        if self.is_jump(&innovation) {
+            // A sensor dropout or glitch, not motion: restart from the measurement at rest,
+            // with the force that balances T_m (the last force is stale and rings through
+            // ±1e5 N), and count as unsettled again.
+            let at_rest = self.model.static_force(motor_torque);
+            self.x_prior = StateVector::from([motor_angle, 0.0, rack_position, 0.0, at_rest, 0.0]);
+            self.since_sync = 0.0;
+            innovation = nalgebra::Vector2::zeros();
+        }
         self.x_post = self.x_prior + self.design.gain * innovation;
         self.x_prior = self.design.phi * self.x_post + self.design.gamma * motor_torque;
         self.since_sync += dt;
         self.x_post[FORCE]
+    }
+
+    /// An innovation beyond [`JUMP_SIGMAS`] of its steady-state 1-σ on either channel.
+    fn is_jump(&self, innovation: &nalgebra::Vector2<f64>) -> bool {
+        let c = output_matrix();
+        let s = c * self.design.p_prior * c.transpose() + self.design.r;
+        (0..2).any(|i| innovation[i].abs() > JUMP_SIGMAS * s[(i, i)].sqrt())
     }
 
     /// Input was unusable this sample: keep the last estimate and re-sync on the next good
