@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{ce08979a-6168-32f9-301f-df06c490cb94}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{33c3da03-ce30-5f36-e6a4-4c0c0af2d3fa}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -309,74 +309,78 @@
       <Real unit="1" start="0.98" min="0.5" max="0.9999"/>
     </ScalarVariable>
     <!-- index 60 -->
-    <ScalarVariable name="loadTransferFilterTime" valueReference="1035" description="Time constant of the low-pass on a_x, a_y and yaw rate at which the wheel loads, slip angles and H are evaluated; choice: 0.05 s, the body&apos;s roll time scale. Raw signals would put the same noise into H and y, whose correlation biases mu (errors in variables)." causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="loadTransferFilterTime" valueReference="1035" description="Time constant of the low-pass on a_x, a_y, yaw rate, v_x and wheel speeds at which the wheel loads, slips and H are evaluated; choice: 0.05 s, the body&apos;s roll time scale. Raw signals would put the same noise into H and y, whose correlation biases mu (errors in variables)." causality="parameter" variability="tunable" initial="exact">
       <Real unit="s" start="0.05" min="0.0001" max="1"/>
     </ScalarVariable>
     <!-- index 61 -->
-    <ScalarVariable name="yawAccFilterTime" valueReference="1036" description="Time constant of the filtered yaw-rate derivative; choice: 0.02 s, noise of a raw difference falls by about 30x at 1 kHz." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="s" start="0.02" min="0.0001" max="1"/>
+    <ScalarVariable name="slipRatioNoise" valueReference="1036" description="1-sigma of each wheel&apos;s slip ratio (noise, bias, tire radius error); the spread of H over lambda +- this is added to R every step. Choice: 2e-4 (0.003 m/s of speed error at 14 m/s); with C_x = 10.8 MN that spans a tire from saturation to saturation, so the a_x row counts only for clearly larger slips." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.0002" min="0" max="0.1"/>
     </ScalarVariable>
     <!-- index 62 -->
-    <ScalarVariable name="esoMotorAngleNoise" valueReference="1037" description="Motor-angle sensor noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0.0002" min="0.000000001" max="1"/>
+    <ScalarVariable name="yawAccFilterTime" valueReference="1037" description="Time constant of the filtered yaw-rate derivative; choice: 0.02 s, noise of a raw difference falls by about 30x at 1 kHz." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="s" start="0.02" min="0.0001" max="1"/>
     </ScalarVariable>
     <!-- index 63 -->
-    <ScalarVariable name="esoRackPositionNoise" valueReference="1038" description="Rack-position sensor noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.000002" min="0.0000000001" max="0.01"/>
+    <ScalarVariable name="esoMotorAngleNoise" valueReference="1038" description="Motor-angle sensor noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.0002" min="0.000000001" max="1"/>
     </ScalarVariable>
     <!-- index 64 -->
-    <ScalarVariable name="esoMotorTorqueNoise" valueReference="1039" description="Motor-torque noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" start="0.02" min="0.000000001" max="10"/>
+    <ScalarVariable name="esoRackPositionNoise" valueReference="1039" description="Rack-position sensor noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.000002" min="0.0000000001" max="0.01"/>
     </ScalarVariable>
     <!-- index 65 -->
-    <ScalarVariable name="esoForceRateNoise" valueReference="1040" description="Drift of the rack-force rate used to choose the ESO gains (the rate is a random walk whose std grows by this much in 1 s); sets its bandwidth. Choice: 3e4 N/s minimises the noisy 2 Hz, 1 kN tracking error." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/s" start="30000" min="1" max="1000000000"/>
+    <ScalarVariable name="esoMotorTorqueNoise" valueReference="1040" description="Motor-torque noise std used to choose the ESO gains." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" start="0.02" min="0.000000001" max="10"/>
     </ScalarVariable>
     <!-- index 66 -->
-    <ScalarVariable name="rackForceResolution" valueReference="1041" description="Curves closer than this are not distinguishable: mu from rack force is not identifiable there." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="N" start="40" min="0" max="100000"/>
+    <ScalarVariable name="esoForceRateNoise" valueReference="1041" description="Drift of the rack-force rate used to choose the ESO gains (the rate is a random walk whose std grows by this much in 1 s); sets its bandwidth. Choice: 3e4 N/s minimises the noisy 2 Hz, 1 kN tracking error." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N/s" start="30000" min="1" max="1000000000"/>
     </ScalarVariable>
     <!-- index 67 -->
-    <ScalarVariable name="angleLow" valueReference="1042" description="Below this |delta| mu comes from the AUKF (2.78 deg)." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0.04852" min="0" max="0.5"/>
+    <ScalarVariable name="rackForceResolution" valueReference="1042" description="Curves closer than this are not distinguishable: mu from rack force is not identifiable there." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="N" start="40" min="0" max="100000"/>
     </ScalarVariable>
     <!-- index 68 -->
-    <ScalarVariable name="angleHigh" valueReference="1043" description="Above this |delta| mu comes from the rack force (3.2 deg)." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0.055851" min="0" max="0.5"/>
+    <ScalarVariable name="angleLow" valueReference="1043" description="Below this |delta| mu comes from the AUKF (2.78 deg)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.04852" min="0" max="0.5"/>
     </ScalarVariable>
     <!-- index 69 -->
-    <ScalarVariable name="smoothBlend" valueReference="1044" description="Smooth blend with hysteresis instead of the paper&apos;s hard switch." causality="parameter" variability="tunable" initial="exact">
-      <Boolean start="false"/>
+    <ScalarVariable name="angleHigh" valueReference="1044" description="Above this |delta| mu comes from the rack force (3.2 deg)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.055851" min="0" max="0.5"/>
     </ScalarVariable>
     <!-- index 70 -->
-    <ScalarVariable name="angleHysteresis" valueReference="1045" description="Hysteresis on the segment thresholds when smoothBlend is on (0.2 deg)." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0.0035" min="0" max="0.1"/>
+    <ScalarVariable name="smoothBlend" valueReference="1045" description="Smooth blend with hysteresis instead of the paper&apos;s hard switch." causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 71 -->
-    <ScalarVariable name="minSpeed" valueReference="1046" description="Below this speed (or reversing) the estimate is held." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="m/s" displayUnit="km/h" start="3" min="0" max="50"/>
+    <ScalarVariable name="angleHysteresis" valueReference="1046" description="Hysteresis on the segment thresholds when smoothBlend is on (0.2 deg)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.0035" min="0" max="0.1"/>
     </ScalarVariable>
     <!-- index 72 -->
-    <ScalarVariable name="minSensitivity" valueReference="1047" description="Minimum |dh/dmu| (largest column norm of H, m/s2 and rad/s2 rows) for the AUKF to move mu." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="m/s2" start="0.5" min="0" max="100"/>
+    <ScalarVariable name="minSpeed" valueReference="1047" description="Below this speed (or reversing) the estimate is held." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="m/s" displayUnit="km/h" start="3" min="0" max="50"/>
     </ScalarVariable>
     <!-- index 73 -->
-    <ScalarVariable name="minTireUtilisation" valueReference="1048" description="Minimum friction utilisation sqrt(a_x^2 + a_y^2)/(mu_hat g) for the AUKF to move mu: a physical tire hides mu in its linear range. Set 0 for a plant whose whole tire curve scales with mu (CarSim-like force mode)." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" start="0.3" min="0" max="1"/>
+    <ScalarVariable name="minSensitivity" valueReference="1048" description="Minimum |dh/dmu| for the AUKF to move mu, as ||R^-1/2 H 1||: how many measurement-noise sigmas a unit change of the road mu moves [a_x, a_y, yaw acc]. Choice: 5 (a 0.2 change of mu is one sigma per sample); straight driving reads below 1." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="5" min="0" max="10000"/>
     </ScalarVariable>
     <!-- index 74 -->
-    <ScalarVariable name="recoveryTime" valueReference="1049" description="Sane input must persist this long before validity returns." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="s" start="0.2" min="0" max="10"/>
+    <ScalarVariable name="minTireUtilisation" valueReference="1049" description="Minimum friction utilisation sqrt(a_x^2 + a_y^2)/(mu_hat g) for the AUKF to move mu: a physical tire hides mu in its linear range. Choice: 0.5 (at 0.33 a peak-scaled plant still read mu 12 % high). Set 0 for a plant whose whole tire curve scales with mu (CarSim-like force mode)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.5" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 75 -->
-    <ScalarVariable name="maxValidStd" valueReference="1050" description="The estimate is flagged valid only while its 1-sigma (muStd) is at most this; choice." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" start="0.1" min="0" max="10"/>
+    <ScalarVariable name="recoveryTime" valueReference="1050" description="Sane input must persist this long before validity returns." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="s" start="0.2" min="0" max="10"/>
     </ScalarVariable>
     <!-- index 76 -->
-    <ScalarVariable name="internalStepSize" valueReference="1051" description="Fixed rate of the estimator; doStep runs every tick that falls inside the step." causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" start="0.001" min="0.0001" max="0.01"/>
+    <ScalarVariable name="maxValidStd" valueReference="1051" description="The estimate is flagged valid only while its 1-sigma (muStd) is at most this; choice." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.1" min="0" max="10"/>
     </ScalarVariable>
     <!-- index 77 -->
+    <ScalarVariable name="internalStepSize" valueReference="1052" description="Fixed rate of the estimator; doStep runs every tick that falls inside the step." causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.001" min="0.0001" max="0.01"/>
+    </ScalarVariable>
+    <!-- index 78 -->
     <ScalarVariable name="rackTableFile" valueReference="2000" description="Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>

@@ -116,6 +116,68 @@ fn linear_range_is_held_not_guessed() {
     assert!((o.mu_aukf - 0.3).abs() < 0.1);
 }
 
+/// Adds speed-sensor noise on top of `noisy_run`'s IMU noise: σ = 0.003 m/s on v_x and
+/// 0.005 rad/s on each wheel speed (the plant team's `sim` preset).
+fn speed_noisy_run(e: &mut Estimator, s: &Scenario, seconds: f64, seed: u64, zero_ax: bool) -> Vec<(f64, Outputs)> {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let n = Normal::new(0.0, 1.0).unwrap();
+    let p = *e.params();
+    (0..(seconds / DT).round() as usize)
+        .map(|k| {
+            let t = k as f64 * DT;
+            let mut u = s.inputs(&p, t);
+            if zero_ax {
+                u.longitudinal_acceleration = 0.0;
+            }
+            u.longitudinal_acceleration += 0.05 * n.sample(&mut rng);
+            u.lateral_acceleration += 0.05 * n.sample(&mut rng);
+            u.yaw_rate += 0.003 * n.sample(&mut rng);
+            u.vehicle_speed += 0.003 * n.sample(&mut rng);
+            for w in u.wheel_speed.iter_mut() {
+                *w += 0.005 * n.sample(&mut rng);
+            }
+            (t, e.step(&u, DT))
+        })
+        .collect()
+}
+
+#[test]
+fn speed_sensor_noise_does_not_throw_the_wheels_between_the_clamps() {
+    // With C_x = 10.8 MN per unit slip, 0.005 rad/s of wheel-speed noise is ≈ 1 kN of
+    // normalized longitudinal force. The filtered operating point and the slip term in R
+    // must keep every wheel μ off the clamps (within 0.25 of the truth) and the mean within
+    // 0.05 from 0.5 s on (the plant team measured 0.05 ↔ 1.2 jumps before the fix).
+    let s = Scenario { speed: 13.9, ..Scenario::cornering(0.85) }.steady(&Params::default());
+    let mut e = estimator(Params { min_saturation: 0.0, ..Params::default() });
+    let trace = speed_noisy_run(&mut e, &s, 3.0, 23, false);
+    let (mut worst_wheel, mut worst_mean): (f64, f64) = (0.0, 0.0);
+    for (t, o) in trace.iter().filter(|(t, _)| *t >= 0.5) {
+        let _ = t;
+        worst_mean = worst_mean.max((o.mu - 0.85).abs());
+        for w in o.mu_wheel {
+            worst_wheel = worst_wheel.max((w - 0.85).abs());
+        }
+    }
+    println!("speed noise: worst wheel error {worst_wheel:.3}, worst mean error {worst_mean:.3}");
+    assert!(worst_wheel < 0.25 && worst_mean < 0.05, "{worst_wheel} {worst_mean}");
+}
+
+#[test]
+fn straight_driving_holds_mu_even_without_the_utilisation_gate() {
+    // Constant speed: the drive slip only balances drag, so the IMU reads a_x ≈ 0 while the
+    // model's F_x0 is not zero. Nothing here carries μ: with minTireUtilisation = 0 the
+    // sensitivity gate must still hold μ at its prior (±0.02) and report invalid.
+    let s = Scenario { delta: 0.0, sideslip: 0.0, yaw_rate: 0.0, speed: 13.9, ..Scenario::cornering(0.85) };
+    let mut e = estimator(Params { min_saturation: 0.0, ..Params::default() });
+    let trace = speed_noisy_run(&mut e, &s, 3.0, 29, true);
+    let valid = trace.iter().filter(|(_, o)| o.valid).count();
+    let drift = trace.iter().map(|(_, o)| (o.mu_aukf - 0.5).abs()).fold(0.0, f64::max);
+    println!("straight: valid {valid} of {} samples, max drift {drift:.4}", trace.len());
+    assert!(drift < 0.02 && valid == 0, "drift {drift}, valid {valid}");
+}
+
 /// Every way an input can be hostile.
 fn corrupt(u: &Inputs, field: usize, value: f64) -> Inputs {
     let mut u = *u;

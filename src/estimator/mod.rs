@@ -103,9 +103,13 @@ fn wheel_covariance(variance: f64, correlation: f64) -> SMatrix<f64, 4, 4> {
     (SMatrix::<f64, 4, 4>::repeat(correlation) + SMatrix::<f64, 4, 4>::identity() * (1.0 - correlation)) * variance
 }
 
+fn nominal_measurement_noise(p: &Params) -> SMatrix<f64, 3, 3> {
+    SMatrix::<f64, 3, 3>::from_diagonal(&Vector3::new(p.r_ax, p.r_ay, p.r_rdot))
+}
+
 fn filter_settings(p: &Params) -> (SMatrix<f64, 4, 4>, SMatrix<f64, 3, 3>, SigmaSpread, Adaptive, Bounds) {
     let q = wheel_covariance(p.q_mu, p.wheel_corr);
-    let r = SMatrix::<f64, 3, 3>::from_diagonal(&Vector3::new(p.r_ax, p.r_ay, p.r_rdot));
+    let r = nominal_measurement_noise(p);
     let spread = SigmaSpread { alpha: p.ut_alpha, beta: p.ut_beta, kappa: p.ut_kappa };
     let adaptive = Adaptive {
         enabled: p.filter_type == 1,
@@ -128,9 +132,9 @@ pub struct Estimator {
     filter: MuFilter,
     observer: RackForceObserver,
     yaw_acc: YawAccelerationFilter,
-    /// Low-passed (a_x, a_y, r): the operating point at which loads, slip angles and H
-    /// are evaluated.
-    operating_point: LowPass<3>,
+    /// Low-passed (a_x, a_y, r, v_x, ω_fl, ω_fr, ω_rl, ω_rr): the operating point at which
+    /// loads, slips and H are evaluated.
+    operating_point: LowPass<8>,
     selector: SegmentSelector,
     recovery: RecoveryTimer,
     /// Last μ identified from the rack force and its 1-σ (held while not identifiable).
@@ -217,8 +221,9 @@ impl Estimator {
         }
         let force = self.observer.step(u.motor_angle, u.rack_position, u.motor_torque, dt);
         let yaw_acc = self.yaw_acc.update(u.yaw_rate, dt, self.params.yaw_acc_tau);
+        let w = u.wheel_speed;
         let operating_point = self.operating_point.update(
-            [u.longitudinal_acceleration, u.lateral_acceleration, u.yaw_rate],
+            [u.longitudinal_acceleration, u.lateral_acceleration, u.yaw_rate, u.vehicle_speed, w[0], w[1], w[2], w[3]],
             dt,
             self.params.load_tau,
         );
@@ -231,26 +236,41 @@ impl Estimator {
 
     /// AUKF predict + update when the excitation gate allows it; otherwise μ is held and
     /// its covariance ages. Returns whether the estimate is supported this sample.
-    /// H is evaluated at the low-passed operating point `[a_x, a_y, r]`: with the raw
-    /// signals the same noise would sit in H and in y, and their correlation drives the
-    /// weakly observed left/right μ split (errors in variables).
-    fn step_aukf(&mut self, u: &Inputs, yaw_acc: f64, operating_point: [f64; 3], dt: f64) -> bool {
+    /// H is evaluated at the low-passed operating point: with the raw signals the same
+    /// noise would sit in H and in y, and their correlation drives the weakly observed
+    /// left/right μ split (errors in variables). What noise is left in the slip ratios
+    /// enters R through H's spread over λ ± σ_λ, so a slip that is mostly noise cannot
+    /// steer the wheel μ's.
+    fn step_aukf(&mut self, u: &Inputs, yaw_acc: f64, operating_point: [f64; 8], dt: f64) -> bool {
         let p = &self.params;
         let yaw_settled = self.recovery.sane_for >= YAW_SETTLE_TIME_CONSTANTS * p.yaw_acc_tau;
         let (a_x, a_y) = (u.longitudinal_acceleration, u.lateral_acceleration);
         let v_x = u.vehicle_speed;
         let mu_hat = self.filter.x.mean();
         let mut h = vehicle::MeasurementMatrix::zeros();
+        let mut slip_spread = vehicle::MeasurementMatrix::zeros();
         let mut sensitivity = 0.0;
-        if v_x >= p.v_min && v_x > 0.0 {
+        let [ax_op, ay_op, r_op, vx_op, w_fl, w_fr, w_rl, w_rr] = operating_point;
+        if v_x >= p.v_min && vx_op > 0.0 {
             let d = u.front_wheel_angle;
-            let [ax_op, ay_op, r_op] = operating_point;
             let loads = vehicle::wheel_loads(p, ax_op, ay_op);
-            let alpha = vehicle::slip_angles(p, d, v_x, u.sideslip_angle, r_op);
-            let lambda = vehicle::slip_ratios(p, d, v_x, u.sideslip_angle, r_op, &u.wheel_speed);
+            let alpha = vehicle::slip_angles(p, d, vx_op, u.sideslip_angle, r_op);
+            let omega = [w_fl, w_fr, w_rl, w_rr];
+            let lambda = vehicle::slip_ratios(p, d, vx_op, u.sideslip_angle, r_op, &omega);
             let f0 = vehicle::normalized_forces(p, &loads, &lambda, &alpha);
             h = vehicle::measurement_matrix(p, d, &f0);
-            sensitivity = h.column_iter().map(|c| c.norm()).fold(0.0, f64::max);
+            let spread = vehicle::normalized_force_slip_spread(p, &loads, &lambda, &alpha, p.slip_noise);
+            slip_spread = vehicle::measurement_matrix(p, d, &spread);
+        }
+        // R = nominal + the slip-ratio error's effect on H μ at the current wheel μ's.
+        let g = slip_spread * SMatrix::<f64, 4, 4>::from_diagonal(&self.filter.x);
+        let r = nominal_measurement_noise(p) + g * g.transpose();
+        // Sensitivity: how many measurement-noise σ a unit change of the common μ moves y,
+        // ‖R^{-1/2} H 1‖. Forces that are mostly slip noise (or unmodelled drag balanced by
+        // a tiny drive slip) do not count.
+        if let Some(chol) = r.cholesky() {
+            let h1 = h * SVector::<f64, 4>::repeat(1.0);
+            sensitivity = chol.l().solve_lower_triangular(&h1).map_or(0.0, |z| z.norm());
         }
         let gate = fusion::aukf_excitation(p, v_x, sensitivity, a_x, a_y, mu_hat);
         if gate.is_err() || !yaw_settled {
@@ -258,6 +278,7 @@ impl Estimator {
             return false;
         }
         let y = Vector3::new(a_x, a_y, yaw_acc);
+        self.filter.r = r;
         // Process: the common μ is a random walk; each wheel's deviation from it decays
         // with `wheelSplitTime` (deviation from the paper's pure random walk). Measurement
         // y = H μ (linear in μ: F = μ F0).

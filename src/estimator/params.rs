@@ -112,7 +112,8 @@ params! {
     zeta: f64 = 3.0; "divergenceThreshold", Real, "1", true, [1.0, 100.0], "Covariance-matching divergence threshold zeta (> 1); choice: 3, a false-alarm rate of about 3 % for the 3-dof innovation on consistent data.";
     decay_b: f64 = 0.95; "innovationDecay", Real, "1", true, [0.0, 0.9999], "Decay coefficient b of the running innovation covariance.";
     forget_c: f64 = 0.98; "forgettingFactor", Real, "1", true, [0.5, 0.9999], "Sage-Husa forgetting factor c.";
-    load_tau: f64 = 0.05; "loadTransferFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the low-pass on a_x, a_y and yaw rate at which the wheel loads, slip angles and H are evaluated; choice: 0.05 s, the body's roll time scale. Raw signals would put the same noise into H and y, whose correlation biases mu (errors in variables).";
+    load_tau: f64 = 0.05; "loadTransferFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the low-pass on a_x, a_y, yaw rate, v_x and wheel speeds at which the wheel loads, slips and H are evaluated; choice: 0.05 s, the body's roll time scale. Raw signals would put the same noise into H and y, whose correlation biases mu (errors in variables).";
+    slip_noise: f64 = 2.0e-4; "slipRatioNoise", Real, "1", true, [0.0, 0.1], "1-sigma of each wheel's slip ratio (noise, bias, tire radius error); the spread of H over lambda +- this is added to R every step. Choice: 2e-4 (0.003 m/s of speed error at 14 m/s); with C_x = 10.8 MN that spans a tire from saturation to saturation, so the a_x row counts only for clearly larger slips.";
     yaw_acc_tau: f64 = 0.02; "yawAccFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the filtered yaw-rate derivative; choice: 0.02 s, noise of a raw difference falls by about 30x at 1 kHz.";
 
     // --- Rack-force ESO (Section 3.3.1) ---
@@ -132,8 +133,8 @@ params! {
 
     // --- Validity / excitation gate (method notes 7) ---
     v_min: f64 = 3.0; "minSpeed", Real, "m/s", true, [0.0, 50.0], "Below this speed (or reversing) the estimate is held.";
-    min_sensitivity: f64 = 0.5; "minSensitivity", Real, "m/s2", true, [0.0, 100.0], "Minimum |dh/dmu| (largest column norm of H, m/s2 and rad/s2 rows) for the AUKF to move mu.";
-    min_saturation: f64 = 0.3; "minTireUtilisation", Real, "1", true, [0.0, 1.0], "Minimum friction utilisation sqrt(a_x^2 + a_y^2)/(mu_hat g) for the AUKF to move mu: a physical tire hides mu in its linear range. Set 0 for a plant whose whole tire curve scales with mu (CarSim-like force mode).";
+    min_sensitivity: f64 = 5.0; "minSensitivity", Real, "1", true, [0.0, 1.0e4], "Minimum |dh/dmu| for the AUKF to move mu, as ||R^-1/2 H 1||: how many measurement-noise sigmas a unit change of the road mu moves [a_x, a_y, yaw acc]. Choice: 5 (a 0.2 change of mu is one sigma per sample); straight driving reads below 1.";
+    min_saturation: f64 = 0.5; "minTireUtilisation", Real, "1", true, [0.0, 1.0], "Minimum friction utilisation sqrt(a_x^2 + a_y^2)/(mu_hat g) for the AUKF to move mu: a physical tire hides mu in its linear range. Choice: 0.5 (at 0.33 a peak-scaled plant still read mu 12 % high). Set 0 for a plant whose whole tire curve scales with mu (CarSim-like force mode).";
     hold_timeout: f64 = 0.2; "recoveryTime", Real, "s", true, [0.0, 10.0], "Sane input must persist this long before validity returns.";
     max_valid_std: f64 = 0.1; "maxValidStd", Real, "1", true, [0.0, 10.0], "The estimate is flagged valid only while its 1-sigma (muStd) is at most this; choice.";
 

@@ -101,6 +101,24 @@ pub fn normalized_forces(
     std::array::from_fn(|i| tire::normalized(loads[i], p.c_x, p.c_y, slip_ratio[i], slip_angle[i]))
 }
 
+/// 1-σ spread of each wheel's normalized force for a slip-ratio error of ±`sigma`: half the
+/// change of F0 between λ − σ and λ + σ. A secant, not ∂F0/∂λ: with Table 2's C_x = 10.8 MN
+/// per unit slip a 2·10⁻⁴ error already spans the tire from saturation to saturation, where
+/// the tangent would claim certainty. This decides how far the a_x row of H can be trusted.
+pub fn normalized_force_slip_spread(
+    p: &Params,
+    loads: &[f64; 4],
+    slip_ratio: &[f64; 4],
+    slip_angle: &[f64; 4],
+    sigma: f64,
+) -> [TireForce; 4] {
+    std::array::from_fn(|i| {
+        let hi = tire::normalized(loads[i], p.c_x, p.c_y, slip_ratio[i] + sigma, slip_angle[i]);
+        let lo = tire::normalized(loads[i], p.c_x, p.c_y, slip_ratio[i] - sigma, slip_angle[i]);
+        TireForce { fx: 0.5 * (hi.fx - lo.fx), fy: 0.5 * (hi.fy - lo.fy) }
+    })
+}
+
 /// Measurement matrix H of eq. 33, derived from the force and moment sums (the printed
 /// h(3,·) entries have garbled signs and a wrong wheel index):
 /// column i = [F_X,i/m, F_Y,i/m, (x_i F_Y,i − y_i F_X,i)/I_z], with the wheel force
