@@ -27,9 +27,23 @@ fn all_finite(o: &Outputs) -> bool {
     [o.mu, o.mu_aukf, o.mu_rack, o.mu_std, o.rack_force].iter().chain(o.mu_wheel.iter()).all(|v| v.is_finite())
 }
 
-/// Adds IMU noise: σ = 0.1 m/s² on a_x, a_y and 0.002 rad/s on r (a mid-grade MEMS IMU at
-/// 1 kHz), from a fixed seed.
-fn noisy_run(e: &mut Estimator, s: &Scenario, seconds: f64, seed: u64) -> Vec<(f64, Outputs)> {
+/// Sensor noise (1-σ) added to model-consistent inputs, from a fixed seed.
+#[derive(Clone, Copy)]
+struct SensorNoise {
+    accel: f64,
+    yaw_rate: f64,
+    speed: f64,
+    wheel_speed: f64,
+    /// Replace the model's a_x by 0 (constant speed: drive force only balances drag).
+    zero_ax: bool,
+}
+
+/// A mid-grade MEMS IMU at 1 kHz, exact speeds.
+const IMU: SensorNoise = SensorNoise { accel: 0.1, yaw_rate: 0.002, speed: 0.0, wheel_speed: 0.0, zero_ax: false };
+/// The plant team's `sim` preset: IMU plus 0.003 m/s on v_x and 0.005 rad/s per wheel.
+const IMU_AND_SPEEDS: SensorNoise = SensorNoise { accel: 0.05, yaw_rate: 0.003, speed: 0.003, wheel_speed: 0.005, zero_ax: false };
+
+fn noisy_run(e: &mut Estimator, s: &Scenario, seconds: f64, seed: u64, noise: SensorNoise) -> Vec<(f64, Outputs)> {
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
@@ -39,9 +53,16 @@ fn noisy_run(e: &mut Estimator, s: &Scenario, seconds: f64, seed: u64) -> Vec<(f
         .map(|k| {
             let t = k as f64 * DT;
             let mut u = s.inputs(&p, t);
-            u.longitudinal_acceleration += 0.1 * n.sample(&mut rng);
-            u.lateral_acceleration += 0.1 * n.sample(&mut rng);
-            u.yaw_rate += 0.002 * n.sample(&mut rng);
+            if noise.zero_ax {
+                u.longitudinal_acceleration = 0.0;
+            }
+            u.longitudinal_acceleration += noise.accel * n.sample(&mut rng);
+            u.lateral_acceleration += noise.accel * n.sample(&mut rng);
+            u.yaw_rate += noise.yaw_rate * n.sample(&mut rng);
+            u.vehicle_speed += noise.speed * n.sample(&mut rng);
+            for w in u.wheel_speed.iter_mut() {
+                *w += noise.wheel_speed * n.sample(&mut rng);
+            }
             (t, e.step(&u, DT))
         })
         .collect()
@@ -56,7 +77,7 @@ fn aukf_converges_within_one_second_in_a_well_excited_turn() {
     for filter_type in [1, 0] {
         for mu in [0.3, 0.85] {
             let mut e = estimator(Params { filter_type, ..Params::default() });
-            let trace = noisy_run(&mut e, &Scenario::cornering(mu), 3.0, 17);
+            let trace = noisy_run(&mut e, &Scenario::cornering(mu), 3.0, 17, IMU);
             let settled = trace
                 .iter()
                 .rev()
@@ -116,33 +137,6 @@ fn linear_range_is_held_not_guessed() {
     assert!((o.mu_aukf - 0.3).abs() < 0.1);
 }
 
-/// Adds speed-sensor noise on top of `noisy_run`'s IMU noise: σ = 0.003 m/s on v_x and
-/// 0.005 rad/s on each wheel speed (the plant team's `sim` preset).
-fn speed_noisy_run(e: &mut Estimator, s: &Scenario, seconds: f64, seed: u64, zero_ax: bool) -> Vec<(f64, Outputs)> {
-    use rand::SeedableRng;
-    use rand_distr::{Distribution, Normal};
-    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let n = Normal::new(0.0, 1.0).unwrap();
-    let p = *e.params();
-    (0..(seconds / DT).round() as usize)
-        .map(|k| {
-            let t = k as f64 * DT;
-            let mut u = s.inputs(&p, t);
-            if zero_ax {
-                u.longitudinal_acceleration = 0.0;
-            }
-            u.longitudinal_acceleration += 0.05 * n.sample(&mut rng);
-            u.lateral_acceleration += 0.05 * n.sample(&mut rng);
-            u.yaw_rate += 0.003 * n.sample(&mut rng);
-            u.vehicle_speed += 0.003 * n.sample(&mut rng);
-            for w in u.wheel_speed.iter_mut() {
-                *w += 0.005 * n.sample(&mut rng);
-            }
-            (t, e.step(&u, DT))
-        })
-        .collect()
-}
-
 #[test]
 fn speed_sensor_noise_does_not_throw_the_wheels_between_the_clamps() {
     // With C_x = 10.8 MN per unit slip, 0.005 rad/s of wheel-speed noise is ≈ 1 kN of
@@ -151,10 +145,9 @@ fn speed_sensor_noise_does_not_throw_the_wheels_between_the_clamps() {
     // 0.05 from 0.5 s on (the plant team measured 0.05 ↔ 1.2 jumps before the fix).
     let s = Scenario { speed: 13.9, ..Scenario::cornering(0.85) }.steady(&Params::default());
     let mut e = estimator(Params { min_saturation: 0.0, ..Params::default() });
-    let trace = speed_noisy_run(&mut e, &s, 3.0, 23, false);
+    let trace = noisy_run(&mut e, &s, 3.0, 23, IMU_AND_SPEEDS);
     let (mut worst_wheel, mut worst_mean): (f64, f64) = (0.0, 0.0);
-    for (t, o) in trace.iter().filter(|(t, _)| *t >= 0.5) {
-        let _ = t;
+    for (_, o) in trace.iter().filter(|(t, _)| *t >= 0.5) {
         worst_mean = worst_mean.max((o.mu - 0.85).abs());
         for w in o.mu_wheel {
             worst_wheel = worst_wheel.max((w - 0.85).abs());
@@ -171,7 +164,7 @@ fn straight_driving_holds_mu_even_without_the_utilisation_gate() {
     // sensitivity gate must still hold μ at its prior (±0.02) and report invalid.
     let s = Scenario { delta: 0.0, sideslip: 0.0, yaw_rate: 0.0, speed: 13.9, ..Scenario::cornering(0.85) };
     let mut e = estimator(Params { min_saturation: 0.0, ..Params::default() });
-    let trace = speed_noisy_run(&mut e, &s, 3.0, 29, true);
+    let trace = noisy_run(&mut e, &s, 3.0, 29, SensorNoise { zero_ax: true, ..IMU_AND_SPEEDS });
     let valid = trace.iter().filter(|(_, o)| o.valid).count();
     let drift = trace.iter().map(|(_, o)| (o.mu_aukf - 0.5).abs()).fold(0.0, f64::max);
     println!("straight: valid {valid} of {} samples, max drift {drift:.4}", trace.len());
