@@ -455,10 +455,10 @@ impl Instance {
             let mut core = Estimator::new(params, table.table)?;
             core.load_state(&s.core)?;
             self.run.core = core;
-        } else if let Err(e) = self.run.core.load_state(&s.core) {
-            // The core may be half-loaded: rebuild it from the parameters on next use.
-            self.run.core_stale = true;
-            return Err(e);
+        } else {
+            // A refused core state leaves the core untouched (load_state's contract); marking
+            // it stale here would silently reset the estimate of a running instance.
+            self.run.core.load_state(&s.core)?;
         }
         self.run.core_stale = false;
         self.run.active_digest = table.digest;
