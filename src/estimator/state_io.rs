@@ -50,8 +50,15 @@ impl<'a> StateReader<'a> {
         Ok(bytes.try_into().expect("slice of 8 bytes"))
     }
 
+    /// Every dynamic quantity is finite; a NaN or ±Inf can only come from a crafted or
+    /// corrupted state and would otherwise reach the outputs (found by
+    /// tests/hardening_state.rs).
     pub fn f64(&mut self) -> Result<f64, String> {
-        Ok(f64::from_le_bytes(self.word()?))
+        let v = f64::from_le_bytes(self.word()?);
+        if !v.is_finite() {
+            return Err(format!("estimator state: non-finite value {v} at byte {}", self.pos - 8));
+        }
+        Ok(v)
     }
 
     pub fn u64(&mut self) -> Result<u64, String> {
