@@ -131,6 +131,23 @@ fn bench_full_step(c: &mut Criterion) {
     group.finish();
 }
 
+fn bench_fmi(c: &mut Criterion) {
+    let inputs: Vec<[f64; 13]> = support::drive(DELTA_AUKF, support::SIM_NOISE, CYCLE, 2).iter().map(support::fmu::input_values).collect();
+    let mut fmu = support::fmu::Fmu::new(&[]);
+    let mut out = vec![0.0; fmu.real_outputs()];
+    for u in support::drive(DELTA_AUKF, support::SIM_NOISE, CYCLE, 1).iter().map(support::fmu::input_values) {
+        fmu.step(&u, support::DT, &mut out);
+    }
+    let mut i = 0;
+    c.bench_function("fmi2_do_step", |b| {
+        b.iter(|| {
+            let u = black_box(&inputs[i % CYCLE]);
+            i += 1;
+            fmu.step(u, support::DT, &mut out)
+        })
+    });
+}
+
 criterion_group!(
     benches,
     bench_aukf,
@@ -138,6 +155,7 @@ criterion_group!(
     bench_measurement_model,
     bench_eso,
     bench_table,
-    bench_full_step
+    bench_full_step,
+    bench_fmi
 );
 criterion_main!(benches);

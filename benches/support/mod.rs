@@ -9,6 +9,8 @@
 //! data-dependent parts (Jacobi sweeps, divergence test) see realistic data.
 #![allow(dead_code)] // each bench/example uses a different subset
 
+pub mod fmu;
+
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
