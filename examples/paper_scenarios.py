@@ -50,6 +50,9 @@ class Run:
         self.m = scenario_metrics(self, paper.segments(case.scenario))
         self.m_aukf = scenario_metrics(self, paper.segments(case.scenario), signal="muAukf")
         self.m_rack = scenario_metrics(self, paper.segments(case.scenario), signal="muRack")
+        # A filterType = 0 run stands for the paper's "UKF algorithm": its filter output alone
+        # (muAukf carries the plain UKF there), not the segmented fusion.
+        self.m_ukf = self.m_aukf
         self.violations = valid_violations(self)
 
     @property
@@ -92,13 +95,14 @@ def full_table(runs, mode):
 
 def ukf_table(runs, mode):
     lines = [f"### S2: AUKF + rack vs plain UKF (filterType 0), plant mode `{mode}`", "",
+             "Plain UKF = the filterType 0 run's filter output (`muAukf`) over the whole range, as in the paper.", "",
              "| preset | μ | segment | AUKF+rack rel. | UKF rel. | AUKF+rack better |", "|---|---|---|---|---|---|"]
     for preset in paper.PRESETS:
         for mu in paper.MUS:
             a = runs[paper.Case("S2", mu, preset, 1, mode)]
             u = runs[paper.Case("S2", mu, preset, 0, mode)]
             for seg in ("small", "large"):
-                ea, eu = a.m[seg].rel_err, u.m[seg].rel_err
+                ea, eu = a.m[seg].rel_err, u.m_ukf[seg].rel_err
                 lines.append(f"| {preset} | {mu} | {seg} | {pct(ea)} | {pct(eu)} | {'yes' if ea < eu else 'no'} |")
     return lines
 
@@ -123,7 +127,7 @@ def plot(runs, mode, fig, scenario, preset, with_ukf, path):
         ax.plot(t, o["mu"], color="tab:red", lw=1.6, label="fused μ (AUKF + rack)")
         if with_ukf:
             u = runs[paper.Case(scenario, mu, preset, 0, mode)]
-            ax.plot(u.time, u.outputs["mu"], color="tab:orange", lw=1.2, label="plain UKF μ")
+            ax.plot(u.time, u.outputs["muAukf"], color="tab:orange", lw=1.2, label="plain UKF μ")
         inval = o["valid"] < 0.5
         ax.fill_between(t, 0, 0.04, where=inval, color="grey", step="post", lw=0, label="valid = false")
         ax.set_ylim(0, 1.3)

@@ -31,15 +31,17 @@ import numpy as np
 
 from .params import PlantParams
 from .plant import VehiclePlant
-from .scenario import DEG, KMH, Ramp, Scenario, constant
+from .scenario import DEG, KMH, Scenario, constant
 
 SPEEDS_KMH = tuple(range(0, 125, 5))
 MUS = (0.2, 0.4, 0.6, 0.8, 1.0)
 ANGLE_MAX = 15.0 * DEG
 ANGLES = np.round(np.arange(0.0, 15.0 + 1e-9, 0.05) * DEG, 8)
 SWEEP_START = 0.5
-SWEEP_TIME = 12.0
-SETTLE = 0.5
+SWEEP_TIME = 16.0  # up and down together
+HOLD = 0.3
+SETTLE = 0.2
+OVERSHOOT = 0.05
 STEP = 1e-3
 DIGITS = 3  # force rounding in the JSON [N]: 1 mN, far below rackForceResolution (40 N)
 
@@ -63,26 +65,53 @@ def bootstrap_table(directory: str) -> str:
     return path
 
 
+class Triangle:
+    """δ: d_lo until t0, up to d_hi in `half` seconds, hold `hold`, back to d_lo in `half` seconds."""
+
+    def __init__(self, t0: float, d_lo: float, d_hi: float, half: float, hold: float):
+        self.t0, self.lo, self.hi, self.half, self.hold = t0, d_lo, d_hi, half, hold
+
+    def __call__(self, t: float) -> float:
+        s = t - self.t0
+        span = self.hi - self.lo
+        if s <= 0.0:
+            return self.lo
+        if s <= self.half:
+            return self.lo + span * s / self.half
+        s -= self.half + self.hold
+        if s <= 0.0:
+            return self.hi
+        return max(self.hi - span * s / self.half, self.lo)
+
+
+def _branch(delta, force, grid):
+    order = np.argsort(delta, kind="stable")
+    return np.interp(grid, delta[order], force[order])  # flat beyond the largest δ reached
+
+
 def sweep(fmu_path: str, speed: float, mu: float, mode: str, table_path: str,
           parameters: dict | None = None) -> np.ndarray:
-    """ESO rack force on ANGLES for one (speed, μ): slow δ sweep, resampled, held flat past δ_max."""
+    """ESO rack force on ANGLES for one (speed, μ): slow up-and-down δ sweep, the two branches
+    averaged (the vehicle's and the observer's lag shift them in opposite directions and cancel
+    to first order), resampled, held flat past δ_max."""
     from .driver import run_scenario
 
     plant = VehiclePlant(mode=mode)
     d_max = sweep_limit(speed, plant.p)
-    sc = Scenario(name=f"cal-{speed:.3f}-{mu}", duration=SWEEP_START + SWEEP_TIME + SETTLE,
-                  speed=speed, delta=Ramp(SWEEP_START, 0.0, d_max / SWEEP_TIME, d_max),
-                  mu=constant(mu), preset="none")
+    half = SWEEP_TIME / 2.0
+    # Start and end a little below 0 and turn a little above d_max, so every grid angle lies
+    # inside both branches (not at a turnaround, where the lags do not cancel).
+    prof = Triangle(SWEEP_START, -OVERSHOOT * d_max, (1 + OVERSHOOT) * d_max, half, HOLD)
+    sc = Scenario(name=f"cal-{speed:.3f}-{mu}", duration=SWEEP_START + SWEEP_TIME + HOLD + SETTLE,
+                  speed=speed, delta=prof, mu=constant(mu), preset="none")
     params = {"rackTableFile": table_path}
     params.update(parameters or {})
     res = run_scenario(fmu_path, plant, sc, STEP, params)
     t = res.time
-    use = t >= SWEEP_START
-    delta = res.inputs["frontWheelAngle"][use]
-    force = res.outputs["rackForce"][use]
-    order = np.argsort(delta, kind="stable")
-    curve = np.interp(ANGLES, delta[order], force[order])  # flat beyond the largest δ reached
-    curve[0] = float(np.mean(res.outputs["rackForce"][(t > 0.1) & (t < SWEEP_START)]))
+    delta, force = res.inputs["frontWheelAngle"], res.outputs["rackForce"]
+    up = (t >= SWEEP_START) & (t < SWEEP_START + half)
+    down = (t >= SWEEP_START + half + HOLD) & (t < SWEEP_START + SWEEP_TIME + HOLD)
+    curve = 0.5 * (_branch(delta[up], force[up], ANGLES) + _branch(delta[down], force[down], ANGLES))
     return np.round(curve, DIGITS)
 
 

@@ -9,7 +9,9 @@ held for SEGMENT seconds; metrics use the last `metrics.WINDOW` seconds of each 
 
 Estimator set-up per plant mode (`setup(mode)`):
 - `force` (CarSim-like, μ scales the whole tire curve): μ is observable at small slip, so the
-  excitation gate is opened (minTireUtilisation = 0) and the rack table calibrated in this mode
+  excitation gate is lowered to minTireUtilisation = 0.1 (not 0: below ~10 % utilisation the
+  tire forces are of the size of what the model leaves out, aero drag ≈ 0.04 m/s² and IMU bias
+  0.02 m/s², and straight driving pulls μ to muMin), and the rack table calibrated in this mode
   (resources/rack_table_force.json) is selected through rackTableFile.
 - `peak` (physical): the FMU's defaults and its shipped table (resources/rack_table.json).
 """
@@ -70,7 +72,7 @@ def setup(mode: str, filter_type: int = 1) -> dict:
     """FMU parameters for a plant mode (see module docstring for why)."""
     params = {"filterType": filter_type}
     if mode == "force":
-        params["minTireUtilisation"] = 0.0
+        params["minTireUtilisation"] = 0.1
     table = TABLES[mode]
     if mode != "peak" and os.path.isfile(table):
         params["rackTableFile"] = str(table)
