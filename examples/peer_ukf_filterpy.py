@@ -9,15 +9,17 @@ written with filterpy (pinned in requirements.txt), on identical inputs.
    them and writes its settings (Q, R, P0, x0, α/β/κ, bounds, vehicle parameters) and the μ
    trajectory.
 3. filterpy: `UnscentedKalmanFilter` + `MerweScaledSigmaPoints` with those settings, the
-   measurement model re-implemented here in numpy from the method notes (loads, slip angles
-   and ratios, Dugoff F0 at μ = 1, H of the force/moment sums), on the same inputs.
+   measurement model re-implemented here in Python from the method notes (loads, slip angles
+   and ratios, Dugoff F0 at μ = 1, H of the force/moment sums, the slip spread), on the same
+   inputs.
 4. Prints the largest μ difference (must be ≤ 1e-6), the largest relative H difference, and
    the speed ratio filterpy / Rust of one predict + update (medians over the repeats).
 
 What makes it apples to apples (each is what our UKF does, added to filterpy around its
 predict/update, not a change to filterpy):
-- the process model is the estimator's: common random walk plus a wheel split that decays by
-  `decay` per sample (fx below);
+- the model is the estimator's (`Estimator::step_aukf`): H at the low-passed operating point,
+  R = nominal + (spread of H over λ ± slipRatioNoise)·diag(μ) squared, set before each step,
+  and a process of a common random walk plus a wheel split that decays by `decay` per sample;
 - the update's sigma points are redrawn from P_{k|k-1}: filterpy 2.0's predict() already
   does this (`sigmas_f = sigma_points(x, P)` after the transform), as ours does;
 - after each update our filter clamps μ to [muMin, muMax] and projects P onto eigenvalues in
@@ -100,7 +102,11 @@ def run_rust(inputs_csv: str, prefix: str, repeats: int) -> tuple[dict, np.ndarr
 
 class MeasurementModel:
     """H(δ, F0) with y = [a_x, a_y, ṙ] = H μ, evaluated at the low-passed operating point
-    (a_x, a_y, r) as the estimator does; ṙ from the backward-Euler filtered derivative."""
+    (a_x, a_y, r, v_x, wheel speeds) as the estimator does, the secant spread of H over
+    λ ± slipRatioNoise (which enters R), and ṙ from the backward-Euler filtered derivative."""
+
+    OP_SIGNALS = ("longitudinalAcceleration", "lateralAcceleration", "yawRate", "vehicleSpeed",
+                  "wheelSpeedFL", "wheelSpeedFR", "wheelSpeedRL", "wheelSpeedRR")
 
     def __init__(self, v: dict, dt: float):
         self.v, self.dt = v, dt
@@ -132,11 +138,19 @@ class MeasurementModel:
         f = big_l * (2.0 - big_l) if big_l < 1.0 else 1.0
         return cx * lam / one_minus * f, cy * tan_a / one_minus * f
 
-    def step(self, u: dict) -> tuple[np.ndarray, np.ndarray]:
+    def _column(self, i, steer, fx, fy):
+        x, y = self.pos[i]
+        s, c = math.sin(steer), math.cos(steer)
+        big_x, big_y = fx * c - fy * s, fx * s + fy * c
+        v = self.v
+        return (big_x / v["mass"], big_y / v["mass"], (x * big_y - y * big_x) / v["i_z"])
+
+    def step(self, u: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(H, spread of H over λ ± σ, y) for one sample."""
         v, dt = self.v, self.dt
-        raw = (u["longitudinalAcceleration"], u["lateralAcceleration"], u["yawRate"])
+        raw = [u[k] for k in self.OP_SIGNALS]
         if self.op is None:
-            self.op = list(raw)
+            self.op = raw
         else:
             tau = v["load_tau"]
             self.op = [(tau * s + dt * x) / (tau + dt) for s, x in zip(self.op, raw)]
@@ -147,12 +161,16 @@ class MeasurementModel:
             tau = v["yaw_acc_tau"]
             self.yaw_acc = (tau * self.yaw_acc + (r_meas - self.last_rate)) / (tau + dt)
         self.last_rate = r_meas
-        ax, ay, r = self.op
-        d, vx = u["frontWheelAngle"], u["vehicleSpeed"]
+        y_meas = np.array([u["longitudinalAcceleration"], u["lateralAcceleration"], self.yaw_acc])
+        h, spread = np.zeros((3, 4)), np.zeros((3, 4))
+        ax, ay, r, vx = self.op[:4]
+        wheel = self.op[4:]
+        if not (u["vehicleSpeed"] >= v["v_min"] and vx > 0.0):
+            return h, spread, y_meas
+        d = u["frontWheelAngle"]
         vy = vx * math.tan(u["sideslipAngle"])
         loads = self._loads(ax, ay)
-        wheel = (u["wheelSpeedFL"], u["wheelSpeedFR"], u["wheelSpeedRL"], u["wheelSpeedRR"])
-        h = np.zeros((3, 4))
+        sigma = v["slip_noise"]
         for i, (x, y) in enumerate(self.pos):
             steer = d if i < 2 else 0.0
             wvx, wvy = vx - r * y, vy + r * x
@@ -161,12 +179,11 @@ class MeasurementModel:
             v_r = wheel[i] * v["wheel_radius"]
             scale = max(v_r, v_w)
             lam = min(max((v_r - v_w) / scale, -MAX_SLIP_RATIO), MAX_SLIP_RATIO) if scale > 1e-3 else 0.0
-            fx, fy = self._dugoff_mu1(loads[i], v["c_x"], v["c_y"], lam, alpha)
-            s, c = math.sin(steer), math.cos(steer)
-            big_x, big_y = fx * c - fy * s, fx * s + fy * c
-            h[:, i] = (big_x / v["mass"], big_y / v["mass"], (x * big_y - y * big_x) / v["i_z"])
-        y_meas = np.array([u["longitudinalAcceleration"], u["lateralAcceleration"], self.yaw_acc])
-        return h, y_meas
+            h[:, i] = self._column(i, steer, *self._dugoff_mu1(loads[i], v["c_x"], v["c_y"], lam, alpha))
+            hi = self._dugoff_mu1(loads[i], v["c_x"], v["c_y"], lam + sigma, alpha)
+            lo = self._dugoff_mu1(loads[i], v["c_x"], v["c_y"], lam - sigma, alpha)
+            spread[:, i] = self._column(i, steer, 0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1]))
+        return h, spread, y_meas
 
 
 # --- filterpy side ----------------------------------------------------------------------
@@ -207,17 +224,21 @@ def clamp_and_project(ukf, settings: dict) -> None:
     ukf.x, ukf.P = x, sym
 
 
-def run_filterpy(settings: dict, hs: list, ys: list) -> tuple[np.ndarray, float]:
-    """μ after every update, and the seconds of one predict + update (+ clamp/projection)."""
+def run_filterpy(settings: dict, samples: list) -> tuple[np.ndarray, float]:
+    """μ after every update, and the seconds of one step: R from the slip spread at the
+    current μ's, predict, update, clamp/projection."""
     ukf = make_filterpy(settings)
-    mu = np.empty((len(hs), 4))
+    r_nominal = ukf.R.copy()
+    mu = np.empty((len(samples), 4))
     t0 = time.perf_counter()
-    for k, (h, y) in enumerate(zip(hs, ys)):
+    for k, (h, spread, y) in enumerate(samples):
+        g = spread * ukf.x  # spread · diag(μ)
+        ukf.R = r_nominal + g @ g.T
         ukf.predict()
         ukf.update(y, hx=lambda x, h=h: h @ x)
         clamp_and_project(ukf, settings)
         mu[k] = ukf.x
-    return mu, (time.perf_counter() - t0) / len(hs)
+    return mu, (time.perf_counter() - t0) / len(samples)
 
 
 # --- the comparison -----------------------------------------------------------------------
@@ -229,11 +250,11 @@ def compare(rows: list[dict], repeats: int = 5, workdir: str | None = None) -> d
     write_inputs(rows, inputs_csv)
     settings, table, rust_seconds = run_rust(inputs_csv, os.path.join(workdir, "rust_ukf"), repeats)
     model = MeasurementModel(settings["vehicle"], settings["dt"])
-    hs, ys = zip(*(model.step(u) for u in rows))
+    samples = [model.step(u) for u in rows]
     h_rust = table[:, :12].reshape(-1, 3, 4)
-    h_err = float(np.max(np.abs(np.array(hs) - h_rust)) / np.max(np.abs(h_rust)))
-    y_err = float(np.max(np.abs(np.array(ys) - table[:, 12:15])))
-    runs = [run_filterpy(settings, hs, ys) for _ in range(repeats)]
+    h_err = float(np.max(np.abs(np.array([s[0] for s in samples]) - h_rust)) / np.max(np.abs(h_rust)))
+    y_err = float(np.max(np.abs(np.array([s[2] for s in samples]) - table[:, 12:15])))
+    runs = [run_filterpy(settings, samples) for _ in range(repeats)]
     mu_py = runs[0][0]
     py_seconds = float(np.median([r[1] for r in runs]))
     mu_rust = table[:, 15:19]

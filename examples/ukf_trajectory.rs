@@ -13,14 +13,15 @@
 //!
 //! The filter is the estimator's own `MuFilter`, taken from an `Estimator` built with
 //! filterType 0, and it is driven the way `Estimator::step_aukf` drives it (H at the
-//! low-passed operating point, y = [a_x, a_y, filtered ṙ], the mean-reverting wheel process),
-//! with one difference: no excitation gate. Every sample is a predict + update, since the
+//! low-passed operating point of a_x, a_y, r, v_x and the wheel speeds; R = nominal + the
+//! slip-ratio spread of H at the current μ's; y = [a_x, a_y, filtered ṙ]; the mean-reverting
+//! wheel process), with one difference: no excitation gate. Every sample is a predict + update, since the
 //! gate is the estimator's and not part of the UKF being compared.
 
 use std::error::Error;
 use std::time::Instant;
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Matrix4, Vector3};
 use RoadAdhesionEstimator::estimator::{vehicle, Estimator, Inputs, MuFilter, Params, RackTable};
 
 const DT: f64 = 1.0e-3;
@@ -66,36 +67,54 @@ fn placeholder_table() -> RackTable {
     .expect("placeholder table is valid")
 }
 
-/// Per sample: the measurement matrix and the measurement, as `Estimator::step_aukf` builds them.
-fn measurements(p: &Params, inputs: &[Inputs]) -> Vec<(vehicle::MeasurementMatrix, Vector3<f64>)> {
+/// One sample's measurement model, as `Estimator::step_aukf` builds it: H and the secant
+/// spread of H over λ ± slipRatioNoise, both at the low-passed operating point, and y.
+struct Sample {
+    h: vehicle::MeasurementMatrix,
+    spread: vehicle::MeasurementMatrix,
+    y: Vector3<f64>,
+}
+
+fn measurements(p: &Params, inputs: &[Inputs]) -> Vec<Sample> {
     let mut yaw = vehicle::YawAccelerationFilter::default();
-    let mut op = vehicle::LowPass::<3>::default();
+    let mut op = vehicle::LowPass::<8>::default();
     inputs
         .iter()
         .map(|u| {
             let yaw_acc = yaw.update(u.yaw_rate, DT, p.yaw_acc_tau);
-            let [ax, ay, r] = op.update([u.longitudinal_acceleration, u.lateral_acceleration, u.yaw_rate], DT, p.load_tau);
-            let d = u.front_wheel_angle;
-            let loads = vehicle::wheel_loads(p, ax, ay);
-            let alpha = vehicle::slip_angles(p, d, u.vehicle_speed, u.sideslip_angle, r);
-            let lambda = vehicle::slip_ratios(p, d, u.vehicle_speed, u.sideslip_angle, r, &u.wheel_speed);
-            let f0 = vehicle::normalized_forces(p, &loads, &lambda, &alpha);
+            let w = u.wheel_speed;
+            let raw = [u.longitudinal_acceleration, u.lateral_acceleration, u.yaw_rate, u.vehicle_speed, w[0], w[1], w[2], w[3]];
+            let [ax, ay, r, vx, w0, w1, w2, w3] = op.update(raw, DT, p.load_tau);
             let y = Vector3::new(u.longitudinal_acceleration, u.lateral_acceleration, yaw_acc);
-            (vehicle::measurement_matrix(p, d, &f0), y)
+            let (mut h, mut spread) = (vehicle::MeasurementMatrix::zeros(), vehicle::MeasurementMatrix::zeros());
+            if u.vehicle_speed >= p.v_min && vx > 0.0 {
+                let d = u.front_wheel_angle;
+                let loads = vehicle::wheel_loads(p, ax, ay);
+                let alpha = vehicle::slip_angles(p, d, vx, u.sideslip_angle, r);
+                let lambda = vehicle::slip_ratios(p, d, vx, u.sideslip_angle, r, &[w0, w1, w2, w3]);
+                h = vehicle::measurement_matrix(p, d, &vehicle::normalized_forces(p, &loads, &lambda, &alpha));
+                let f_spread = vehicle::normalized_force_slip_spread(p, &loads, &lambda, &alpha, p.slip_noise);
+                spread = vehicle::measurement_matrix(p, d, &f_spread);
+            }
+            Sample { h, spread, y }
         })
         .collect()
 }
 
-/// Runs the filter over every sample; returns the μ's after each update.
-fn run(filter: &mut MuFilter, samples: &[(vehicle::MeasurementMatrix, Vector3<f64>)], decay: f64) -> Vec<[f64; 4]> {
+/// Runs the filter over every sample; returns the μ's after each update. R is the nominal
+/// diagonal plus the slip spread's effect at the current μ's, as in `step_aukf`.
+fn run(filter: &mut MuFilter, samples: &[Sample], r_nominal: &Matrix3<f64>, decay: f64) -> Vec<[f64; 4]> {
     samples
         .iter()
-        .map(|(h, y)| {
+        .map(|s| {
+            let g = s.spread * Matrix4::from_diagonal(&filter.x);
+            filter.r = r_nominal + g * g.transpose();
             filter.predict(|x| {
                 let mean = x.mean();
                 x.map(|v| mean + (v - mean) * decay)
             });
-            filter.update(y, |x| h * x);
+            let h = s.h;
+            filter.update(&s.y, |x| h * x);
             [filter.x[0], filter.x[1], filter.x[2], filter.x[3]]
         })
         .collect()
@@ -113,6 +132,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let p = est.params();
     let initial: MuFilter = est.filter().clone();
     let decay = (-DT / p.split_tau).exp();
+    let r_nominal = initial.r;
     let samples = measurements(p, &inputs);
 
     let mut times = Vec::with_capacity(repeats);
@@ -120,7 +140,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     for _ in 0..repeats {
         let mut filter = initial.clone();
         let t0 = Instant::now();
-        mu = std::hint::black_box(run(&mut filter, &samples, decay));
+        mu = std::hint::black_box(run(&mut filter, &samples, &r_nominal, decay));
         times.push(t0.elapsed().as_secs_f64() / samples.len() as f64);
     }
     times.sort_by(f64::total_cmp);
@@ -135,16 +155,16 @@ fn main() -> Result<(), Box<dyn Error>> {
         "vehicle": {
             "mass": p.mass, "a": p.a, "b": p.b, "h_cg": p.h_cg, "track": p.track,
             "wheel_radius": p.wheel_radius, "c_x": p.c_x, "c_y": p.c_y, "i_z": p.i_z, "gravity": p.gravity,
-            "yaw_acc_tau": p.yaw_acc_tau, "load_tau": p.load_tau,
+            "yaw_acc_tau": p.yaw_acc_tau, "load_tau": p.load_tau, "v_min": p.v_min, "slip_noise": p.slip_noise,
         },
     });
     std::fs::write(format!("{}.json", args[2]), serde_json::to_string_pretty(&settings)?)?;
     let mut csv = String::from("h00,h01,h02,h03,h10,h11,h12,h13,h20,h21,h22,h23,y0,y1,y2,muFL,muFR,muRL,muRR\n");
-    for ((h, y), m) in samples.iter().zip(&mu) {
+    for (s, m) in samples.iter().zip(&mu) {
         let row: Vec<String> = (0..3)
             .flat_map(|r| (0..4).map(move |c| (r, c)))
-            .map(|(r, c)| h[(r, c)])
-            .chain(y.iter().copied())
+            .map(|(r, c)| s.h[(r, c)])
+            .chain(s.y.iter().copied())
             .chain(m.iter().copied())
             .map(|v| format!("{v:.17e}"))
             .collect();
