@@ -41,9 +41,11 @@ fn committed_model_description_is_the_generated_one() {
 
 #[test]
 fn docs_interface_tables_are_the_generated_ones() {
-    let doc = std::fs::read_to_string(root().join("docs/fmi.md")).unwrap();
-    let spliced = interface_doc::splice(&doc).expect("docs/fmi.md has the generated-table markers");
-    assert!(spliced == doc, "docs/fmi.md interface tables are stale ({}): {REGENERATE}", first_difference(&doc, &spliced));
+    for page in ["docs/fmi.md", "README.md"] {
+        let doc = std::fs::read_to_string(root().join(page)).unwrap();
+        let spliced = interface_doc::splice(&doc).unwrap_or_else(|| panic!("{page} has the generated-table markers"));
+        assert!(spliced == doc, "{page} interface tables are stale ({}): {REGENERATE}", first_difference(&doc, &spliced));
+    }
 }
 
 #[test]

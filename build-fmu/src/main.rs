@@ -2,7 +2,7 @@
 //!
 //! 1. checks the rack-force table (`resources/rack_table.json`, or `--rack-table`);
 //! 2. regenerates `modelDescription/modelDescription.xml` and the interface tables of
-//!    `docs/fmi.md` from the variable table;
+//!    `docs/fmi.md` and `README.md` from the variable table;
 //! 3. builds the release cdylib;
 //! 4. zips modelDescription.xml, binaries/linux64/, resources/ and
 //!    documentation/index.html (rendered from `docs/fmi.md`).
@@ -31,6 +31,9 @@ struct Args {
     /// Only regenerate the committed model description and docs tables.
     sync_only: bool,
 }
+
+/// Pages that carry the generated interface tables; the first is rendered as documentation/index.html.
+const INTERFACE_PAGES: [&str; 2] = ["docs/fmi.md", "README.md"];
 
 fn parse_args() -> Result<Args, String> {
     let mut out = None;
@@ -147,10 +150,16 @@ fn run() -> Result<(), String> {
     let root = root();
     let xml = model_description_xml();
     write_if_changed(&root.join("modelDescription/modelDescription.xml"), &xml)?;
-    let doc_path = root.join("docs/fmi.md");
-    let doc = fs::read_to_string(&doc_path).map_err(|e| format!("cannot read {}: {e}", doc_path.display()))?;
-    let doc = interface_doc::splice(&doc).ok_or_else(|| format!("{} lacks the generated-table markers", doc_path.display()))?;
-    write_if_changed(&doc_path, &doc)?;
+    let mut doc = String::new();
+    for page in INTERFACE_PAGES {
+        let path = root.join(page);
+        let text = fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let text = interface_doc::splice(&text).ok_or_else(|| format!("{} lacks the generated-table markers", path.display()))?;
+        write_if_changed(&path, &text)?;
+        if doc.is_empty() {
+            doc = text;
+        }
+    }
     if args.sync_only {
         return Ok(());
     }
