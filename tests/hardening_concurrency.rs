@@ -4,7 +4,7 @@
 //! be bit-identical to the same instance run alone. Shared mutable state anywhere in the
 //! library (a static, a cache, a non-reentrant libm call) would show as a difference.
 //!
-//! Size: 20 000 ticks per instance in CI, 100 000 with `RAE_LONG=1`.
+//! Size: 100 000 ticks per instance (the size) by default, 1 000 000 with `RAE_LONG=1`.
 
 mod fmi_support;
 mod hardening_support;
@@ -58,7 +58,7 @@ fn scenario(i: usize, ticks: usize) -> (u64, Vec<f64>) {
 
 #[test]
 fn eight_instances_on_eight_threads_are_bit_identical_to_each_alone() {
-    let ticks = size(20_000, 100_000);
+    let ticks = size(100_000, 1_000_000);
     let start = Instant::now();
     let alone: Vec<_> = (0..THREADS).map(|i| scenario(i, ticks)).collect();
     let sequential = start.elapsed();

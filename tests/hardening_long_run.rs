@@ -7,7 +7,7 @@
 //! at the end of each known-force cornering phase no larger at the end of the drive than
 //! at its start (no drift).
 //!
-//! Size: 600 000 ticks (10 simulated minutes) in CI, 3 600 000 (1 hour) with `RAE_LONG=1`.
+//! Size: 3 600 000 ticks (the issue's hour) by default, 36 000 000 (10 hours) with `RAE_LONG=1`.
 //! The only test in this binary, so the RSS is this run's.
 
 mod fmi_support;
@@ -16,7 +16,7 @@ mod hardening_support;
 use std::time::Instant;
 
 use fmi_support::*;
-use hardening_support::{p_trace, rack_cornering, report, rss_kib, size, table_force};
+use hardening_support::{core_of, p_trace, rack_cornering, report, rss_kib, size, table_force};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -54,7 +54,7 @@ fn drive(k: usize) -> (Vec<f64>, Option<f64>) {
 
 #[test]
 fn an_hour_of_mixed_driving_stays_finite_flat_and_bounded() {
-    let total = size(600_000, 3_600_000);
+    let total = size(3_600_000, 36_000_000);
     let start = Instant::now();
     let f = Fmu::initialized();
     let mut rng = StdRng::seed_from_u64(11);
@@ -99,19 +99,22 @@ fn an_hour_of_mixed_driving_stays_finite_flat_and_bounded() {
     // (8 bytes per tick would be 4.6 MiB in CI size, 27 MiB in the full hour).
     let grown = rss_end as i64 - rss_start as i64;
     assert!(grown < 2048, "RSS grew from {rss_start} to {rss_end} KiB");
-    // No ESO drift: the last cycles' error is within 2x the first's plus 50 N (the noise
-    // floor of F̂_e at these sensor noises is tens of N), and below 2 % of the ~1.9 kN.
+    // No ESO drift: the mean error over the last tenth of the checkpoints is within one
+    // 1-σ of F̂_e (the ESO design's own, from the sensor noise) of the first tenth's; and
+    // no checkpoint is off by more than 5 σ (seeded noise: deterministic, not a tail bet).
+    let sigma = core_of(&f.serialize()).observer().force_std();
     let n = eso_errors.len();
-    let first = eso_errors[..2].iter().cloned().fold(0.0, f64::max);
-    let last = eso_errors[n - 2..].iter().cloned().fold(0.0, f64::max);
+    let tenth = (n / 10).max(1);
+    let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len() as f64;
+    let (first, last) = (mean(&eso_errors[..tenth]), mean(&eso_errors[n - tenth..]));
     let worst = eso_errors.iter().cloned().fold(0.0, f64::max);
-    assert!(last <= 2.0 * first + 50.0, "ESO error grew from {first} N to {last} N");
-    assert!(worst < 0.02 * table_force(0.6, 15.0, 0.1), "ESO error {worst} N");
+    assert!(last <= first + sigma, "ESO error grew from {first:.1} N to {last:.1} N (sigma {sigma:.1} N)");
+    assert!(worst <= 5.0 * sigma, "ESO error {worst:.1} N beyond 5 sigma ({sigma:.1} N)");
     report(
         start,
         &format!(
             "{total} ticks ({:.0} s simulated): RSS {rss_start} -> {rss_end} KiB, trace(P) in [{p_min:.4}, {p_max:.4}], \
-             ESO error at {n} known-force checkpoints: first {first:.1} N, last {last:.1} N, worst {worst:.1} N; valid {:.1} % of ticks",
+             ESO |error| at {n} known-force checkpoints: mean first tenth {first:.1} N, last tenth {last:.1} N, worst {worst:.1} N (1-sigma {sigma:.1} N); valid {:.1} % of ticks",
             total as f64 * TS,
             100.0 * valid_ticks as f64 / total as f64
         ),

@@ -9,7 +9,7 @@
 //! fresh one on the same sane input: the ESO and the filter recover without
 //! re-instantiation.
 //!
-//! Size: 250 000 ticks in CI, 1 000 000 with `RAE_LONG=1`; seed `RAE_SIGNAL_SEED` (7).
+//! Size: 1 000 000 ticks (the size) by default, 10 000 000 with `RAE_LONG=1`; seed `RAE_SIGNAL_SEED` (7).
 
 mod fmi_support;
 mod hardening_support;
@@ -131,7 +131,7 @@ const VALID: usize = 10;
 
 #[test]
 fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
-    let total = size(250_000, 1_000_000);
+    let total = size(1_000_000, 10_000_000);
     let seed: u64 = std::env::var("RAE_SIGNAL_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(7);
     let mut rng = StdRng::seed_from_u64(seed);
     let start = Instant::now();

@@ -13,8 +13,8 @@ use RoadAdhesionEstimator::fmi2::variables::INPUTS;
 
 use crate::fmi_support::{cornering, fixtures, Fmu};
 
-/// `RAE_LONG=1` selects the full sizes; otherwise the CI size, chosen so that
-/// each test binary stays within tens of seconds in the dev profile (opt-level 1).
+/// The default is the size CI runs: the full sizes, which take under a minute
+/// per binary in the dev profile (opt-level 1); `RAE_LONG=1` selects 10x or more, by hand.
 pub fn size(ci: usize, full: usize) -> usize {
     if std::env::var("RAE_LONG").is_ok_and(|v| v == "1") {
         full
