@@ -313,8 +313,8 @@
       <Real unit="s" start="0.05" min="0.0001" max="1"/>
     </ScalarVariable>
     <!-- index 61 -->
-    <ScalarVariable name="slipRatioNoise" valueReference="1036" description="1-sigma of each wheel&apos;s slip ratio (noise, bias, tire radius error); the spread of H over lambda +- this is added to R every step. Choice: 2e-4 (0.003 m/s of speed error at 14 m/s); with C_x = 10.8 MN that spans a tire from saturation to saturation, so the a_x row counts only for clearly larger slips." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" start="0.0002" min="0" max="0.1"/>
+    <ScalarVariable name="slipRatioNoise" valueReference="1036" description="1-sigma of a slip-ratio error common to all wheels that the signals&apos; own noise cannot reveal (speed-sensor scale, rolling-radius error); added to the online estimate of the slip noise (from the raw-minus-low-passed slip ratios). H is the expectation of the Dugoff forces over that slip error (3-point unscented rule) and the force spread enters R. Choice: 5e-5 (0.7 mm/s at 14 m/s); an unneeded floor biases mu high at high utilisation." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.00005" min="0" max="0.1"/>
     </ScalarVariable>
     <!-- index 62 -->
     <ScalarVariable name="yawAccFilterTime" valueReference="1037" description="Time constant of the filtered yaw-rate derivative; choice: 0.02 s, noise of a raw difference falls by about 30x at 1 kHz." causality="parameter" variability="tunable" initial="exact">

@@ -113,7 +113,7 @@ params! {
     decay_b: f64 = 0.95; "innovationDecay", Real, "1", true, [0.0, 0.9999], "Decay coefficient b of the running innovation covariance.";
     forget_c: f64 = 0.98; "forgettingFactor", Real, "1", true, [0.5, 0.9999], "Sage-Husa forgetting factor c.";
     load_tau: f64 = 0.05; "loadTransferFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the low-pass on a_x, a_y, yaw rate, v_x and wheel speeds at which the wheel loads, slips and H are evaluated; choice: 0.05 s, the body's roll time scale. Raw signals would put the same noise into H and y, whose correlation biases mu (errors in variables).";
-    slip_noise: f64 = 2.0e-4; "slipRatioNoise", Real, "1", true, [0.0, 0.1], "1-sigma of each wheel's slip ratio (noise, bias, tire radius error); the spread of H over lambda +- this is added to R every step. Choice: 2e-4 (0.003 m/s of speed error at 14 m/s); with C_x = 10.8 MN that spans a tire from saturation to saturation, so the a_x row counts only for clearly larger slips.";
+    slip_noise: f64 = 5.0e-5; "slipRatioNoise", Real, "1", true, [0.0, 0.1], "1-sigma of a slip-ratio error common to all wheels that the signals' own noise cannot reveal (speed-sensor scale, rolling-radius error); added to the online estimate of the slip noise (from the raw-minus-low-passed slip ratios). H is the expectation of the Dugoff forces over that slip error (3-point unscented rule) and the force spread enters R. Choice: 5e-5 (0.7 mm/s at 14 m/s); an unneeded floor biases mu high at high utilisation.";
     yaw_acc_tau: f64 = 0.02; "yawAccFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the filtered yaw-rate derivative; choice: 0.02 s, noise of a raw difference falls by about 30x at 1 kHz.";
 
     // --- Rack-force ESO (Section 3.3.1) ---
