@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{33c3da03-ce30-5f36-e6a4-4c0c0af2d3fa}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{6f0e312e-f2cd-936e-9307-a8b2a6a7963b}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -381,6 +381,14 @@
       <Real unit="s" start="0.001" min="0.0001" max="0.01"/>
     </ScalarVariable>
     <!-- index 78 -->
+    <ScalarVariable name="rackQuasiStaticRate" valueReference="1053" description="The rack mu is supported only while the ESO&apos;s rack speed, as front-wheel angle rate (rackToWheelRatio * |dX_r/dt|), is at most this (and has been, with small innovations, for five ESO error time constants): the tables are quasi-static, calibrated by slow sweeps. Choice: 0.035 rad/s (2 deg/s), the fastest calibration sweep (15 deg * 1.05 in 8 s)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="rad/s" start="0.035" min="0" max="10"/>
+    </ScalarVariable>
+    <!-- index 79 -->
+    <ScalarVariable name="rackQuasiStaticInnovation" valueReference="1054" description="The rack mu is supported only while the running mean (over one ESO error time constant) of the ESO&apos;s normalized innovation squared per channel is at most this (1 on consistent data). Choice: 3; noise alone exceeds it with probability below 1e-6, an actuator transient the model does not follow does not." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="3" min="1" max="1000000"/>
+    </ScalarVariable>
+    <!-- index 80 -->
     <ScalarVariable name="rackTableFile" valueReference="2000" description="Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>

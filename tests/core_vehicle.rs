@@ -54,3 +54,63 @@ fn left_turn_slip_angles_are_positive_and_loads_shift_right() {
     let loads = vehicle::wheel_loads(&p, 0.0, 4.0);
     assert!(loads[1] > loads[0] && loads[3] > loads[2]);
 }
+
+#[test]
+fn slip_noise_estimate_recovers_the_low_passed_slip_variance() {
+    // White raw slip noise of 2e-3 (the hil preset's speeds at 14 m/s) through the 50 ms
+    // operating-point low-pass: the online estimate from the raw-minus-low-passed residual
+    // must match the low-passed signal's measured variance within 15 % (the 1 s window
+    // averages ~1000 samples of a correlated residual: ±10 % 2-σ scatter, plus the
+    // empirical variance's own ±5 %), for the diagonal and the common-mode covariance.
+    use rand_distr::{Distribution, Normal};
+    let (dt, tau, sigma) = (1e-3, 0.05, 2e-3);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+    let n = Normal::new(0.0, 1.0).unwrap();
+    let mut lp = vehicle::LowPass::<4>::default();
+    let mut est = vehicle::SlipNoiseEstimator::default();
+    let (mut sum2, mut cross, mut count) = (0.0, 0.0, 0.0);
+    let mut cov = nalgebra::Matrix4::zeros();
+    for k in 0..20_000 {
+        let common = 0.7_f64.sqrt() * n.sample(&mut rng);
+        let raw: [f64; 4] = std::array::from_fn(|_| sigma * (common + 0.3_f64.sqrt() * n.sample(&mut rng)));
+        let y = lp.update(raw, dt, tau);
+        let residual: [f64; 4] = std::array::from_fn(|i| raw[i] - y[i]);
+        cov = est.update(&residual, dt, 1.0, tau);
+        if k > 1000 {
+            sum2 += y[0] * y[0];
+            cross += y[0] * y[1];
+            count += 1.0;
+        }
+    }
+    let (var, covar) = (sum2 / count, cross / count);
+    println!("low-passed var {var:.3e} vs estimate {:.3e}; cross {covar:.3e} vs {:.3e}", cov[(0, 0)], cov[(0, 1)]);
+    assert!((cov[(0, 0)] / var - 1.0).abs() < 0.15);
+    assert!((cov[(0, 1)] / covar - 1.0).abs() < 0.15);
+}
+
+#[test]
+fn uncertain_forces_are_the_expectation_over_the_slip_error() {
+    // At a saturating longitudinal slip (3e-4 with C_x = 10.8 MN) and slip noise 2e-4 the
+    // 3-point mean must match a 200 000-sample Monte Carlo mean of Dugoff within 3 % of the
+    // load (the unscented rule is exact to 3rd order; Dugoff's kink costs the rest), be
+    // smaller than the point value (Jensen: the curve is concave there), and its variance
+    // (slope σ)² + curvature² must match the Monte Carlo variance within 20 %. With σ = 0 it
+    // is the point value exactly.
+    use rand_distr::{Distribution, Normal};
+    let p = Params::default();
+    let (fz, lambda, alpha, sigma) = (4000.0, 3e-4, 0.02, 2e-4);
+    let point = tire::normalized(fz, p.c_x, p.c_y, lambda, alpha);
+    let exact = vehicle::uncertain_forces(&p, &[fz; 4], &[lambda; 4], &[alpha; 4], &[0.0; 4])[0];
+    assert_eq!(exact.mean, point);
+    let u = vehicle::uncertain_forces(&p, &[fz; 4], &[lambda; 4], &[alpha; 4], &[sigma; 4])[0];
+    let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+    let n = Normal::new(lambda, sigma).unwrap();
+    let samples: Vec<f64> = (0..200_000).map(|_| tire::normalized(fz, p.c_x, p.c_y, n.sample(&mut rng), alpha).fx).collect();
+    let mean = samples.iter().sum::<f64>() / samples.len() as f64;
+    let var = samples.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / samples.len() as f64;
+    let gh_var = (u.slope.fx * sigma).powi(2) + u.curvature.fx.powi(2);
+    println!("fx: point {:.0} N, 3-point mean {:.0} N, Monte Carlo {mean:.0} N; var {gh_var:.3e} vs {var:.3e}", point.fx, u.mean.fx);
+    assert!((u.mean.fx - mean).abs() < 0.03 * fz);
+    assert!(u.mean.fx < point.fx);
+    assert!((gh_var / var - 1.0).abs() < 0.2);
+}

@@ -31,7 +31,7 @@ use rack_observer::RackForceObserver;
 use rack_table::RackMu;
 use state_io::{StateReader, StateWriter};
 use ukf::{Adaptive, Bounds, SigmaSpread, Ukf};
-use vehicle::{LowPass, YawAccelerationFilter};
+use vehicle::{LowPass, SlipNoiseEstimator, YawAccelerationFilter};
 
 /// Sensor and actuator signals for one sample (SI units).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -97,6 +97,15 @@ const RHO_MAX: f64 = 100.0;
 /// The yaw-rate derivative is trusted after this many filter time constants of sane
 /// input (e⁻⁵ of a start-up transient left).
 const YAW_SETTLE_TIME_CONSTANTS: f64 = 5.0;
+/// Averaging time of the online slip-noise estimate: 1000 samples at 1 kHz (a ±5 % 1-σ
+/// variance estimate) and short against a change of road or speed sensor quality.
+const SLIP_NOISE_WINDOW: f64 = 1.0;
+/// Averaging time of the normalized innovation squared that scales muStd: long against the
+/// yaw-acceleration filter's 20 ms correlation, short against a steering segment.
+const CONSISTENCY_WINDOW: f64 = 0.5;
+/// One sample's NIS counts at most this much: a single outlier (a 10σ spike) must not flag
+/// a whole window as untrusted.
+const NIS_CEILING: f64 = 100.0;
 
 /// σ²·(c·11ᵀ + (1 − c)·I): equal variances σ² per wheel, correlation c between wheels.
 fn wheel_covariance(variance: f64, correlation: f64) -> SMatrix<f64, 4, 4> {
@@ -132,9 +141,14 @@ pub struct Estimator {
     filter: MuFilter,
     observer: RackForceObserver,
     yaw_acc: YawAccelerationFilter,
-    /// Low-passed (a_x, a_y, r, v_x, ω_fl, ω_fr, ω_rl, ω_rr): the operating point at which
-    /// loads, slips and H are evaluated.
-    operating_point: LowPass<8>,
+    /// Low-passed (a_x, a_y, r, v_x, ω_fl, ω_fr, ω_rl, ω_rr, δ, β): the operating point at
+    /// which loads, slips and H are evaluated.
+    operating_point: LowPass<10>,
+    /// Online error covariance of the operating point's slip ratios.
+    slip_noise: SlipNoiseEstimator,
+    /// Running mean of the AUKF's normalized innovation squared ỹᵀ P_yy⁻¹ ỹ / 3 (1 when the
+    /// filter's covariance is consistent with what it observes).
+    consistency: f64,
     selector: SegmentSelector,
     recovery: RecoveryTimer,
     /// Last μ identified from the rack force and its 1-σ (held while not identifiable).
@@ -156,6 +170,8 @@ impl Estimator {
             filter,
             yaw_acc: YawAccelerationFilter::default(),
             operating_point: LowPass::default(),
+            slip_noise: SlipNoiseEstimator::default(),
+            consistency: 1.0,
             selector: SegmentSelector::default(),
             recovery: RecoveryTimer::default(),
             mu_rack: params.mu_init,
@@ -223,7 +239,18 @@ impl Estimator {
         let yaw_acc = self.yaw_acc.update(u.yaw_rate, dt, self.params.yaw_acc_tau);
         let w = u.wheel_speed;
         let operating_point = self.operating_point.update(
-            [u.longitudinal_acceleration, u.lateral_acceleration, u.yaw_rate, u.vehicle_speed, w[0], w[1], w[2], w[3]],
+            [
+                u.longitudinal_acceleration,
+                u.lateral_acceleration,
+                u.yaw_rate,
+                u.vehicle_speed,
+                w[0],
+                w[1],
+                w[2],
+                w[3],
+                u.front_wheel_angle,
+                u.sideslip_angle,
+            ],
             dt,
             self.params.load_tau,
         );
@@ -241,30 +268,39 @@ impl Estimator {
     /// left/right μ split (errors in variables). What noise is left in the slip ratios
     /// enters R through H's spread over λ ± σ_λ, so a slip that is mostly noise cannot
     /// steer the wheel μ's.
-    fn step_aukf(&mut self, u: &Inputs, yaw_acc: f64, operating_point: [f64; 8], dt: f64) -> bool {
+    fn step_aukf(&mut self, u: &Inputs, yaw_acc: f64, operating_point: [f64; 10], dt: f64) -> bool {
         let p = &self.params;
         let yaw_settled = self.recovery.sane_for >= YAW_SETTLE_TIME_CONSTANTS * p.yaw_acc_tau;
         let (a_x, a_y) = (u.longitudinal_acceleration, u.lateral_acceleration);
         let v_x = u.vehicle_speed;
         let mu_hat = self.filter.x.mean();
         let mut h = vehicle::MeasurementMatrix::zeros();
-        let mut slip_spread = vehicle::MeasurementMatrix::zeros();
+        let mut r = nominal_measurement_noise(p);
         let mut sensitivity = 0.0;
-        let [ax_op, ay_op, r_op, vx_op, w_fl, w_fr, w_rl, w_rr] = operating_point;
+        let [ax_op, ay_op, r_op, vx_op, w_fl, w_fr, w_rl, w_rr, d, beta] = operating_point;
         if v_x >= p.v_min && vx_op > 0.0 {
-            let d = u.front_wheel_angle;
             let loads = vehicle::wheel_loads(p, ax_op, ay_op);
-            let alpha = vehicle::slip_angles(p, d, vx_op, u.sideslip_angle, r_op);
-            let omega = [w_fl, w_fr, w_rl, w_rr];
-            let lambda = vehicle::slip_ratios(p, d, vx_op, u.sideslip_angle, r_op, &omega);
-            let f0 = vehicle::normalized_forces(p, &loads, &lambda, &alpha);
-            h = vehicle::measurement_matrix(p, d, &f0);
-            let spread = vehicle::normalized_force_slip_spread(p, &loads, &lambda, &alpha, p.slip_noise);
-            slip_spread = vehicle::measurement_matrix(p, d, &spread);
+            // Slip angles at the low-passed δ and β too: the tire curve is concave, so a noisy
+            // α would bias F0_y low and μ high (Jensen), most where the tire is most utilised.
+            let alpha = vehicle::slip_angles(p, d, vx_op, beta, r_op);
+            let lambda = vehicle::slip_ratios(p, d, vx_op, beta, r_op, &[w_fl, w_fr, w_rl, w_rr]);
+            let raw = vehicle::slip_ratios(p, u.front_wheel_angle, v_x, u.sideslip_angle, u.yaw_rate, &u.wheel_speed);
+            let residual: [f64; 4] = std::array::from_fn(|i| raw[i] - lambda[i]);
+            // Slip error covariance: the signals' own noise, estimated online, plus
+            // `slipRatioNoise` as a common error the noise cannot reveal (speed-sensor
+            // scale, rolling-radius error).
+            let cov = self.slip_noise.update(&residual, dt, SLIP_NOISE_WINDOW, p.load_tau)
+                + SMatrix::<f64, 4, 4>::repeat(p.slip_noise * p.slip_noise);
+            let sigma: [f64; 4] = std::array::from_fn(|i| cov[(i, i)].max(0.0).sqrt());
+            let forces = vehicle::uncertain_forces(p, &loads, &lambda, &alpha, &sigma);
+            h = vehicle::measurement_matrix(p, d, &forces.map(|f| f.mean));
+            // R = nominal + the slip errors' effect on H μ at the current wheel μ's: the
+            // linear part with the slip errors' correlation, the curvature part per wheel.
+            let mu = SMatrix::<f64, 4, 4>::from_diagonal(&self.filter.x);
+            let slope = vehicle::measurement_matrix(p, d, &forces.map(|f| f.slope)) * mu;
+            let curvature = vehicle::measurement_matrix(p, d, &forces.map(|f| f.curvature)) * mu;
+            r += slope * cov * slope.transpose() + curvature * curvature.transpose();
         }
-        // R = nominal + the slip-ratio error's effect on H μ at the current wheel μ's.
-        let g = slip_spread * SMatrix::<f64, 4, 4>::from_diagonal(&self.filter.x);
-        let r = nominal_measurement_noise(p) + g * g.transpose();
         // Sensitivity: how many measurement-noise σ a unit change of the common μ moves y,
         // ‖R^{-1/2} H 1‖. Forces that are mostly slip noise (or unmodelled drag balanced by
         // a tiny drive slip) do not count.
@@ -287,17 +323,23 @@ impl Estimator {
             let mean = x.mean();
             x.map(|v| mean + (v - mean) * decay)
         });
-        self.filter.update(&y, |x| h * x)
+        let updated = self.filter.update(&y, |x| h * x);
+        if updated {
+            let w = dt / (CONSISTENCY_WINDOW + dt);
+            self.consistency += w * (self.filter.nis.min(NIS_CEILING) - self.consistency);
+        }
+        updated
     }
 
     /// Inverts the observed rack force through the table; holds the last μ where it is not
-    /// identifiable, the observer has not settled, or the car reverses.
+    /// identifiable, the car reverses, or the ESO force is not the quasi-static force the
+    /// tables store (steering transient, observer not settled).
     fn step_rack(&mut self, u: &Inputs, force: f64) -> bool {
         let p = &self.params;
         let d = u.front_wheel_angle;
         // Tables hold F_e at +|δ|; fold the sign so a left and a right turn read alike.
         let folded = if d < 0.0 { -force } else { force };
-        if u.vehicle_speed < 0.0 || !self.observer.settled() {
+        if u.vehicle_speed < 0.0 || !self.observer.quasi_static() {
             return false;
         }
         match self.table.invert(folded, d.abs(), u.vehicle_speed, p.force_resolution) {
@@ -316,8 +358,11 @@ impl Estimator {
         let x = &self.filter.x;
         let aukf = Source {
             mu: x.mean(),
-            // Variance of the mean of the four wheels: 1ᵀ P 1 / 16.
-            std: (self.filter.p.sum() / 16.0).max(0.0).sqrt(),
+            // Variance of the mean of the four wheels, 1ᵀ P 1 / 16, scaled by the innovation
+            // consistency when that says the filter is overconfident (covariance matching):
+            // P alone trusts the model, and a biased H (slip noise, unmodelled forces) shows
+            // only as innovations larger than P_yy predicts.
+            std: (self.filter.p.sum() / 16.0 * self.consistency.max(1.0)).max(0.0).sqrt(),
             valid: aukf_valid,
         };
         let rack = Source { mu: self.mu_rack, std: self.mu_rack_std, valid: rack_valid };
@@ -346,6 +391,8 @@ impl Estimator {
         self.observer.save(&mut w);
         w.f64s(&self.yaw_acc.words());
         self.operating_point.save(&mut w);
+        self.slip_noise.save(&mut w);
+        w.f64(self.consistency);
         w.f64(self.selector.play);
         w.bool(self.selector.primed);
         w.f64(self.mu_rack);
@@ -389,6 +436,8 @@ impl Estimator {
         r.f64s(&mut words)?;
         next.yaw_acc = YawAccelerationFilter::from_words(words);
         next.operating_point.load(&mut r)?;
+        next.slip_noise.load(&mut r)?;
+        next.consistency = r.f64()?;
         next.selector.play = r.f64()?;
         next.selector.primed = r.bool()?;
         next.mu_rack = r.f64()?;

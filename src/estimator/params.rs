@@ -140,6 +140,10 @@ params! {
 
     // --- Sampling ---
     internal_step: f64 = 0.001; "internalStepSize", Real, "s", false, [1.0e-4, 0.01], "Fixed rate of the estimator; doStep runs every tick that falls inside the step.";
+
+    // --- Rack-path validity (appended: earlier value references stay stable) ---
+    rack_static_rate: f64 = 0.035; "rackQuasiStaticRate", Real, "rad/s", true, [0.0, 10.0], "The rack mu is supported only while the ESO's rack speed, as front-wheel angle rate (rackToWheelRatio * |dX_r/dt|), is at most this (and has been, with small innovations, for five ESO error time constants): the tables are quasi-static, calibrated by slow sweeps. Choice: 0.035 rad/s (2 deg/s), the fastest calibration sweep (15 deg * 1.05 in 8 s).";
+    rack_static_innovation: f64 = 3.0; "rackQuasiStaticInnovation", Real, "1", true, [1.0, 1.0e6], "The rack mu is supported only while the running mean (over one ESO error time constant) of the ESO's normalized innovation squared per channel is at most this (1 on consistent data). Choice: 3; noise alone exceeds it with probability below 1e-6, an actuator transient the model does not follow does not.";
 }
 
 impl Params {

@@ -211,11 +211,36 @@ const SETTLE_TIME_CONSTANTS: f64 = 5.0;
 /// while the estimate stayed flagged valid.
 const JUMP_SIGMAS: f64 = 1000.0;
 
+/// When the ESO force is the quasi-static force a rack table stores (the `rackQuasiStatic*`
+/// parameters, already converted to rack units).
+///
+/// Deviation (the paper inverts the table whenever |δ| is large): the tables are calibrated
+/// by slow δ sweeps, F_μ(δ; v) at Ẍ_r ≈ 0, and the ESO lags the true force by up to 1.7 kN
+/// while the actuator accelerates or stops the rack (docs/experiments.md finding 5). The
+/// force counts only while |Ẋ_r| and the running ESO innovation are small, and only after
+/// that has held for the observer's own settling allowance (the transient's force error
+/// must decay first).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QuasiStaticLimits {
+    /// Largest |Ẋ_r| [m/s].
+    pub rack_speed: f64,
+    /// Largest running mean of the normalized innovation squared per channel (1 on
+    /// consistent data).
+    pub innovation: f64,
+}
+
+impl QuasiStaticLimits {
+    pub fn from_params(p: &Params) -> Self {
+        Self { rack_speed: p.rack_static_rate / p.rack_to_wheel, innovation: p.rack_static_innovation }
+    }
+}
+
 /// The rack-force ESO with its design cached for the current step size.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RackForceObserver {
     model: ActuatorModel,
     noise: NoiseModel,
+    limits: QuasiStaticLimits,
     design: ObserverDesign,
     /// Predicted state x̂⁻ for the next sample.
     x_prior: StateVector,
@@ -223,6 +248,10 @@ pub struct RackForceObserver {
     x_post: StateVector,
     synced: bool,
     since_sync: f64,
+    /// Running mean (over one error time constant) of ỹᵀ S⁻¹ ỹ / 2.
+    innovation_mean: f64,
+    /// How long the rack has been quasi-static [s].
+    static_for: f64,
 }
 
 impl RackForceObserver {
@@ -233,15 +262,19 @@ impl RackForceObserver {
             design: ObserverDesign::new(&model, &noise, dt),
             model,
             noise,
+            limits: QuasiStaticLimits::from_params(p),
             x_prior: StateVector::zeros(),
             x_post: StateVector::zeros(),
             synced: false,
             since_sync: 0.0,
+            innovation_mean: 1.0,
+            static_for: 0.0,
         }
     }
 
     /// Re-derives the design when the actuator or noise parameters change.
     pub fn set_params(&mut self, p: &Params) {
+        self.limits = QuasiStaticLimits::from_params(p);
         let model = ActuatorModel::new(p);
         let noise = NoiseModel::from_params(p);
         if model != self.model || noise != self.noise {
@@ -268,6 +301,7 @@ impl RackForceObserver {
             self.x_prior = StateVector::from([motor_angle, 0.0, rack_position, 0.0, self.x_post[FORCE], 0.0]);
             self.synced = true;
             self.since_sync = 0.0;
+            self.static_for = 0.0;
         }
         let y = nalgebra::Vector2::new(motor_angle, rack_position);
         let mut innovation = y - output_matrix() * self.x_prior;
@@ -278,18 +312,37 @@ impl RackForceObserver {
             let at_rest = self.model.static_force(motor_torque);
             self.x_prior = StateVector::from([motor_angle, 0.0, rack_position, 0.0, at_rest, 0.0]);
             self.since_sync = 0.0;
+            self.static_for = 0.0;
             innovation = nalgebra::Vector2::zeros();
         }
         self.x_post = self.x_prior + self.design.gain * innovation;
         self.x_prior = self.design.phi * self.x_post + self.design.gamma * motor_torque;
         self.since_sync += dt;
+        self.track_quasi_static(&innovation, dt);
         self.x_post[FORCE]
+    }
+
+    /// Updates the innovation mean and the quasi-static timer. The mean runs over one error
+    /// time constant: long enough that noise alone (mean 1, ≈ 2τ/dt degrees of freedom)
+    /// stays far below the limit, short enough to follow the actuator transient.
+    fn track_quasi_static(&mut self, innovation: &nalgebra::Vector2<f64>, dt: f64) {
+        let s = self.innovation_covariance();
+        let nis = s.try_inverse().map_or(0.0, |s_inv| (innovation.transpose() * s_inv * innovation)[0] / 2.0);
+        let w = dt / (self.design.time_constant() + dt);
+        self.innovation_mean += w * (nis - self.innovation_mean);
+        let still = self.rack_speed().abs() <= self.limits.rack_speed && self.innovation_mean <= self.limits.innovation;
+        self.static_for = if still { self.static_for + dt } else { 0.0 };
+    }
+
+    /// Steady-state innovation covariance S = C P⁻ Cᵀ + R.
+    fn innovation_covariance(&self) -> SMatrix<f64, 2, 2> {
+        let c = output_matrix();
+        c * self.design.p_prior * c.transpose() + self.design.r
     }
 
     /// An innovation beyond [`JUMP_SIGMAS`] of its steady-state 1-σ on either channel.
     fn is_jump(&self, innovation: &nalgebra::Vector2<f64>) -> bool {
-        let c = output_matrix();
-        let s = c * self.design.p_prior * c.transpose() + self.design.r;
+        let s = self.innovation_covariance();
         (0..2).any(|i| innovation[i].abs() > JUMP_SIGMAS * s[(i, i)].sqrt())
     }
 
@@ -313,6 +366,23 @@ impl RackForceObserver {
         self.synced && self.since_sync >= SETTLE_TIME_CONSTANTS * self.design.time_constant()
     }
 
+    /// Estimated rack speed Ẋ_r [m/s].
+    pub fn rack_speed(&self) -> f64 {
+        self.x_post[3]
+    }
+
+    /// Running mean of the normalized innovation squared per channel (≈ 1 when the
+    /// actuator behaves as the observer's model and noise say).
+    pub fn innovation_mean(&self) -> f64 {
+        self.innovation_mean
+    }
+
+    /// The force is the quasi-static one a rack table stores: settled, and the rack has been
+    /// slow with small innovations for the settling allowance ([`QuasiStaticLimits`]).
+    pub fn quasi_static(&self) -> bool {
+        self.settled() && self.static_for >= SETTLE_TIME_CONSTANTS * self.design.time_constant()
+    }
+
     /// Continuous-time injection gains equivalent to the discrete corrector,
     /// L = Φ K / dt (x̂̇ = A x̂ + b T_m + L (y − C x̂) to first order in dt). Eq. 40's six
     /// gains are Z_1 = L[0,0], Z_2 = L[1,0], Z_3 = L[2,1], Z_4 = L[3,1], Z_5 = L[4,0],
@@ -327,6 +397,8 @@ impl RackForceObserver {
         w.f64s(self.x_post.as_slice());
         w.bool(self.synced);
         w.f64(self.since_sync);
+        w.f64(self.innovation_mean);
+        w.f64(self.static_for);
     }
 
     pub fn load(&mut self, r: &mut StateReader) -> Result<(), String> {
@@ -334,6 +406,8 @@ impl RackForceObserver {
         r.f64s(self.x_post.as_mut_slice())?;
         self.synced = r.bool()?;
         self.since_sync = r.f64()?;
+        self.innovation_mean = r.f64()?;
+        self.static_for = r.f64()?;
         Ok(())
     }
 }

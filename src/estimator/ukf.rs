@@ -300,6 +300,9 @@ pub struct Ukf<const N: usize, const M: usize, const S: usize> {
     pub diverged: bool,
     /// The last innovation ỹ.
     pub innovation: SVector<f64, M>,
+    /// The last update's normalized innovation squared ỹᵀ P_yy⁻¹ ỹ / M (1 on average when
+    /// P_yy is consistent with the data).
+    pub nis: f64,
     // Results of `predict`, consumed by `update`.
     x_prior: SVector<f64, N>,
     x_propagated: SVector<f64, N>,
@@ -347,6 +350,7 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
             rho: 1.0,
             diverged: false,
             innovation: SVector::zeros(),
+            nis: 1.0,
             x_prior: x0,
             x_propagated: x0,
             spread_prior: p0,
@@ -506,6 +510,7 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         };
         // K = P_xy P_yy⁻¹, via the Cholesky factor (P_yy symmetric): Kᵀ = P_yy⁻¹ P_xyᵀ.
         let gain = chol.solve(&inn.p_xy.transpose()).transpose();
+        self.nis = self.innovation.dot(&chol.solve(&self.innovation)) / M as f64;
         self.x = self.x_prior + gain * self.innovation;
         let p = self.p_prior - gain * inn.p_yy * gain.transpose();
         self.p = project_spd(&p, 0.0, self.bounds.p_max);
@@ -541,6 +546,7 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         w.f64(self.rho);
         w.bool(self.diverged);
         w.f64s(self.innovation.as_slice());
+        w.f64(self.nis);
     }
 
     pub fn load(&mut self, r: &mut StateReader) -> Result<(), String> {
@@ -553,6 +559,7 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         self.rho = r.f64()?;
         self.diverged = r.bool()?;
         r.f64s(self.innovation.as_mut_slice())?;
+        self.nis = r.f64()?;
         Ok(())
     }
 }

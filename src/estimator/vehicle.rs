@@ -119,6 +119,49 @@ pub fn normalized_force_slip_spread(
     })
 }
 
+/// A wheel's normalized force given a slip-ratio estimate λ̂ whose error has 1-σ `sigma`,
+/// by the three-point unscented (Gauss–Hermite) rule over λ ∈ {λ̂, λ̂ ± √3σ}:
+/// `mean` = E[F0], `slope` = the secant ∂F0/∂λ over ±√3σ (the part of the error that is
+/// linear in the slip error, and hence correlated between wheels as the slip errors are),
+/// `curvature` = the remaining 1-σ (uncorrelated). Var[F0] = (slope σ)² + curvature².
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UncertainForce {
+    pub mean: TireForce,
+    pub slope: TireForce,
+    pub curvature: TireForce,
+}
+
+/// [`UncertainForce`] of each wheel. The mean, not F0(λ̂), goes into H: Dugoff is strongly
+/// nonlinear in λ at Table 2's C_x (saturated after 2·10⁻⁴ of slip), so with a noisy λ̂
+/// F0(λ̂) is biased away from the true force (Jensen) and, where λ̂ happens to lie in the
+/// saturated range, the point secant would claim a small spread for a force that is mostly
+/// noise.
+pub fn uncertain_forces(
+    p: &Params,
+    loads: &[f64; 4],
+    slip_ratio: &[f64; 4],
+    slip_angle: &[f64; 4],
+    sigma: &[f64; 4],
+) -> [UncertainForce; 4] {
+    let root3 = 3.0_f64.sqrt();
+    std::array::from_fn(|i| {
+        let at = |l: f64| tire::normalized(loads[i], p.c_x, p.c_y, l.clamp(-MAX_SLIP_RATIO, MAX_SLIP_RATIO), slip_angle[i]);
+        let h = root3 * sigma[i].max(0.0);
+        let (c, hi, lo) = (at(slip_ratio[i]), at(slip_ratio[i] + h), at(slip_ratio[i] - h));
+        let (qx, qy) = (hi.fx + lo.fx - 2.0 * c.fx, hi.fy + lo.fy - 2.0 * c.fy);
+        let slope = if h > 0.0 {
+            TireForce { fx: (hi.fx - lo.fx) / (2.0 * h), fy: (hi.fy - lo.fy) / (2.0 * h) }
+        } else {
+            TireForce { fx: 0.0, fy: 0.0 }
+        };
+        UncertainForce {
+            mean: TireForce { fx: c.fx + qx / 6.0, fy: c.fy + qy / 6.0 },
+            slope,
+            curvature: TireForce { fx: qx / 18.0_f64.sqrt(), fy: qy / 18.0_f64.sqrt() },
+        }
+    })
+}
+
 /// Measurement matrix H of eq. 33, derived from the force and moment sums (the printed
 /// h(3,·) entries have garbled signs and a wrong wheel index):
 /// column i = [F_X,i/m, F_Y,i/m, (x_i F_Y,i − y_i F_X,i)/I_z], with the wheel force
@@ -219,6 +262,59 @@ impl<const N: usize> LowPass<N> {
     pub(crate) fn load(&mut self, r: &mut StateReader) -> Result<(), String> {
         r.f64s(&mut self.state)?;
         self.primed = r.bool()?;
+        Ok(())
+    }
+}
+
+/// Online estimate of the error covariance of the low-passed slip ratios, from the signals'
+/// own noise: the exponentially weighted covariance of the raw-minus-low-passed residual
+/// r = λ_raw − λ_op, converted to the low-passed λ's covariance assuming white raw noise.
+/// For a first-order low-pass y_k = (1 − a) y_{k−1} + a x_k on white x of variance σ²,
+/// Var(x − y) = 2(1 − a)² σ²/(2 − a) and Var(y) = a σ²/(2 − a), so
+/// Cov(λ_op) = Cov(r) · a / (2(1 − a)²). True slip dynamics faster than the low-pass also
+/// land in r, which only errs on the cautious side. The cross-wheel terms matter: a
+/// vehicle-speed error is common to all wheels, a wheel-speed error to one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SlipNoiseEstimator {
+    cov: SMatrix<f64, 4, 4>,
+    /// Weight collected so far (bias correction of the exponential average at start-up).
+    weight: f64,
+}
+
+impl Default for SlipNoiseEstimator {
+    fn default() -> Self {
+        Self { cov: SMatrix::zeros(), weight: 0.0 }
+    }
+}
+
+impl SlipNoiseEstimator {
+    /// Adds one residual; `window` is the averaging time [s], `lp_tau` the low-pass' time
+    /// constant. Returns the covariance of the low-passed slip ratios.
+    pub fn update(&mut self, residual: &[f64; 4], dt: f64, window: f64, lp_tau: f64) -> SMatrix<f64, 4, 4> {
+        let r = SVector::<f64, 4>::from_column_slice(residual);
+        let w = dt / (window + dt);
+        self.cov = self.cov * (1.0 - w) + r * r.transpose() * w;
+        self.weight = self.weight * (1.0 - w) + w;
+        self.low_passed_cov(dt, lp_tau)
+    }
+
+    /// Covariance of the low-passed slip ratios (zero before any residual).
+    pub fn low_passed_cov(&self, dt: f64, lp_tau: f64) -> SMatrix<f64, 4, 4> {
+        if self.weight <= 0.0 {
+            return SMatrix::zeros();
+        }
+        let a = dt / (lp_tau + dt);
+        self.cov / self.weight * (a / (2.0 * (1.0 - a) * (1.0 - a)))
+    }
+
+    pub(crate) fn save(&self, w: &mut StateWriter) {
+        w.f64s(self.cov.as_slice());
+        w.f64(self.weight);
+    }
+
+    pub(crate) fn load(&mut self, r: &mut StateReader) -> Result<(), String> {
+        r.f64s(self.cov.as_mut_slice())?;
+        self.weight = r.f64()?;
         Ok(())
     }
 }
