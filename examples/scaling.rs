@@ -28,12 +28,31 @@ const STEPS: [f64; 9] = [1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2];
 const INTERNAL_MIN: f64 = 1e-4;
 const INTERNAL_MAX: f64 = 1e-2;
 
-/// Wall seconds to co-simulate `sim_seconds` with communication step `h`.
-fn run(h: f64, internal: Option<f64>, sim_seconds: f64, inputs: &[[f64; 13]]) -> f64 {
+/// An initialised instance (set-up excluded from every timing).
+fn instance(internal: Option<f64>) -> Fmu {
     let params: Vec<(&str, f64)> = internal.map(|v| vec![("internalStepSize", v)]).unwrap_or_default();
-    let mut fmu = Fmu::new(&params);
+    Fmu::new(&params)
+}
+
+/// CPU time of the calling thread [s]: unlike wall time, it does not grow when other jobs
+/// take the core away.
+fn thread_cpu_seconds() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: a valid clock id and a pointer to a live timespec.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+/// Wall seconds for `fmu` to co-simulate `sim_seconds` with communication step `h`.
+fn drive(fmu: &mut Fmu, h: f64, sim_seconds: f64, inputs: &[[f64; 13]]) -> f64 {
+    drive_timed(fmu, h, sim_seconds, inputs).0
+}
+
+/// (wall, thread CPU) seconds of [`drive`].
+fn drive_timed(fmu: &mut Fmu, h: f64, sim_seconds: f64, inputs: &[[f64; 13]]) -> (f64, f64) {
     let mut out = vec![0.0; fmu.real_outputs()];
     let calls = (sim_seconds / h).round() as usize;
+    let c0 = thread_cpu_seconds();
     let t0 = Instant::now();
     for k in 0..calls {
         // The input sample of the current millisecond (inputs are 1 ms samples).
@@ -41,7 +60,30 @@ fn run(h: f64, internal: Option<f64>, sim_seconds: f64, inputs: &[[f64; 13]]) ->
         fmu.step(std::hint::black_box(&inputs[sample]), h, &mut out);
     }
     std::hint::black_box(&out);
-    t0.elapsed().as_secs_f64()
+    (t0.elapsed().as_secs_f64(), thread_cpu_seconds() - c0)
+}
+
+fn run(h: f64, internal: Option<f64>, sim_seconds: f64, inputs: &[[f64; 13]]) -> f64 {
+    drive(&mut instance(internal), h, sim_seconds, inputs)
+}
+
+/// `n` instances in `n` threads, released together once all are set up: (the wall time until
+/// the last one has co-simulated `sim_seconds` at 1 ms, the mean thread CPU time).
+fn parallel(n: usize, sim_seconds: f64, inputs: &[[f64; 13]]) -> (f64, f64) {
+    let start = std::sync::Barrier::new(n);
+    std::thread::scope(|s| {
+        let threads: Vec<_> = (0..n)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut fmu = instance(None);
+                    start.wait();
+                    drive_timed(&mut fmu, support::DT, sim_seconds, inputs)
+                })
+            })
+            .collect();
+        let times: Vec<(f64, f64)> = threads.into_iter().map(|t| t.join().expect("bench thread")).collect();
+        (times.iter().map(|t| t.0).fold(0.0, f64::max), times.iter().map(|t| t.1).sum::<f64>() / n as f64)
+    })
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -74,20 +116,17 @@ fn main() {
     }
 
     println!("\nparallel instances (h = 1 ms, {sim_seconds} s simulated each, median of {repeats})");
-    println!("{:>10} {:>28} {:>24}", "instances", "wall per sim s per inst [ms]", "throughput [sim s/s]");
+    println!("{:>10} {:>30} {:>30} {:>22}", "instances", "wall per sim s per inst [ms]", "CPU per sim s per inst [ms]", "throughput [sim s/s]");
     for n in [1usize, 2] {
-        let walls: Vec<f64> = (0..repeats)
-            .map(|_| {
-                let t0 = Instant::now();
-                std::thread::scope(|s| {
-                    for _ in 0..n {
-                        s.spawn(|| run(support::DT, None, sim_seconds, &inputs));
-                    }
-                });
-                t0.elapsed().as_secs_f64()
-            })
-            .collect();
-        let wall = median(walls);
-        println!("{:>10} {:>28.3} {:>24.0}", n, wall / sim_seconds * 1e3, n as f64 * sim_seconds / wall);
+        let runs: Vec<(f64, f64)> = (0..repeats).map(|_| parallel(n, sim_seconds, &inputs)).collect();
+        let wall = median(runs.iter().map(|r| r.0).collect());
+        let cpu = median(runs.iter().map(|r| r.1).collect());
+        println!(
+            "{:>10} {:>30.3} {:>30.3} {:>22.0}",
+            n,
+            wall / sim_seconds * 1e3,
+            cpu / sim_seconds * 1e3,
+            n as f64 * sim_seconds / wall
+        );
     }
 }

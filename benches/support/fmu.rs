@@ -5,6 +5,7 @@
 use std::ffi::CString;
 use std::os::raw::c_void;
 use std::path::PathBuf;
+use std::sync::OnceLock;
 
 use RoadAdhesionEstimator::estimator::Inputs;
 use RoadAdhesionEstimator::fmi2::api::*;
@@ -25,12 +26,18 @@ fn quiet_logger() -> fmi2CallbackLogger {
     }
 }
 
-/// A resources folder holding the bench rack table (written once per process).
-fn resources_uri() -> String {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-resources");
-    std::fs::create_dir_all(&dir).expect("create target/bench-resources");
-    std::fs::write(dir.join("rack_table.json"), super::rack_table().to_json_string()).expect("write bench table");
-    format!("file://{}", dir.display())
+/// A resources folder holding the bench rack table, written once per process, atomically
+/// (write + rename), so that concurrent instances and processes never read a partial file.
+fn resources_uri() -> &'static str {
+    static URI: OnceLock<String> = OnceLock::new();
+    URI.get_or_init(|| {
+        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-resources");
+        std::fs::create_dir_all(&dir).expect("create target/bench-resources");
+        let tmp = dir.join(format!("rack_table.json.{}", std::process::id()));
+        std::fs::write(&tmp, super::rack_table().to_json_string()).expect("write bench table");
+        std::fs::rename(&tmp, dir.join("rack_table.json")).expect("move bench table in place");
+        format!("file://{}", dir.display())
+    })
 }
 
 pub struct Fmu {
