@@ -127,6 +127,31 @@ fn crafted_states_with_a_valid_checksum_are_refused_or_harmless() {
     }
     still_usable(&f, &twin);
 
+    // Hostile clocks: non-finite or absurd times and tick counts. Refused, or accepted and
+    // then every step is either answered with a logged error or keeps the outputs finite.
+    for (what, edit) in [
+        ("time NaN", (|s: &mut Snapshot| s.time = f64::NAN) as fn(&mut Snapshot)),
+        ("start time +Inf", |s| s.start_time = f64::INFINITY),
+        ("start time -1e300", |s| s.start_time = -1e300),
+        ("last successful time NaN", |s| s.last_successful_time = f64::NAN),
+        ("ticks u64::MAX", |s| s.ticks = u64::MAX),
+    ] {
+        let mut s = snap.clone();
+        edit(&mut s);
+        let g = Fmu::initialized();
+        if g.restore(&crafted(&s)) != fmi2OK {
+            assert!(!g.last_message().is_empty(), "{what}: refused silently");
+            continue;
+        }
+        for k in 0..20 {
+            g.clear_log();
+            let st = g.do_step(s.time + k as f64 * 0.001, 0.001);
+            assert!(st == fmi2OK || (st == fmi2Error && !g.messages().is_empty()), "{what}: step {k} gave {st:?} silently");
+            let out = g.outputs();
+            assert!(out.iter().all(|x| x.is_finite()), "{what}: outputs {out:?}");
+        }
+    }
+
     // Every 8-byte word of the core state set to NaN, ±Inf or 1e300 in turn: refused, or
     // accepted and then still finite at every output over 20 ticks.
     let words = snap.core.len() / 8;
