@@ -180,6 +180,10 @@ fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
         }
         let got = first_good.unwrap_or_else(|| panic!("tick {}: no recovery in a {len}-tick sane phase {sane:?} after {prev_kind:?}: {:?}", s.k, s.f.outputs()));
         assert!(got <= recovery_ticks, "tick {}: recovery took {got} ticks, stated {recovery_ticks} ({sane:?})", s.k);
+        // The ESO is back on the true rack force by the phase's end (≥ 0.5 s, many of its
+        // time constants): 1 % is far above its static error on consistent input.
+        let force = s.f.real("rackForce");
+        assert!((force - sane.force()).abs() < 0.01 * sane.force().abs(), "tick {}: F_e {force} N, true {} N", s.k, sane.force());
         worst_recovery = worst_recovery.max(got);
         phases += 1;
 
