@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{6f0e312e-f2cd-936e-9307-a8b2a6a7963b}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{b72c9812-69c5-2c51-41c5-dffdd55a8999}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -389,6 +389,10 @@
       <Real unit="1" start="3" min="1" max="1000000"/>
     </ScalarVariable>
     <!-- index 80 -->
+    <ScalarVariable name="tireModelError" valueReference="1055" description="Relative error of the Dugoff tire model&apos;s normalized force at full friction utilisation, growing linearly from 0 with the utilisation; enters the AUKF&apos;s muStd as a bias bound that no averaging removes. Choice: 0.12, the Dugoff vs Magic-Formula spread measured on the force-mode plant (4-12 % of mu at utilisation 0.4-1.0, sim preset)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.12" min="0" max="1"/>
+    </ScalarVariable>
+    <!-- index 81 -->
     <ScalarVariable name="rackTableFile" valueReference="2000" description="Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>

@@ -114,3 +114,18 @@ fn uncertain_forces_are_the_expectation_over_the_slip_error() {
     assert!(u.mean.fx < point.fx);
     assert!((gh_var / var - 1.0).abs() < 0.2);
 }
+
+#[test]
+fn unresolved_slips_shrink_to_free_rolling_and_resolved_ones_pass() {
+    // σ = 2e-4 (hil speeds after the low-pass). A slip inside 3σ is noise: posterior mean 0
+    // and no spread, so neither F0_x nor Dugoff's combined-slip cut of F0_y comes from it.
+    // A slip of 30σ (a braking wheel) must pass within 1 % of itself and keep ≥ 99 % of
+    // its σ (the shrinkage factor is 1 − 9σ²/λ² ≈ 0.99 there).
+    let sigma = 2e-4;
+    let cov = nalgebra::Matrix4::from_diagonal_element(sigma * sigma);
+    let (l, c) = vehicle::shrink_slip_ratios(&[5e-4, -2e-4, 6e-3, 0.0], &cov);
+    assert_eq!((l[0], l[1], l[3]), (0.0, 0.0, 0.0));
+    assert_eq!((c[(0, 0)], c[(1, 1)]), (0.0, 0.0));
+    assert!((l[2] / 6e-3 - 1.0).abs() < 0.01, "{}", l[2]);
+    assert!(c[(2, 2)].sqrt() >= 0.99 * sigma * 0.99);
+}

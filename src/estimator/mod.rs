@@ -149,6 +149,8 @@ pub struct Estimator {
     /// Running mean of the AUKF's normalized innovation squared ỹᵀ P_yy⁻¹ ỹ / 3 (1 when the
     /// filter's covariance is consistent with what it observes).
     consistency: f64,
+    /// Friction utilisation √(a_x² + a_y²)/(μ̂ g) at the operating point, in [0, 1].
+    utilisation: f64,
     selector: SegmentSelector,
     recovery: RecoveryTimer,
     /// Last μ identified from the rack force and its 1-σ (held while not identifiable).
@@ -172,6 +174,7 @@ impl Estimator {
             operating_point: LowPass::default(),
             slip_noise: SlipNoiseEstimator::default(),
             consistency: 1.0,
+            utilisation: 0.0,
             selector: SegmentSelector::default(),
             recovery: RecoveryTimer::default(),
             mu_rack: params.mu_init,
@@ -276,6 +279,7 @@ impl Estimator {
         let mu_hat = self.filter.x.mean();
         let mut h = vehicle::MeasurementMatrix::zeros();
         let mut r = nominal_measurement_noise(p);
+        self.utilisation = (operating_point[0].hypot(operating_point[1]) / (mu_hat.max(p.mu_min) * p.gravity)).clamp(0.0, 1.0);
         let mut sensitivity = 0.0;
         let [ax_op, ay_op, r_op, vx_op, w_fl, w_fr, w_rl, w_rr, d, beta] = operating_point;
         if v_x >= p.v_min && vx_op > 0.0 {
@@ -291,6 +295,7 @@ impl Estimator {
             // scale, rolling-radius error).
             let cov = self.slip_noise.update(&residual, dt, SLIP_NOISE_WINDOW, p.load_tau)
                 + SMatrix::<f64, 4, 4>::repeat(p.slip_noise * p.slip_noise);
+            let (lambda, cov) = vehicle::shrink_slip_ratios(&lambda, &cov);
             let sigma: [f64; 4] = std::array::from_fn(|i| cov[(i, i)].max(0.0).sqrt());
             let forces = vehicle::uncertain_forces(p, &loads, &lambda, &alpha, &sigma);
             h = vehicle::measurement_matrix(p, d, &forces.map(|f| f.mean));
@@ -362,7 +367,11 @@ impl Estimator {
             // consistency when that says the filter is overconfident (covariance matching):
             // P alone trusts the model, and a biased H (slip noise, unmodelled forces) shows
             // only as innovations larger than P_yy predicts.
-            std: (self.filter.p.sum() / 16.0 * self.consistency.max(1.0)).max(0.0).sqrt(),
+            // Plus the tire-model bias bound μ̂·tireModelError·utilisation: a Dugoff curve
+            // fitted to another tire's forces is off by a share of μ that grows with how far
+            // into the curve the tire works, and no number of samples averages that away.
+            std: (self.filter.p.sum() / 16.0 * self.consistency.max(1.0)).max(0.0).sqrt()
+                .hypot(x.mean() * self.params.tire_model_error * self.utilisation),
             valid: aukf_valid,
         };
         let rack = Source { mu: self.mu_rack, std: self.mu_rack_std, valid: rack_valid };
@@ -393,6 +402,7 @@ impl Estimator {
         self.operating_point.save(&mut w);
         self.slip_noise.save(&mut w);
         w.f64(self.consistency);
+        w.f64(self.utilisation);
         w.f64(self.selector.play);
         w.bool(self.selector.primed);
         w.f64(self.mu_rack);
@@ -438,6 +448,7 @@ impl Estimator {
         next.operating_point.load(&mut r)?;
         next.slip_noise.load(&mut r)?;
         next.consistency = r.f64()?;
+        next.utilisation = r.f64()?;
         next.selector.play = r.f64()?;
         next.selector.primed = r.bool()?;
         next.mu_rack = r.f64()?;

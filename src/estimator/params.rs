@@ -144,6 +144,9 @@ params! {
     // --- Rack-path validity (appended: earlier value references stay stable) ---
     rack_static_rate: f64 = 0.035; "rackQuasiStaticRate", Real, "rad/s", true, [0.0, 10.0], "The rack mu is supported only while the ESO's rack speed, as front-wheel angle rate (rackToWheelRatio * |dX_r/dt|), is at most this (and has been, with small innovations, for five ESO error time constants): the tables are quasi-static, calibrated by slow sweeps. Choice: 0.035 rad/s (2 deg/s), the fastest calibration sweep (15 deg * 1.05 in 8 s).";
     rack_static_innovation: f64 = 3.0; "rackQuasiStaticInnovation", Real, "1", true, [1.0, 1.0e6], "The rack mu is supported only while the running mean (over one ESO error time constant) of the ESO's normalized innovation squared per channel is at most this (1 on consistent data). Choice: 3; noise alone exceeds it with probability below 1e-6, an actuator transient the model does not follow does not.";
+
+    // --- AUKF honesty (appended: earlier value references stay stable) ---
+    tire_model_error: f64 = 0.12; "tireModelError", Real, "1", true, [0.0, 1.0], "Relative error of the Dugoff tire model's normalized force at full friction utilisation, growing linearly from 0 with the utilisation; enters the AUKF's muStd as a bias bound that no averaging removes. Choice: 0.12, the Dugoff vs Magic-Formula spread measured on the force-mode plant (4-12 % of mu at utilisation 0.4-1.0, sim preset).";
 }
 
 impl Params {

@@ -162,6 +162,33 @@ pub fn uncertain_forces(
     })
 }
 
+/// Posterior of the slip ratios given their low-passed estimate λ̂ with error covariance
+/// `cov`, by positive-part James–Stein (empirical Bayes) shrinkage toward free rolling:
+/// per wheel the prior variance is s² = max(0, λ̂² − σ²), the posterior mean
+/// λ̂ s²/(s² + σ²) and 1-σ σ s/√(s² + σ²); the cross terms scale with the 1-σ's. At
+/// constant speed the true slip (drag only, ~10⁻⁵) is far below the noise: without the
+/// prior, E[F0] over λ̂ ± σ averages the noise twice and, through Dugoff's combined slip,
+/// lowers F0_y and raises μ (+0.10 at μ = 0.85, hil preset). A resolved slip (|λ̂| ≫ σ)
+/// passes unchanged.
+/// A slip counts as resolved from this many noise σ on: the prior variance is λ̂² − (3σ)²,
+/// so a noise excursion (3σ: 0.3 % of samples) does not pass as drive slip.
+const SLIP_RESOLVED_SIGMAS: f64 = 3.0;
+
+pub fn shrink_slip_ratios(lambda: &[f64; 4], cov: &SMatrix<f64, 4, 4>) -> ([f64; 4], SMatrix<f64, 4, 4>) {
+    let mut scale = [0.0; 4];
+    let shrunk = std::array::from_fn(|i| {
+        let var = cov[(i, i)].max(0.0);
+        let prior = (lambda[i] * lambda[i] - SLIP_RESOLVED_SIGMAS * SLIP_RESOLVED_SIGMAS * var).max(0.0);
+        if prior + var <= 0.0 {
+            scale[i] = 1.0;
+            return lambda[i];
+        }
+        scale[i] = (prior / (prior + var)).sqrt();
+        lambda[i] * prior / (prior + var)
+    });
+    (shrunk, SMatrix::<f64, 4, 4>::from_fn(|i, j| cov[(i, j)] * scale[i] * scale[j]))
+}
+
 /// Measurement matrix H of eq. 33, derived from the force and moment sums (the printed
 /// h(3,·) entries have garbled signs and a wrong wheel index):
 /// column i = [F_X,i/m, F_Y,i/m, (x_i F_Y,i − y_i F_X,i)/I_z], with the wheel force
