@@ -25,6 +25,10 @@ predict/update, not a change to filterpy):
 - after each update our filter clamps μ to [muMin, muMax] and projects P onto eigenvalues in
   [0, p_max] (`clamp_and_project`); filterpy has neither, so they are applied after update();
 - no excitation gate: the Rust example, too, runs predict + update on every sample.
+
+Model version: the measurement model (both sides) is the estimator's as of commit 424a83c;
+the core has since refined how H and R account for the slip-ratio error (4fef0a3). The UKF
+itself, which is what this compares, is the same.
 """
 from __future__ import annotations
 

@@ -15,7 +15,13 @@
 //! filterType 0, and it is driven the way `Estimator::step_aukf` drives it (H at the
 //! low-passed operating point of a_x, a_y, r, v_x and the wheel speeds; R = nominal + the
 //! slip-ratio spread of H at the current μ's; y = [a_x, a_y, filtered ṙ]; the mean-reverting
-//! wheel process), with one difference: no excitation gate. Every sample is a predict + update, since the
+//! wheel process), with one difference: no excitation gate.
+//!
+//! The measurement model mirrored here is `step_aukf` as of commit 424a83c. Since 4fef0a3
+//! the estimator evaluates H as the 3-point unscented expectation of F0 over an online
+//! estimate of the slip-ratio error, with δ and β low-passed too; the filter being compared
+//! (`ukf.rs`: sigma points, predict, update, clamp, projection) is unchanged by that, and it
+//! is the filter, not the tire model, that the peer comparison checks and times. Every sample is a predict + update, since the
 //! gate is the estimator's and not part of the UKF being compared.
 
 use std::error::Error;
