@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{b72c9812-69c5-2c51-41c5-dffdd55a8999}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{f5a359b3-6074-9cb6-932e-d4ea9c53e686}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -349,11 +349,11 @@
       <Real unit="rad" displayUnit="deg" start="0.055851" min="0" max="0.5"/>
     </ScalarVariable>
     <!-- index 70 -->
-    <ScalarVariable name="smoothBlend" valueReference="1045" description="Smooth blend with hysteresis instead of the paper&apos;s hard switch." causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="smoothBlend" valueReference="1045" description="Smooth blend (rack weight ramping linearly across the band) instead of the paper&apos;s hard switch." causality="parameter" variability="tunable" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 71 -->
-    <ScalarVariable name="angleHysteresis" valueReference="1046" description="Hysteresis on the segment thresholds when smoothBlend is on (0.2 deg)." causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="angleHysteresis" valueReference="1046" description="Hysteresis on the segment thresholds, for the hard switch and the smooth blend (a play operator on |delta|: rising, a threshold switches at +h/2, falling at -h/2); choice: 0.2 deg, 6x the hil delta noise (the paper has none; 0 gives its switch exactly)." causality="parameter" variability="tunable" initial="exact">
       <Real unit="rad" displayUnit="deg" start="0.0035" min="0" max="0.1"/>
     </ScalarVariable>
     <!-- index 72 -->

@@ -10,7 +10,8 @@ fn deg(d: f64) -> f64 {
 
 #[test]
 fn hard_switch_uses_the_paper_thresholds_and_averages_between() {
-    let p = Params::default();
+    // Without hysteresis the switch is the paper's exactly.
+    let p = Params { hysteresis: 0.0, ..Params::default() };
     let mut s = SegmentSelector::default();
     // Defaults are the paper's 2.78° and 3.2° (to the 1e-5 rad the table stores them).
     assert!((p.theta_low - deg(2.78)).abs() < 1e-5 && (p.theta_high - deg(3.2)).abs() < 1e-5);
@@ -112,4 +113,34 @@ fn hysteresis_stops_chatter_and_shifts_the_switching_points() {
     let down = switch_point(&mut s, &p, deg(6.0), 0.0, step, Segment::Blend);
     assert!((up - down - h).abs() <= 2.0 * step, "up {up}, down {down}, h {h}");
     assert!((up - (p.theta_high + 0.5 * h)).abs() <= 2.0 * step);
+}
+
+#[test]
+fn hard_switch_hysteresis_stops_chatter_on_a_threshold() {
+    // S2's first level sits on θ_low (finding 6). Approached from below and then dithered
+    // by ±3·10⁻⁴ rad (the hil preset's 1-σ δ noise, as a worst-case square wave of 3 σ),
+    // the hard switch must stay in one segment; with hysteresis 0 it alternates.
+    let p = Params::default();
+    let mut s = SegmentSelector::default();
+    let step = deg(0.0005);
+    for i in 0..=((p.theta_low / step) as usize) {
+        s.weigh(i as f64 * step, &p);
+    }
+    let dither = |s: &mut SegmentSelector, p: &Params| {
+        (0..1000).map(|k| s.weigh(p.theta_low + if k % 2 == 0 { 9e-4 } else { -9e-4 }, p).segment).collect::<Vec<_>>()
+    };
+    let segs = dither(&mut s, &p);
+    assert!(segs.iter().all(|&g| g == Segment::Aukf), "chatter with hysteresis");
+    let paper = Params { hysteresis: 0.0, ..Params::default() };
+    let segs = dither(&mut SegmentSelector::default(), &paper);
+    assert!(segs.contains(&Segment::Aukf) && segs.contains(&Segment::Blend), "the paper's switch should chatter");
+    // Rising, the blend starts at θ_low + h/2; falling, it ends at θ_low − h/2, and the
+    // rack segment likewise around θ_high (to two sweep steps).
+    let mut s = SegmentSelector::default();
+    let up = switch_point(&mut s, &p, 0.0, deg(2.0) + p.theta_low, step, Segment::Blend);
+    assert!((up - (p.theta_low + 0.5 * p.hysteresis)).abs() <= 2.0 * step, "up {up}");
+    let up_rack = switch_point(&mut s, &p, up, deg(6.0), step, Segment::Rack);
+    assert!((up_rack - (p.theta_high + 0.5 * p.hysteresis)).abs() <= 2.0 * step, "rack from {up_rack}");
+    let down = switch_point(&mut s, &p, deg(6.0), 0.0, step, Segment::Aukf);
+    assert!((down - (p.theta_low - 0.5 * p.hysteresis)).abs() <= 2.0 * step, "down {down}");
 }

@@ -3,9 +3,16 @@
 //!
 //! Segments on |δ|: below θ_low the AUKF, above θ_high the rack force, in between the
 //! average (the paper's hard switch, the default). The optional smooth blend ramps the
-//! rack weight linearly from 0 at θ_low to 1 at θ_high, driven through a play (backlash)
-//! operator of width `angleHysteresis`: the weight is continuous in |δ| (no jump at any
-//! boundary) and does not chatter while |δ| dithers by less than the hysteresis.
+//! rack weight linearly from 0 at θ_low to 1 at θ_high. Both are driven through a play
+//! (backlash) operator of width `angleHysteresis`: the smooth weight is continuous in |δ|
+//! (no jump at any boundary), and neither chatters while |δ| dithers by less than the
+//! hysteresis.
+//!
+//! Deviation: the paper's hard switch reads the raw |δ|. S2's first level (2.78°) sits
+//! exactly on θ_low, so δ noise switched segments many times a second (docs/experiments.md
+//! finding 6). Through the play operator each threshold becomes a Schmitt trigger: rising
+//! it switches at θ + h/2, falling at θ − h/2; the paper's thresholds are kept, and
+//! `angleHysteresis` = 0 gives the printed switch exactly.
 //!
 //! Validity: a source counts only where it has weight; every source with non-zero weight
 //! must be valid for the fused μ to be valid. The fused 1-σ combines the sources'
@@ -108,12 +115,12 @@ pub struct SegmentSelector {
 
 impl SegmentSelector {
     pub fn weigh(&mut self, abs_delta: f64, p: &Params) -> Weighting {
-        if !p.smooth_blend {
-            return hard_switch(abs_delta, p);
-        }
         let half = 0.5 * p.hysteresis;
         self.play = if self.primed { self.play.clamp(abs_delta - half, abs_delta + half) } else { abs_delta };
         self.primed = true;
+        if !p.smooth_blend {
+            return hard_switch(self.play, p);
+        }
         let span = p.theta_high - p.theta_low;
         let w = if span > 0.0 {
             ((self.play - p.theta_low) / span).clamp(0.0, 1.0)
@@ -133,7 +140,8 @@ impl SegmentSelector {
     }
 }
 
-/// The paper's hard switch: AUKF below θ_low, rack above θ_high, the average between.
+/// The paper's hard switch on the play operator's |δ|: AUKF below θ_low, rack above
+/// θ_high, the average between.
 fn hard_switch(abs_delta: f64, p: &Params) -> Weighting {
     if abs_delta < p.theta_low {
         Weighting { w_rack: 0.0, segment: Segment::Aukf }

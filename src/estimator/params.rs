@@ -128,8 +128,8 @@ params! {
     // --- Segmented fusion (Section 4.1.2) ---
     theta_low: f64 = 0.048520; "angleLow", Real, "rad", true, [0.0, 0.5], "Below this |delta| mu comes from the AUKF (2.78 deg).";
     theta_high: f64 = 0.055851; "angleHigh", Real, "rad", true, [0.0, 0.5], "Above this |delta| mu comes from the rack force (3.2 deg).";
-    smooth_blend: bool = false; "smoothBlend", Boolean, "", true, [0.0, 1.0], "Smooth blend with hysteresis instead of the paper's hard switch.";
-    hysteresis: f64 = 0.0035; "angleHysteresis", Real, "rad", true, [0.0, 0.1], "Hysteresis on the segment thresholds when smoothBlend is on (0.2 deg).";
+    smooth_blend: bool = false; "smoothBlend", Boolean, "", true, [0.0, 1.0], "Smooth blend (rack weight ramping linearly across the band) instead of the paper's hard switch.";
+    hysteresis: f64 = 0.0035; "angleHysteresis", Real, "rad", true, [0.0, 0.1], "Hysteresis on the segment thresholds, for the hard switch and the smooth blend (a play operator on |delta|: rising, a threshold switches at +h/2, falling at -h/2); choice: 0.2 deg, 6x the hil delta noise (the paper has none; 0 gives its switch exactly).";
 
     // --- Validity / excitation gate (method notes 7) ---
     v_min: f64 = 3.0; "minSpeed", Real, "m/s", true, [0.0, 50.0], "Below this speed (or reversing) the estimate is held.";
