@@ -141,9 +141,10 @@ pub struct Estimator {
     filter: MuFilter,
     observer: RackForceObserver,
     yaw_acc: YawAccelerationFilter,
-    /// Low-passed (a_x, a_y, r, v_x, ω_fl, ω_fr, ω_rl, ω_rr, δ, β): the operating point at
-    /// which loads, slips and H are evaluated.
-    operating_point: LowPass<10>,
+    /// Low-passed (a_x, a_y, r, v_x, ω_fl, ω_fr, ω_rl, ω_rr): the operating point at which
+    /// loads, slips and H are evaluated. δ and β stay raw: a lagging δ in a steering step
+    /// makes α too small while a_y already responds, which threw μ to its upper clamp.
+    operating_point: LowPass<8>,
     /// Online error covariance of the operating point's slip ratios.
     slip_noise: SlipNoiseEstimator,
     /// Running mean of the AUKF's normalized innovation squared ỹᵀ P_yy⁻¹ ỹ / 3 (1 when the
@@ -242,18 +243,7 @@ impl Estimator {
         let yaw_acc = self.yaw_acc.update(u.yaw_rate, dt, self.params.yaw_acc_tau);
         let w = u.wheel_speed;
         let operating_point = self.operating_point.update(
-            [
-                u.longitudinal_acceleration,
-                u.lateral_acceleration,
-                u.yaw_rate,
-                u.vehicle_speed,
-                w[0],
-                w[1],
-                w[2],
-                w[3],
-                u.front_wheel_angle,
-                u.sideslip_angle,
-            ],
+            [u.longitudinal_acceleration, u.lateral_acceleration, u.yaw_rate, u.vehicle_speed, w[0], w[1], w[2], w[3]],
             dt,
             self.params.load_tau,
         );
@@ -271,7 +261,7 @@ impl Estimator {
     /// left/right μ split (errors in variables). What noise is left in the slip ratios
     /// enters R through H's spread over λ ± σ_λ, so a slip that is mostly noise cannot
     /// steer the wheel μ's.
-    fn step_aukf(&mut self, u: &Inputs, yaw_acc: f64, operating_point: [f64; 10], dt: f64) -> bool {
+    fn step_aukf(&mut self, u: &Inputs, yaw_acc: f64, operating_point: [f64; 8], dt: f64) -> bool {
         let p = &self.params;
         let yaw_settled = self.recovery.sane_for >= YAW_SETTLE_TIME_CONSTANTS * p.yaw_acc_tau;
         let (a_x, a_y) = (u.longitudinal_acceleration, u.lateral_acceleration);
@@ -281,11 +271,10 @@ impl Estimator {
         let mut r = nominal_measurement_noise(p);
         self.utilisation = (operating_point[0].hypot(operating_point[1]) / (mu_hat.max(p.mu_min) * p.gravity)).clamp(0.0, 1.0);
         let mut sensitivity = 0.0;
-        let [ax_op, ay_op, r_op, vx_op, w_fl, w_fr, w_rl, w_rr, d, beta] = operating_point;
+        let [ax_op, ay_op, r_op, vx_op, w_fl, w_fr, w_rl, w_rr] = operating_point;
         if v_x >= p.v_min && vx_op > 0.0 {
+            let (d, beta) = (u.front_wheel_angle, u.sideslip_angle);
             let loads = vehicle::wheel_loads(p, ax_op, ay_op);
-            // Slip angles at the low-passed δ and β too: the tire curve is concave, so a noisy
-            // α would bias F0_y low and μ high (Jensen), most where the tire is most utilised.
             let alpha = vehicle::slip_angles(p, d, vx_op, beta, r_op);
             let lambda = vehicle::slip_ratios(p, d, vx_op, beta, r_op, &[w_fl, w_fr, w_rl, w_rr]);
             let raw = vehicle::slip_ratios(p, u.front_wheel_angle, v_x, u.sideslip_angle, u.yaw_rate, &u.wheel_speed);
