@@ -193,9 +193,10 @@ fn corrupt(u: &Inputs, field: usize, value: f64) -> Inputs {
 fn hostile_input_never_reaches_an_output_and_recovery_is_timely() {
     // Converge, then feed NaN, ±Inf or 1e30 on each of the 13 inputs in turn for 10⁴ steps,
     // then sane input again. Outputs stay finite and hold the last good μ exactly, valid is
-    // false throughout, and valid returns within recoveryTime + 50 ms (the ESO re-settles
-    // in 5 time constants ≈ 47 ms at 1 ms steps, inside the 0.2 s recoveryTime; the 50 ms
-    // covers that margin) and μ is still within 0.05.
+    // false throughout, and valid returns within 5·yawAccFilterTime + recoveryTime + 50 ms:
+    // the AUKF waits for the yaw derivative to settle (5 τ = 0.1 s) and then needs
+    // recoveryTime of continuous updates before it counts as supported; the ESO re-settles
+    // in 5 time constants ≈ 47 ms, inside that; the 50 ms is margin. μ is still within 0.05.
     let p = Params::default();
     let s = Scenario::cornering(0.6);
     let mut base = estimator(p);
@@ -219,7 +220,7 @@ fn hostile_input_never_reaches_an_output_and_recovery_is_timely() {
             let trace = run(&mut e, &s, back, 1.0);
             let first_valid = trace.iter().find(|(_, o)| o.valid).map(|(tt, _)| tt - back).unwrap_or(f64::INFINITY);
             worst_recovery = worst_recovery.max(first_valid);
-            assert!(first_valid <= p.hold_timeout + 0.05, "field {field}, {bad}: recovery {first_valid}");
+            assert!(first_valid <= 5.0 * p.yaw_acc_tau + p.hold_timeout + 0.05, "field {field}, {bad}: recovery {first_valid}");
             assert!((trace.last().unwrap().1.mu - 0.6).abs() < 0.05);
         }
     }

@@ -154,6 +154,10 @@ pub struct Estimator {
     utilisation: f64,
     selector: SegmentSelector,
     recovery: RecoveryTimer,
+    /// How long the AUKF has been updating without a break. One update can swing μ̂ and
+    /// shrink σ at once (the first sample after a steering step), so the AUKF source counts
+    /// as supported only after `recoveryTime` of continuous updates, like the input check.
+    aukf_support: RecoveryTimer,
     /// Last μ identified from the rack force and its 1-σ (held while not identifiable).
     mu_rack: f64,
     mu_rack_std: f64,
@@ -178,6 +182,7 @@ impl Estimator {
             utilisation: 0.0,
             selector: SegmentSelector::default(),
             recovery: RecoveryTimer::default(),
+            aukf_support: RecoveryTimer::default(),
             mu_rack: params.mu_init,
             mu_rack_std: params.p0.sqrt(),
             outputs: Outputs::default(),
@@ -236,6 +241,7 @@ impl Estimator {
             self.observer.hold();
             self.yaw_acc.reset();
             self.operating_point.reset();
+            self.aukf_support.observe(false, 0.0);
             self.outputs.valid = false;
             return self.outputs;
         }
@@ -247,7 +253,9 @@ impl Estimator {
             dt,
             self.params.load_tau,
         );
-        let aukf_valid = self.step_aukf(u, yaw_acc, operating_point, dt);
+        let aukf_updated = self.step_aukf(u, yaw_acc, operating_point, dt);
+        self.aukf_support.observe(aukf_updated, dt);
+        let aukf_valid = aukf_updated && self.aukf_support.recovered(&self.params);
         let rack_valid = self.step_rack(u, force);
         let weighting = self.selector.weigh(u.front_wheel_angle.abs(), &self.params);
         self.outputs = self.publish(weighting, aukf_valid, rack_valid);
@@ -385,6 +393,7 @@ impl Estimator {
         w.u64(0); // payload length, patched below
         w.u64(self.steps);
         w.f64(self.recovery.sane_for);
+        w.f64(self.aukf_support.sane_for);
         self.filter.save(&mut w);
         self.observer.save(&mut w);
         w.f64s(&self.yaw_acc.words());
@@ -429,6 +438,7 @@ impl Estimator {
         let mut next = self.clone();
         next.steps = r.u64()?;
         next.recovery.sane_for = r.f64()?;
+        next.aukf_support.sane_for = r.f64()?;
         next.filter.load(&mut r)?;
         next.observer.load(&mut r)?;
         let mut words = [0.0; 3];
