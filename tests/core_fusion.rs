@@ -35,8 +35,13 @@ fn average_band_gives_the_mean_of_the_two_methods() {
     let r = Source { mu: 0.6, std: 0.03, valid: true };
     let f = fuse(a, r, &w);
     assert!((f.mu - 0.7).abs() < 1e-15);
-    // Independent errors: σ = sqrt(0.25·0.04² + 0.25·0.03²) = 0.025.
-    assert!((f.std - 0.025).abs() < 1e-15);
+    // Independent errors plus the disagreement: σ = sqrt(0.25·0.04² + 0.25·0.03² + 0.25·0.2²)
+    // = sqrt(0.010625) ≈ 0.1031, so two methods 0.2 apart cannot pass maxValidStd (0.1).
+    assert!((f.std - 0.010625f64.sqrt()).abs() < 1e-15);
+    assert!(f.std > Params::default().max_valid_std);
+    // Agreeing sources keep the independent-error σ: sqrt(0.25·0.04² + 0.25·0.03²) = 0.025.
+    let agree = fuse(Source { mu: 0.7, ..a }, Source { mu: 0.7, ..r }, &w);
+    assert!((agree.std - 0.025).abs() < 1e-15);
     assert!(f.valid);
 }
 

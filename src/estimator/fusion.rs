@@ -161,12 +161,19 @@ pub struct Source {
 }
 
 /// Fused μ, its 1-σ and validity.
+///
+/// The σ of the weighted mean adds the sources' disagreement, w_a w_r (μ_a − μ_r)² (the
+/// spread term of a two-component mixture): two methods that disagree by more than their
+/// own σ's say one of them is biased, so the blend must not read as confident. On a
+/// peak-scaled (physical) tire near saturation the AUKF read 0.52 on a 0.32 road with σ 0.03
+/// while the rack read 0.31; without this term the blend was published as valid, 30 % off.
 pub fn fuse(aukf: Source, rack: Source, w: &Weighting) -> Source {
     let wr = w.w_rack;
     let wa = 1.0 - wr;
+    let disagreement = wa * wr * (aukf.mu - rack.mu).powi(2);
     Source {
         mu: wa * aukf.mu + wr * rack.mu,
-        std: ((wa * aukf.std).powi(2) + (wr * rack.std).powi(2)).sqrt(),
+        std: ((wa * aukf.std).powi(2) + (wr * rack.std).powi(2) + disagreement).sqrt(),
         valid: (wa == 0.0 || aukf.valid) && (wr == 0.0 || rack.valid),
     }
 }

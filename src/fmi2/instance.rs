@@ -238,7 +238,7 @@ impl Instance {
     /// Runs every internal tick whose time `start + k Ts` falls in `(t, t + h]`, inputs
     /// held constant; the outputs are those of the last tick (zero-order hold).
     ///
-    /// Deviation (docs/deviations.md): the paper states no sampling scheme; a fixed
+    /// Deviation (README, "Method and deviations"): the paper states no sampling scheme; a fixed
     /// ECU-like rate makes the estimate independent of the host's communication step.
     pub fn do_step(&mut self, t: f64, h: f64) -> CallResult {
         if !t.is_finite() || !h.is_finite() || h <= 0.0 {

@@ -1,6 +1,6 @@
 //! Finding the FMU's `resources/` folder and loading rack-force tables from it.
 //!
-//! Deviation (docs/deviations.md): the paper's tables F_μ(δ; v) are data files here,
+//! Deviation (README, "Method and deviations"): the paper's tables F_μ(δ; v) are data files here,
 //! not built in, so that another vehicle can be calibrated without a rebuild.
 
 use std::fs::File;
