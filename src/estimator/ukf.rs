@@ -560,6 +560,16 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         self.diverged = r.bool()?;
         r.f64s(self.innovation.as_mut_slice())?;
         self.nis = r.f64()?;
+        // Finite words are not enough: a state the filter itself can never reach (μ outside
+        // its clamp, a covariance that is not SPD or above its cap) is refused, not run.
+        let (lo, hi) = (self.bounds.x_min, self.bounds.x_max);
+        if self.x.iter().any(|&v| !(lo..=hi).contains(&v)) {
+            return Err(format!("filter state {:?} lies outside the clamp [{lo}, {hi}]", self.x.as_slice()));
+        }
+        let symmetric = (self.p - self.p.transpose()).abs().max() <= 1e-9 * self.p.abs().max().max(1.0);
+        if !symmetric || self.p.diagonal().max() > self.bounds.p_max || self.p.cholesky().is_none() {
+            return Err("filter covariance is not symmetric positive-definite within its cap".into());
+        }
         Ok(())
     }
 }
