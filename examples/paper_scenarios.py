@@ -83,7 +83,7 @@ def full_table(runs, mode):
              "| run | segment | fused rel. | fused abs. | AUKF rel. | rack rel. | t to ±10% | valid share | valid & >10% off |",
              "|---|---|---|---|---|---|---|---|---|"]
     for case, r in runs.items():
-        if case.mode != mode:
+        if case.mode != mode or case.tire_shape != "mf":
             continue
         for seg in ("small", "large"):
             m = r.m[seg]
@@ -104,6 +104,21 @@ def ukf_table(runs, mode):
             for seg in ("small", "large"):
                 ea, eu = a.m[seg].rel_err, u.m_ukf[seg].rel_err
                 lines.append(f"| {preset} | {mu} | {seg} | {pct(ea)} | {pct(eu)} | {'yes' if ea < eu else 'no'} |")
+    return lines
+
+
+def attribution_table(runs):
+    lines = ["### Attribution: the small-angle AUKF error on the estimator's own tire curve", "",
+             "S1, plant mode `force`, AUKF output (`muAukf`) at 2.22°. Same plant, sensors and seed; only the "
+             "tire's resultant-force curve differs: the test plant's Magic Formula vs the estimator's normalised "
+             "Dugoff curve (`roadsim.paper.attribution_cases`). The difference is what the tire-model form costs.", "",
+             "| preset | μ | paper rel. | Magic-Formula plant | Dugoff-curve plant |", "|---|---|---|---|---|"]
+    for preset in paper.PRESETS:
+        for mu in paper.MUS:
+            mf = runs[paper.Case("S1", mu, preset, 1, "force")].m_aukf["small"].rel_err
+            dg = runs[paper.Case("S1", mu, preset, 1, "force", "dugoff")].m_aukf["small"].rel_err
+            pr = paper.PAPER[(preset, mu)]["small"][0] if preset == "sim" else None
+            lines.append(f"| {preset} | {mu} | {pct(pr)} | {pct(mf)} | {pct(dg)} |")
     return lines
 
 
@@ -155,7 +170,8 @@ def main(argv=None) -> int:
     modes = tuple(args.modes.split(","))
     os.makedirs(args.out, exist_ok=True)
     t0 = time.time()
-    todo = [(os.path.abspath(args.fmu), c, args.out) for c in paper.cases(modes)]
+    cases = paper.cases(modes) + (paper.attribution_cases() if "force" in modes else [])
+    todo = [(os.path.abspath(args.fmu), c, args.out) for c in cases]
     with Pool(args.processes) as pool:
         raw = pool.map(_run, todo)
     runs = {case: Run(case, tr, out, wall) for case, tr, out, wall in raw}
@@ -168,6 +184,8 @@ def main(argv=None) -> int:
         lines += comparison_table(runs, "sim", "S1", mode, f"Table 3 analogue (simulation), plant `{mode}`") + [""]
         lines += comparison_table(runs, "hil", "S2", mode, f"Table 4 analogue (HIL preset), plant `{mode}`") + [""]
         lines += ukf_table(runs, mode) + [""]
+        if mode == "force":
+            lines += attribution_table(runs) + [""]
     for mode in modes:
         lines += full_table(runs, mode) + [""]
     text = "\n".join(lines)

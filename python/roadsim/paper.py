@@ -48,11 +48,13 @@ class Case:
     preset: str
     filter_type: int = 1  # 1 AUKF (+rack, segmented), 0 plain UKF
     mode: str = "force"
+    tire_shape: str = "mf"  # "dugoff": the attribution runs (see `attribution_cases`)
 
     @property
     def name(self) -> str:
         f = "aukf" if self.filter_type == 1 else "ukf"
-        return f"{self.scenario}_mu{self.mu:g}_{self.preset}_{f}_{self.mode}"
+        shape = "" if self.tire_shape == "mf" else f"_{self.tire_shape}tire"
+        return f"{self.scenario}_mu{self.mu:g}_{self.preset}_{f}_{self.mode}{shape}"
 
 
 def segments(name: str = "S1"):
@@ -90,11 +92,25 @@ def cases(modes=("force", "peak")):
     return out
 
 
+def attribution_cases():
+    """S1 on a plant whose tire curve is the estimator's own normalised Dugoff curve.
+
+    Everything else stays the test plant's (combined slip, load-dependent stiffness, wheel
+    spins, load-transfer lag, drag, sensors), so the difference to the Magic-Formula runs is
+    the error that the tire-curve form alone causes in the small-angle AUKF.
+    """
+    return [Case("S1", mu, preset, 1, "force", "dugoff") for preset in PRESETS for mu in MUS]
+
+
 def run_case(fmu_path: str, case: Case, csv_dir: str | None = None):
     """Run one case; returns roadsim.driver.Results."""
+    import dataclasses
+
     from .driver import run_scenario
+    from .params import PlantParams
     from .plant import VehiclePlant
 
     csv_path = os.path.join(csv_dir, case.name + ".csv") if csv_dir else None
-    return run_scenario(fmu_path, VehiclePlant(mode=case.mode), scenario(case), 1e-3,
+    params = dataclasses.replace(PlantParams.from_estimator(), tire_shape=case.tire_shape)
+    return run_scenario(fmu_path, VehiclePlant(params, mode=case.mode), scenario(case), 1e-3,
                         setup(case.mode, case.filter_type), csv_path)

@@ -78,6 +78,10 @@ class PlantParams:
     # Magic-Formula shape of the resultant force vs normalised combined slip (C: shape, E: curvature).
     mf_c: float = 1.4
     mf_e: float = -0.3
+    # Shape of the resultant-force curve: "mf" (the test plant) or "dugoff" (diagnostic only: the
+    # estimator's own normalised Dugoff curve, to attribute the AUKF's small-angle error to the
+    # tire-model form; see docs/experiments.md).
+    tire_shape: str = "mf"
     # Pneumatic trail t_p = t0·sqrt(Fz/Fzn)·cos(C_t·atan(B_t·ψ)): zero at ψ = 2.5, just before the
     # force peak (ψ ≈ 2.9), slightly negative beyond, as measured tires do.
     trail0: float = 0.035  # [m]

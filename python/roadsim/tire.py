@@ -23,6 +23,21 @@ from __future__ import annotations
 import numpy as np
 
 MODES = ("peak", "force")
+SHAPES = ("mf", "dugoff")
+
+
+def resultant(psi, c, e, shape: str = "mf"):
+    """Normalised resultant force F/D over the normalised combined slip ψ (slope 1 at 0, ≤ 1).
+
+    `mf`: sin(C atan(Bψ − E(Bψ − atan Bψ))), B = 1/C. `dugoff`: Dugoff's f(L) with L = 1/(2ψ),
+    i.e. ψ up to ψ = 0.5, then 1 − 1/(4ψ) (diagnostic: the estimator's own curve).
+    """
+    if shape == "mf":
+        bpsi = psi / c
+        return np.sin(c * np.arctan(bpsi - e * (bpsi - np.arctan(bpsi))))
+    if shape == "dugoff":
+        return np.where(psi <= 0.5, psi, 1.0 - 0.25 / np.maximum(psi, 0.5))
+    raise ValueError(f"unknown tire shape {shape!r}; use one of {SHAPES}")
 
 
 def stiffness(fz, fz_nom, c_x, c_y):
@@ -53,9 +68,7 @@ def forces(p, fz, kappa, tan_alpha, mu, mode: str):
     psi_x = c_k * sx / d_safe
     psi_y = c_a * sy / d_safe
     psi = np.hypot(psi_x, psi_y)
-    c, e = p.mf_c, p.mf_e
-    bpsi = psi / c
-    f_res = d * np.sin(c * np.arctan(bpsi - e * (bpsi - np.arctan(bpsi))))
+    f_res = d * resultant(psi, p.mf_c, p.mf_e, p.tire_shape)
     # F/ψ → D as ψ → 0 (slope 1 of the normalised curve at the origin).
     ratio = np.where(psi > 1e-9, f_res / np.maximum(psi, 1e-12), d)
     fx = scale * ratio * psi_x

@@ -143,3 +143,15 @@ def test_sensor_presets_are_reproducible_and_delayed():
     outs = [d.measure({**clean, "vehicleSpeed": float(k)})["vehicleSpeed"] for k in range(20)]
     # 5 ms CAN delay: the sample at step k shows the clean value of step k-5 (noise σ 0.03).
     assert abs(outs[10] - 5.0) < 0.2
+
+
+@pytest.mark.parametrize("shape", tire.SHAPES)
+def test_resultant_curve_has_unit_slope_and_respects_the_friction_circle(shape):
+    # Both curves must start at the cornering stiffness (slope 1 in normalised slip) and never
+    # exceed the friction circle (F/D ≤ 1), or the attribution runs compare unlike tires.
+    p = PlantParams.from_estimator()
+    psi = np.linspace(0.0, 20.0, 20001)
+    f = tire.resultant(psi, p.mf_c, p.mf_e, shape)
+    assert abs(f[1] / psi[1] - 1.0) < 1e-3
+    assert f.max() <= 1.0 + 1e-12
+    assert np.all(np.isfinite(f))
