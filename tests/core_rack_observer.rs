@@ -239,3 +239,35 @@ fn design_sigma_matches_the_measured_noise() {
     println!("measured/design sigma {ratio:.2} (design {:.1} N)", eso.force_std());
     assert!(ratio > 0.5 && ratio < 2.0, "{ratio}");
 }
+
+#[test]
+fn long_run_variance_predicts_the_spread_of_averaged_forces() {
+    // The rack μ averages the ESO force error over ~0.1 s; its 1-σ then rests on the design's
+    // long-run variance (Σ of the error's autocovariance). Measured: the variance of 50 ms
+    // block means of the error on a constant force under realistic noise, times the block
+    // length, must match it within a factor 2 (50 blocks per seed and 8 seeds, so the
+    // estimate's own spread is about ±10 %; P⁺ alone, the white-noise assumption, would
+    // under-read it by the error's correlation time in samples, > 2).
+    let p = Params::default();
+    let dt = 1.0e-3;
+    let block = 50;
+    let mut sum_sq = 0.0;
+    let mut count = 0;
+    for seed in 0..8 {
+        let run = simulate(&p, dt, Force::Step, &REALISTIC, 3.2, 100 + seed);
+        let err: Vec<f64> = run.trace.iter().filter(|s| s.0 >= 0.7).map(|s| s.2 - s.1).collect();
+        for chunk in err.chunks_exact(block) {
+            let mean = chunk.iter().sum::<f64>() / block as f64;
+            sum_sq += mean * mean;
+            count += 1;
+        }
+    }
+    let measured = sum_sq / count as f64 * block as f64;
+    let eso = RackForceObserver::new(&p, dt);
+    let design = eso.force_long_run_variance();
+    let white = eso.force_std().powi(2);
+    println!("long-run variance: measured {measured:.0} N², design {design:.0} N², P⁺ {white:.0} N² ({count} blocks)");
+    let ratio = measured / design;
+    assert!(ratio > 0.5 && ratio < 2.0, "measured/design long-run variance {ratio}");
+    assert!(measured > 2.0 * white, "the error is not correlated enough to need the long-run variance");
+}

@@ -4,7 +4,7 @@
 mod core_support;
 
 use core_support::{synthetic_force, synthetic_table, synthetic_table_json};
-use RoadAdhesionEstimator::estimator::rack_table::RackMu;
+use RoadAdhesionEstimator::estimator::rack_table::{RackMu, MAX_CURVES};
 use RoadAdhesionEstimator::estimator::RackTable;
 
 /// Resolution used by the inversion tests: the default `rackForceResolution`.
@@ -30,29 +30,72 @@ fn inversion_returns_the_grid_mu_on_a_grid_curve() {
     }
 }
 
+/// μ by the secant between the two bracketing curves (the inversion before PCHIP), for
+/// comparison.
+fn secant_inversion(t: &RackTable, force: f64, angle: f64, speed: f64) -> f64 {
+    let mut f = [0.0; MAX_CURVES];
+    t.curves_at(angle, speed, &mut f).unwrap();
+    let mu = t.mu_values();
+    let n = mu.len();
+    let j = f[..n].partition_point(|&v| v <= force).clamp(1, n - 1) - 1;
+    mu[j] + (force - f[j]) * (mu[j + 1] - mu[j]) / (f[j + 1] - f[j])
+}
+
 #[test]
-fn inversion_is_continuous_between_curves_and_speeds() {
+fn inversion_between_curves_beats_the_secant_on_a_nonlinear_table() {
     // True μ between the grid curves, at speeds between grid speeds and angles between grid
-    // angles. Linear interpolation of the tanh-shaped curves errs by at most 0.03 in μ
-    // over 5.7°–17° (measured max printed; nearer the identifiability edge the
-    // high-μ curves are closer than the resolution and inversion rightly declines); the paper's discrete bins err by up to 0.1.
+    // angles, on the synthetic table whose F(μ) = 10⁴μ·tanh(Kδ/10⁴μ) is concave in μ (it
+    // saturates). Measured: the monotone cubic (PCHIP) errs by at most 0.0065 in μ over
+    // 5.7°–17°, the secant by 0.021 (the paper's discrete bins by up to 0.1). Bound 0.01:
+    // the cubic's error is O(h³ F‴/F′) per bracket, and 0.01 is under half the secant's
+    // error, which a return to linear inversion fails. Near the identifiability edge the
+    // high-μ curves are closer than the resolution and inversion rightly declines.
     let t = synthetic_table();
-    let mut worst: f64 = 0.0;
-    for &mu in &[0.25, 0.3, 0.5, 0.7, 0.9, 0.95] {
+    let (mut worst, mut worst_secant): (f64, f64) = (0.0, 0.0);
+    for &mu in &[0.25, 0.3, 0.32, 0.5, 0.7, 0.9, 0.95] {
         for &v in &[3.0, 13.9, 22.5, 31.0] {
             for &a in &[0.1, 0.1503, 0.2, 0.297] {
-                match t.invert(synthetic_force(mu, v, a), a, v, RES) {
+                let f = synthetic_force(mu, v, a);
+                match t.invert(f, a, v, RES) {
                     RackMu::Identified { mu: m, dmu_dforce } => {
                         assert!(dmu_dforce > 0.0);
                         worst = worst.max((m - mu).abs());
+                        worst_secant = worst_secant.max((secant_inversion(&t, f, a, v) - mu).abs());
                     }
                     RackMu::NotIdentifiable => panic!("μ {mu}, v {v}, δ {a} not identifiable"),
                 }
             }
         }
     }
-    println!("worst inversion error between grid curves: {worst:.4}");
-    assert!(worst < 0.03, "{worst}");
+    println!("worst inversion error between grid curves: {worst:.4} (secant {worst_secant:.4})");
+    assert!(worst < 0.01, "{worst}");
+    assert!(worst < 0.5 * worst_secant, "cubic {worst} vs secant {worst_secant}");
+}
+
+#[test]
+fn sensitivity_is_the_local_derivative_and_mu_is_continuous() {
+    // dμ/dF must be the slope of the inversion itself (it scales muStd): a central
+    // difference over ±0.01 N agrees to 1e-5 relative (the cubic's curvature over 0.02 N
+    // changes the slope by far less). Across a grid curve μ moves continuously: ±1 mN of
+    // force moves μ by at most 1e-5 (dμ/dF < 1e-3 /N here).
+    let t = synthetic_table();
+    let (v, a) = (13.9, 0.1503);
+    let inv = |f: f64| match t.invert(f, a, v, RES) {
+        RackMu::Identified { mu, dmu_dforce } => (mu, dmu_dforce),
+        RackMu::NotIdentifiable => panic!("F {f} not identifiable"),
+    };
+    for &mu in &[0.21, 0.3, 0.45, 0.6, 0.77, 0.99] {
+        let f = synthetic_force(mu, v, a);
+        let (_, d) = inv(f);
+        let numeric = (inv(f + 0.01).0 - inv(f - 0.01).0) / 0.02;
+        assert!((numeric - d).abs() < 1e-5 * d, "μ {mu}: dμ/dF {d} vs numeric {numeric}");
+    }
+    let mut f = [0.0; MAX_CURVES];
+    t.curves_at(a, v, &mut f).unwrap();
+    for &node in &f[1..t.mu_values().len() - 1] {
+        let (below, above) = (inv(node - 1e-3).0, inv(node + 1e-3).0);
+        assert!((above - below).abs() < 1e-5 && above > below, "jump at node {node}: {below} → {above}");
+    }
 }
 
 #[test]

@@ -14,6 +14,7 @@
 
 pub mod fusion;
 pub mod params;
+pub mod rack_mu;
 pub mod rack_observer;
 pub mod rack_table;
 mod state_io;
@@ -27,6 +28,7 @@ pub use rack_table::RackTable;
 use nalgebra::{SMatrix, SVector, Vector3};
 
 use fusion::{RecoveryTimer, SegmentSelector, Source, Weighting};
+use rack_mu::RackMuAverage;
 use rack_observer::RackForceObserver;
 use rack_table::RackMu;
 use state_io::{StateReader, StateWriter};
@@ -158,9 +160,8 @@ pub struct Estimator {
     /// shrink σ at once (the first sample after a steering step), so the AUKF source counts
     /// as supported only after `recoveryTime` of continuous updates, like the input check.
     aukf_support: RecoveryTimer,
-    /// Last μ identified from the rack force and its 1-σ (held while not identifiable).
-    mu_rack: f64,
-    mu_rack_std: f64,
+    /// μ identified from the rack force and its 1-σ (held while not identifiable).
+    rack_mu: RackMuAverage,
     outputs: Outputs,
     steps: u64,
 }
@@ -183,8 +184,7 @@ impl Estimator {
             selector: SegmentSelector::default(),
             recovery: RecoveryTimer::default(),
             aukf_support: RecoveryTimer::default(),
-            mu_rack: params.mu_init,
-            mu_rack_std: params.p0.sqrt(),
+            rack_mu: RackMuAverage::new(params.mu_init.clamp(params.mu_min, params.mu_max), params.p0.sqrt()),
             outputs: Outputs::default(),
             steps: 0,
             params,
@@ -256,7 +256,7 @@ impl Estimator {
         let aukf_updated = self.step_aukf(u, yaw_acc, operating_point, dt);
         self.aukf_support.observe(aukf_updated, dt);
         let aukf_valid = aukf_updated && self.aukf_support.recovered(&self.params);
-        let rack_valid = self.step_rack(u, force);
+        let rack_valid = self.step_rack(u, force, dt);
         let weighting = self.selector.weigh(u.front_wheel_angle.abs(), &self.params);
         self.outputs = self.publish(weighting, aukf_valid, rack_valid);
         self.outputs
@@ -333,26 +333,31 @@ impl Estimator {
         updated
     }
 
-    /// Inverts the observed rack force through the table; holds the last μ where it is not
+    /// Inverts the observed rack force through the table and averages the result over the
+    /// current quasi-static stretch ([`RackMuAverage`]); holds the last μ where it is not
     /// identifiable, the car reverses, or the ESO force is not the quasi-static force the
     /// tables store (steering transient, observer not settled).
-    fn step_rack(&mut self, u: &Inputs, force: f64) -> bool {
+    fn step_rack(&mut self, u: &Inputs, force: f64, dt: f64) -> bool {
         let p = &self.params;
         let d = u.front_wheel_angle;
         // Tables hold F_e at +|δ|; fold the sign so a left and a right turn read alike.
         let folded = if d < 0.0 { -force } else { force };
-        if u.vehicle_speed < 0.0 || !self.observer.quasi_static() {
-            return false;
-        }
-        match self.table.invert(folded, d.abs(), u.vehicle_speed, p.force_resolution) {
+        let usable = u.vehicle_speed >= 0.0 && self.observer.quasi_static();
+        let inverted = if usable { self.table.invert(folded, d.abs(), u.vehicle_speed, p.force_resolution) } else { RackMu::NotIdentifiable };
+        match inverted {
             RackMu::Identified { mu, dmu_dforce } => {
-                self.mu_rack = mu.clamp(p.mu_min, p.mu_max);
-                // Force uncertainty: the ESO's 1-σ plus the table's own, taken as the force
-                // resolution (the smallest difference the calibration claims to resolve).
-                self.mu_rack_std = dmu_dforce.abs() * self.observer.force_std().hypot(p.force_resolution);
+                // Force uncertainty: the ESO's noise as it survives the mean, plus the table's
+                // own, taken as the force resolution (the smallest difference the calibration
+                // claims to resolve; it covers the measured interpolation error, ≤ 0.009 in μ).
+                let o = &self.observer;
+                let (var, long_run) = (o.force_std().powi(2), o.force_long_run_variance());
+                self.rack_mu.update(mu.clamp(p.mu_min, p.mu_max), dmu_dforce, var, long_run, p.force_resolution, dt);
                 true
             }
-            RackMu::NotIdentifiable => false,
+            RackMu::NotIdentifiable => {
+                self.rack_mu.interrupt();
+                false
+            }
         }
     }
 
@@ -371,13 +376,13 @@ impl Estimator {
                 .hypot(x.mean() * self.params.tire_model_error * self.utilisation),
             valid: aukf_valid,
         };
-        let rack = Source { mu: self.mu_rack, std: self.mu_rack_std, valid: rack_valid };
+        let rack = Source { mu: self.rack_mu.mu, std: self.rack_mu.std, valid: rack_valid };
         let fused = fusion::fuse(aukf, rack, &w);
         Outputs {
             mu: fused.mu,
             mu_aukf: aukf.mu,
             mu_wheel: [x[0], x[1], x[2], x[3]],
-            mu_rack: self.mu_rack,
+            mu_rack: self.rack_mu.mu,
             mu_std: fused.std,
             rack_force: self.observer.rack_force(),
             segment: w.segment,
@@ -403,8 +408,7 @@ impl Estimator {
         w.f64(self.utilisation);
         w.f64(self.selector.play);
         w.bool(self.selector.primed);
-        w.f64(self.mu_rack);
-        w.f64(self.mu_rack_std);
+        self.rack_mu.save(&mut w);
         let o = &self.outputs;
         w.f64s(&[o.mu, o.mu_aukf]);
         w.f64s(&o.mu_wheel);
@@ -450,8 +454,7 @@ impl Estimator {
         next.utilisation = r.f64()?;
         next.selector.play = r.f64()?;
         next.selector.primed = r.bool()?;
-        next.mu_rack = r.f64()?;
-        next.mu_rack_std = r.f64()?;
+        next.rack_mu.load(&mut r, next.params.mu_min, next.params.mu_max)?;
         let o = &mut next.outputs;
         o.mu = r.f64()?;
         o.mu_aukf = r.f64()?;

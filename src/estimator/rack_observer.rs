@@ -144,6 +144,9 @@ pub struct ObserverDesign {
     pub r: SMatrix<f64, 2, 2>,
     /// Largest |eigenvalue| of the error dynamics Φ(I − K C).
     pub spectral_radius: f64,
+    /// Long-run variance of the F_e error from sensor noise [N²]
+    /// (`sensor_long_run_variance`): what an average of F̂_e over n samples keeps, × n.
+    pub force_long_run_variance: f64,
 }
 
 impl ObserverDesign {
@@ -186,7 +189,42 @@ impl ObserverDesign {
         }
         let closed = phi * (StateMatrix::identity() - gain * c);
         let spectral_radius = closed.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
-        Self { dt, phi, gamma, gain, p_prior: p, p_post, q, r, spectral_radius }
+        let mut design = Self { dt, phi, gamma, gain, p_prior: p, p_post, q, r, spectral_radius, force_long_run_variance: 0.0 };
+        design.force_long_run_variance = design.sensor_long_run_variance(noise);
+        design
+    }
+
+    /// Long-run variance of the filtered force error from sensor noise [N²]: Σ over all lags
+    /// l of Cov(e⁺_{k+l}, e⁺_k)[F_e, F_e]. With e⁺_{k+1} = A e⁺_k + (I − KC)Γ n_T − K v,
+    /// A = (I − KC)Φ, the stationary covariance P_s solves P_s = A P_s Aᵀ + N, the lag-l
+    /// covariance is A^l P_s and the sum P_s + A(I − A)⁻¹P_s + its transpose. A mean of the
+    /// force over n samples then has variance ≈ this / n; P⁺ / n would under-read it by the
+    /// error's correlation (a few samples). The design's force drift is left out: a constant
+    /// (quasi-static) force has none, and with it the sum over-read the measured 3.5×.
+    fn sensor_long_run_variance(&self, noise: &NoiseModel) -> f64 {
+        let c = output_matrix();
+        let ikc = StateMatrix::identity() - self.gain * c;
+        let a = ikc * self.phi;
+        let g = ikc * self.gamma;
+        let mut n = g * g.transpose() * noise.sigma_torque.powi(2) + self.gain * self.r * self.gain.transpose();
+        // Smith doubling: P_s = Σ_k A^k N A^kᵀ, 2^j terms after j rounds.
+        let mut ak = a;
+        let mut p_s = n;
+        for _ in 0..64 {
+            let next = p_s + ak * p_s * ak.transpose();
+            ak *= ak;
+            let done = (next[(FORCE, FORCE)] - p_s[(FORCE, FORCE)]).abs() <= 1e-15 * next[(FORCE, FORCE)];
+            p_s = next;
+            if done {
+                break;
+            }
+        }
+        n = p_s;
+        let Some(inv) = (StateMatrix::identity() - a).try_inverse() else {
+            return f64::INFINITY;
+        };
+        let tail = a * inv * n;
+        (n + tail + tail.transpose())[(FORCE, FORCE)]
     }
 
     /// Error dynamics e⁻_{k+1} = Φ(I − K C) e⁻_k.
@@ -354,6 +392,12 @@ impl RackForceObserver {
 
     pub fn rack_force(&self) -> f64 {
         self.x_post[FORCE]
+    }
+
+    /// Long-run variance of F̂_e's error from sensor noise [N²]
+    /// ([`ObserverDesign::force_long_run_variance`]).
+    pub fn force_long_run_variance(&self) -> f64 {
+        self.design.force_long_run_variance
     }
 
     /// 1-σ of F̂_e from the design covariance [N].
