@@ -4,13 +4,14 @@
 //! Deviation (the paper publishes each sample's inversion): the ESO force error is 27 N
 //! (1-σ, hil sensor noise) but correlated over only ~3 ms, and the force a table stores is
 //! quasi-static, so a mean over `AVERAGING_TIME` keeps ≈ 3 N of it. Measured through the FMU
-//! (force plant, S1 hil, μ 0.32, 11.11°): rack μ mean |error| 6.0 % → see docs/method.md.
+//! (force plant, S1 hil, μ 0.32, 11.11°): rack μ mean |error| 6.0 % → 0.8 % (it was noise,
+//! the bias was −0.001), valid samples > 10 % off 1150 → 0.
 
 use super::state_io::{StateReader, StateWriter};
 
-/// Averaging time [s]: 0.1 s cuts the ESO noise ≈ 9× in σ (its long-run variance over
-/// P⁺ is ≈ 2.2 samples, so 100 samples keep ≈ 1/45 of the variance); short against a change
-/// of road, and the ESO itself needs 46 ms to count as settled after a transient.
+/// Averaging time [s]: 0.1 s cuts the ESO noise ≈ 9× in σ (its long-run variance is ≈ 2.2
+/// × P⁺, and an exponential mean over 100 samples keeps 1/199 of that); short against a
+/// change of road, and the ESO itself needs 46 ms to count as settled after a transient.
 pub const AVERAGING_TIME: f64 = 0.1;
 
 /// Running mean of the inverted μ since the rack force last became usable: a plain mean

@@ -4,9 +4,13 @@
 //! Deviations from the paper, both improvements it leaves open:
 //! - speed: linear interpolation between the two bracketing speeds (the paper takes the
 //!   nearest speed's table);
-//! - μ: continuous, by linear interpolation of the observed force between the bracketing
-//!   curves (the paper maps a bracket to a discrete value, e.g. between F_0.4 and F_0.6 → 0.5).
-//!   Beyond the outermost curves μ is extrapolated from the outermost bracket; the caller
+//! - μ: continuous (the paper maps a bracket to a discrete value, e.g. between F_0.4 and
+//!   F_0.6 → 0.5). F(μ) at the query (δ, v) is the monotone piecewise cubic (PCHIP,
+//!   Fritsch–Carlson) through the curves, inverted exactly; dμ/dF is its local slope.
+//!   Against extra calibrated curves of the force plant (μ 0.3…0.9 at 30/50/80 km/h) the
+//!   inversion error fell from RMS 0.0066 / max 0.024 (linear) to 0.0021 / 0.0098 at 50 km/h,
+//!   and from 0.012 / 0.027 to 0.0074 / 0.018 at 30 and 80 km/h (docs/method.md). Beyond the
+//!   outermost curves μ is extrapolated along the outermost bracket's secant; the caller
 //!   clamps it to [muMin, muMax].
 //!
 //! Where the bracketing curves are closer than the force resolution (below ~2.2° they
