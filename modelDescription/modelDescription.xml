@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{f5a359b3-6074-9cb6-932e-d4ea9c53e686}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{1ca700bd-171a-db79-d143-8d03a0db3f3d}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -353,7 +353,7 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 71 -->
-    <ScalarVariable name="angleHysteresis" valueReference="1046" description="Hysteresis on the segment thresholds, for the hard switch and the smooth blend (a play operator on |delta|: rising, a threshold switches at +h/2, falling at -h/2); choice: 0.2 deg, 6x the hil delta noise (the paper has none; 0 gives its switch exactly)." causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="angleHysteresis" valueReference="1046" description="Hysteresis on the segment thresholds, for the hard switch and the smooth blend (a play operator on |delta|: rising, a threshold switches at exactly its value, as printed in the paper, falling at -h); choice: 0.2 deg, 6x the hil delta noise (the paper has none; 0 gives its switch exactly)." causality="parameter" variability="tunable" initial="exact">
       <Real unit="rad" displayUnit="deg" start="0.0035" min="0" max="0.1"/>
     </ScalarVariable>
     <!-- index 72 -->
@@ -389,10 +389,18 @@
       <Real unit="1" start="3" min="1" max="1000000"/>
     </ScalarVariable>
     <!-- index 80 -->
-    <ScalarVariable name="tireModelError" valueReference="1055" description="Relative error of the Dugoff tire model&apos;s normalized force at full friction utilisation, growing linearly from 0 with the utilisation; enters the AUKF&apos;s muStd as a bias bound that no averaging removes. Choice: 0.12, the Dugoff vs Magic-Formula spread measured on the force-mode plant (4-12 % of mu at utilisation 0.4-1.0, sim preset)." causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="tireModelError" valueReference="1055" description="Relative error of the Dugoff tire model&apos;s normalized force at full friction utilisation, growing linearly from 0 with the utilisation; enters the AUKF&apos;s muStd as a bias bound that no averaging removes. Choice: 0.12. Measured on the force-mode plant (a_y row: Magic-Formula vs Dugoff F0 force sums at the plant&apos;s own slip angles and loads, last 2 s of the 8 paper levels): |error|/utilisation 0.036-0.137, RMS 0.104; it predicts the sim AUKF bias to 0.3 points." causality="parameter" variability="tunable" initial="exact">
       <Real unit="1" start="0.12" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 81 -->
+    <ScalarVariable name="maxValidRelStd" valueReference="1056" description="The estimate is flagged valid only while its 1-sigma (muStd) is also at most this share of the fused mu: 2 sigma inside the paper&apos;s +-10 % band. Choice: 0.05; maxValidStd (absolute) alone let a 0.32 road pass with sigma at 31 % of mu." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.05" min="0" max="10"/>
+    </ScalarVariable>
+    <!-- index 82 -->
+    <ScalarVariable name="varianceWeightedBlend" valueReference="1057" description="Between angleLow and angleHigh (hard switch) weigh the AUKF and the rack mu by their inverse variances instead of the paper&apos;s plain average (false gives the paper&apos;s average)." causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 83 -->
     <ScalarVariable name="rackTableFile" valueReference="2000" description="Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>

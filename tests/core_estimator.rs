@@ -76,7 +76,9 @@ fn aukf_converges_within_one_second_in_a_well_excited_turn() {
     // filter types.
     for filter_type in [1, 0] {
         for mu in [0.3, 0.85] {
-            let mut e = estimator(Params { filter_type, ..Params::default() });
+            // The data are the estimator's own Dugoff model: no tire-model error to bound
+            // (its bound, 12 % of μ at full utilisation, alone fails maxValidRelStd).
+            let mut e = estimator(Params { filter_type, tire_model_error: 0.0, ..Params::default() });
             let trace = noisy_run(&mut e, &Scenario::cornering(mu), 3.0, 17, IMU);
             let settled = trace
                 .iter()
@@ -197,7 +199,8 @@ fn hostile_input_never_reaches_an_output_and_recovery_is_timely() {
     // the AUKF waits for the yaw derivative to settle (5 τ = 0.1 s) and then needs
     // recoveryTime of continuous updates before it counts as supported; the ESO re-settles
     // in 5 time constants ≈ 47 ms, inside that; the 50 ms is margin. μ is still within 0.05.
-    let p = Params::default();
+    // Model-consistent data: no tire-model error to bound (see the convergence test).
+    let p = Params { tire_model_error: 0.0, ..Params::default() };
     let s = Scenario::cornering(0.6);
     let mut base = estimator(p);
     let mut t = 0.0;
@@ -310,4 +313,30 @@ fn tunable_parameters_change_mid_run() {
     let err = e.set_params(Params { theta_low: 0.09, ..p }).unwrap_err();
     assert!(err.contains("angleLow"), "{err}");
     assert_eq!(*e.params(), p);
+}
+
+#[test]
+fn validity_needs_sigma_inside_a_share_of_mu() {
+    // maxValidRelStd: the paper's ±10 % needs 2σ inside it, so σ ≤ 5 % of μ̂, on top of the
+    // absolute maxValidStd (0.1 is 31 % of a 0.32 road). Converged on model-consistent data
+    // at μ = 0.3 (σ far below 0.1 absolute): valid with the tire-model bound off; invalid once
+    // the bound (12 % of μ at full utilisation, above 5 %) is in σ, and valid again when the
+    // relative limit is lifted. Each flag read over the last 0.5 s of a 2 s turn.
+    let s = Scenario::cornering(0.3);
+    let flags = |p: Params| {
+        let mut e = estimator(p);
+        let trace = noisy_run(&mut e, &s, 2.0, 17, IMU);
+        let tail = &trace[trace.len() - 500..];
+        let sd = tail.iter().map(|(_, o)| o.mu_std / o.mu).fold(0.0_f64, f64::max);
+        (tail.iter().filter(|(_, o)| o.valid).count(), sd, tail.iter().map(|(_, o)| o.mu_std).fold(0.0_f64, f64::max))
+    };
+    let base = Params::default();
+    let (clean, _, _) = flags(Params { tire_model_error: 0.0, ..base });
+    let (bounded, rel, abs) = flags(base);
+    let (lifted, _, _) = flags(Params { max_valid_rel_std: 10.0, ..base });
+    println!("valid of 500: clean {clean}, with tire bound {bounded} (σ/μ ≤ {rel:.3}, σ ≤ {abs:.3}), relative limit lifted {lifted}");
+    assert_eq!(clean, 500);
+    assert!(abs < base.max_valid_std && rel > base.max_valid_rel_std, "σ {abs}, σ/μ {rel}");
+    assert_eq!(bounded, 0);
+    assert_eq!(lifted, 500);
 }

@@ -1,7 +1,7 @@
 //! Segment selection: the paper's hard switch, its average band, and the smooth blend with
 //! hysteresis (continuous, chatter-free); validity and 1-σ combination.
 
-use RoadAdhesionEstimator::estimator::fusion::{fuse, SegmentSelector, Source, Weighting};
+use RoadAdhesionEstimator::estimator::fusion::{fuse, variance_weighted, SegmentSelector, Source, Weighting};
 use RoadAdhesionEstimator::estimator::{Params, Segment};
 
 fn deg(d: f64) -> f64 {
@@ -111,13 +111,13 @@ fn hysteresis_stops_chatter_and_shifts_the_switching_points() {
         let d = if k % 2 == 0 { 0.25 * h } else { -0.25 * h };
         assert_eq!(s.weigh(mid + d, &p).w_rack, w0, "chatter at dither {k}");
     }
-    // Rising, the rack segment starts at θ_high + h/2; falling, it ends at θ_high − h/2:
-    // the two switching points differ by the hysteresis (to two sweep steps).
+    // Rising, the rack segment starts at θ_high exactly (the paper's threshold); falling, it
+    // ends at θ_high − h: the two switching points differ by the hysteresis (to two steps).
     let mut s = SegmentSelector::default();
     let up = switch_point(&mut s, &p, 0.0, deg(6.0), step, Segment::Rack);
     let down = switch_point(&mut s, &p, deg(6.0), 0.0, step, Segment::Blend);
     assert!((up - down - h).abs() <= 2.0 * step, "up {up}, down {down}, h {h}");
-    assert!((up - (p.theta_high + 0.5 * h)).abs() <= 2.0 * step);
+    assert!((up - p.theta_high).abs() <= 2.0 * step);
 }
 
 #[test]
@@ -134,18 +134,73 @@ fn hard_switch_hysteresis_stops_chatter_on_a_threshold() {
     let dither = |s: &mut SegmentSelector, p: &Params| {
         (0..1000).map(|k| s.weigh(p.theta_low + if k % 2 == 0 { 9e-4 } else { -9e-4 }, p).segment).collect::<Vec<_>>()
     };
+    // The paper's rule at |δ| = θ_low: not "less than 2.78°", so the average band. The first
+    // dither above θ_low enters it and the rest (down to θ_low − 9e-4 > θ_low − h) keep it.
     let segs = dither(&mut s, &p);
-    assert!(segs.iter().all(|&g| g == Segment::Aukf), "chatter with hysteresis");
+    assert!(segs.iter().all(|&g| g == Segment::Blend), "chatter or not the band with hysteresis");
     let paper = Params { hysteresis: 0.0, ..Params::default() };
     let segs = dither(&mut SegmentSelector::default(), &paper);
     assert!(segs.contains(&Segment::Aukf) && segs.contains(&Segment::Blend), "the paper's switch should chatter");
-    // Rising, the blend starts at θ_low + h/2; falling, it ends at θ_low − h/2, and the
-    // rack segment likewise around θ_high (to two sweep steps).
+    // Rising, the blend starts at θ_low and the rack at θ_high, exactly; falling, the blend
+    // ends at θ_low − h (to two sweep steps).
     let mut s = SegmentSelector::default();
     let up = switch_point(&mut s, &p, 0.0, deg(2.0) + p.theta_low, step, Segment::Blend);
-    assert!((up - (p.theta_low + 0.5 * p.hysteresis)).abs() <= 2.0 * step, "up {up}");
+    assert!((up - p.theta_low).abs() <= 2.0 * step, "up {up}");
     let up_rack = switch_point(&mut s, &p, up, deg(6.0), step, Segment::Rack);
-    assert!((up_rack - (p.theta_high + 0.5 * p.hysteresis)).abs() <= 2.0 * step, "rack from {up_rack}");
+    assert!((up_rack - p.theta_high).abs() <= 2.0 * step, "rack from {up_rack}");
     let down = switch_point(&mut s, &p, deg(6.0), 0.0, step, Segment::Aukf);
-    assert!((down - (p.theta_low - 0.5 * p.hysteresis)).abs() <= 2.0 * step, "down {down}");
+    assert!((down - (p.theta_low - p.hysteresis)).abs() <= 2.0 * step, "down {down}");
+}
+
+#[test]
+fn a_level_held_at_theta_low_is_the_band_despite_an_overshoot() {
+    // S2's 2.78° step as the actuator delivers it: rise, ~6 % overshoot (2.95°), settle to
+    // 2.78° with ±0.03° noise. The segment after the rise must be the band throughout, and
+    // the same without the overshoot: the choice must not hinge on the actuator's transient.
+    let p = Params::default();
+    for overshoot in [0.06, 0.0] {
+        let mut s = SegmentSelector::default();
+        let mut segs = Vec::new();
+        for k in 0..3000 {
+            let t = k as f64 * 1e-3;
+            let rise = (t / 0.1).min(1.0);
+            let over = if t > 0.1 { overshoot * (-(t - 0.1) / 0.05).exp() } else { 0.0 };
+            let noise = 0.03 * if k % 3 == 0 { 1.0 } else { -1.0 };
+            let a = deg(2.78 * (rise + over) + if t > 0.1 { noise } else { 0.0 });
+            segs.push(s.weigh(a, &p).segment);
+        }
+        assert!(segs[150..].iter().all(|&g| g == Segment::Blend), "overshoot {overshoot}");
+    }
+}
+
+#[test]
+fn band_weights_by_inverse_variance() {
+    // σ_a = 0.03, σ_r = 0.04: w_rack = 0.03²/(0.03² + 0.04²) = 0.36, and for agreeing sources
+    // the fused σ is the minimum-variance σ_a σ_r/√(σ_a² + σ_r²) = 0.024, below either.
+    let p = Params::default();
+    let a = Source { mu: 0.8, std: 0.03, valid: true };
+    let r = Source { mu: 0.8, std: 0.04, valid: true };
+    let band = Weighting { w_rack: 0.5, segment: Segment::Blend };
+    let w = variance_weighted(band, &a, &r, &p);
+    assert!((w.w_rack - 0.36).abs() < 1e-12 && w.segment == Segment::Blend, "{w:?}");
+    let f = fuse(a, r, &w);
+    assert!((f.std - 0.024).abs() < 1e-12 && f.std < a.std.min(r.std), "{f:?}");
+    // The S2 μ = 0.32 case (2.78°, sim): AUKF +10.4 % with σ 11.2 %, rack +0.5 % with σ
+    // 7.3 % (measured). The weighted mean must sit nearer the rack than the average does.
+    let (a32, r32) = (Source { mu: 0.32 * 1.104, std: 0.32 * 0.112, valid: true }, Source { mu: 0.32 * 1.005, std: 0.32 * 0.073, valid: true });
+    let f = fuse(a32, r32, &variance_weighted(band, &a32, &r32, &p));
+    let avg = fuse(a32, r32, &band);
+    assert!((f.mu / 0.32 - 1.0).abs() < 0.04 && (avg.mu / 0.32 - 1.0).abs() > 0.05, "{f:?} {avg:?}");
+    // Outside the band, with the smooth ramp, or switched off: the weighting is unchanged.
+    for (w, q) in [
+        (Weighting { w_rack: 0.0, segment: Segment::Aukf }, p),
+        (Weighting { w_rack: 1.0, segment: Segment::Rack }, p),
+        (band, Params { smooth_blend: true, ..p }),
+        (band, Params { variance_weighted_blend: false, ..p }),
+    ] {
+        assert_eq!(variance_weighted(w, &a, &r, &q), w);
+    }
+    // No σ to weigh by (both zero): the paper's average.
+    let z = Source { std: 0.0, ..a };
+    assert_eq!(variance_weighted(band, &z, &Source { std: 0.0, ..r }, &p).w_rack, 0.5);
 }

@@ -11,7 +11,10 @@
 //! Deviation: the paper's hard switch reads the raw |δ|. S2's first level (2.78°) sits
 //! exactly on θ_low, so δ noise switched segments many times a second (docs/experiments.md
 //! finding 6). Through the play operator each threshold becomes a Schmitt trigger: rising
-//! it switches at θ + h/2, falling at θ − h/2; the paper's thresholds are kept, and
+//! it switches at θ exactly, as printed ("less than 2.78°" is the AUKF, "between 2.78° and
+//! 3.2°" the average), falling at θ − h. A level held at exactly θ_low is therefore the
+//! band, whatever the δ noise or the actuator's overshoot; with the trigger centred on θ
+//! (θ ± h/2) S2's level was the band only because the step overshoot crossed θ_low + h/2.
 //! `angleHysteresis` = 0 gives the printed switch exactly.
 //!
 //! Validity: a source counts only where it has weight; every source with non-zero weight
@@ -118,13 +121,16 @@ impl SegmentSelector {
         let half = 0.5 * p.hysteresis;
         self.play = if self.primed { self.play.clamp(abs_delta - half, abs_delta + half) } else { abs_delta };
         self.primed = true;
+        // The play's upper edge: equals |δ| while rising, so a threshold is crossed upwards
+        // at exactly θ (the paper's inequalities) and downwards at θ − h.
+        let angle = self.play + half;
         if !p.smooth_blend {
-            return hard_switch(self.play, p);
+            return hard_switch(angle, p);
         }
         let span = p.theta_high - p.theta_low;
         let w = if span > 0.0 {
-            ((self.play - p.theta_low) / span).clamp(0.0, 1.0)
-        } else if self.play >= p.theta_high {
+            ((angle - p.theta_low) / span).clamp(0.0, 1.0)
+        } else if angle >= p.theta_high {
             1.0
         } else {
             0.0
@@ -158,6 +164,25 @@ pub struct Source {
     pub mu: f64,
     pub std: f64,
     pub valid: bool,
+}
+
+/// The hard switch's band weight from the sources' σ: w_rack = σ_a²/(σ_a² + σ_r²), the
+/// minimum-variance combination of two independent estimates.
+///
+/// Deviation (`varianceWeightedBlend`, default on): the paper averages because "it may be
+/// difficult to distinguish between their respective accuracies"; each source here carries
+/// its own 1-σ, so the better one gets the larger weight. S2's 2.78° level sits in the band
+/// (docs/method.md): on μ = 0.32 the AUKF read +10.4 % (σ 11 %) and the rack +0.5 % (σ 7 %),
+/// and the plain average published the AUKF's bias at half strength. Only the hard switch's
+/// average is replaced; the AUKF and rack segments and the smooth ramp are unchanged.
+pub fn variance_weighted(w: Weighting, aukf: &Source, rack: &Source, p: &Params) -> Weighting {
+    if p.smooth_blend || !p.variance_weighted_blend || w.segment != Segment::Blend {
+        return w;
+    }
+    let (va, vr) = (aukf.std * aukf.std, rack.std * rack.std);
+    // Both σ zero or not finite: nothing to weigh them by; the paper's average.
+    let w_rack = if (va + vr).is_finite() && va + vr > 0.0 { va / (va + vr) } else { 0.5 };
+    Weighting { w_rack, segment: Segment::Blend }
 }
 
 /// Fused μ, its 1-σ and validity.

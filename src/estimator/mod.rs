@@ -372,6 +372,7 @@ impl Estimator {
             valid: aukf_valid,
         };
         let rack = Source { mu: self.mu_rack, std: self.mu_rack_std, valid: rack_valid };
+        let w = fusion::variance_weighted(w, &aukf, &rack, &self.params);
         let fused = fusion::fuse(aukf, rack, &w);
         Outputs {
             mu: fused.mu,
@@ -381,7 +382,11 @@ impl Estimator {
             mu_std: fused.std,
             rack_force: self.observer.rack_force(),
             segment: w.segment,
-            valid: fused.valid && self.recovery.recovered(&self.params) && fused.std <= self.params.max_valid_std,
+            // σ limits: absolute, and relative to μ̂ (the paper's ±10 % claim needs 2σ inside it).
+            valid: fused.valid
+                && self.recovery.recovered(&self.params)
+                && fused.std <= self.params.max_valid_std
+                && fused.std <= self.params.max_valid_rel_std * fused.mu,
         }
     }
 

@@ -129,7 +129,7 @@ params! {
     theta_low: f64 = 0.048520; "angleLow", Real, "rad", true, [0.0, 0.5], "Below this |delta| mu comes from the AUKF (2.78 deg).";
     theta_high: f64 = 0.055851; "angleHigh", Real, "rad", true, [0.0, 0.5], "Above this |delta| mu comes from the rack force (3.2 deg).";
     smooth_blend: bool = false; "smoothBlend", Boolean, "", true, [0.0, 1.0], "Smooth blend (rack weight ramping linearly across the band) instead of the paper's hard switch.";
-    hysteresis: f64 = 0.0035; "angleHysteresis", Real, "rad", true, [0.0, 0.1], "Hysteresis on the segment thresholds, for the hard switch and the smooth blend (a play operator on |delta|: rising, a threshold switches at +h/2, falling at -h/2); choice: 0.2 deg, 6x the hil delta noise (the paper has none; 0 gives its switch exactly).";
+    hysteresis: f64 = 0.0035; "angleHysteresis", Real, "rad", true, [0.0, 0.1], "Hysteresis on the segment thresholds, for the hard switch and the smooth blend (a play operator on |delta|: rising, a threshold switches at exactly its value, as printed in the paper, falling at -h); choice: 0.2 deg, 6x the hil delta noise (the paper has none; 0 gives its switch exactly).";
 
     // --- Validity / excitation gate (method notes 7) ---
     v_min: f64 = 3.0; "minSpeed", Real, "m/s", true, [0.0, 50.0], "Below this speed (or reversing) the estimate is held.";
@@ -146,7 +146,11 @@ params! {
     rack_static_innovation: f64 = 3.0; "rackQuasiStaticInnovation", Real, "1", true, [1.0, 1.0e6], "The rack mu is supported only while the running mean (over one ESO error time constant) of the ESO's normalized innovation squared per channel is at most this (1 on consistent data). Choice: 3; noise alone exceeds it with probability below 1e-6, an actuator transient the model does not follow does not.";
 
     // --- AUKF honesty (appended: earlier value references stay stable) ---
-    tire_model_error: f64 = 0.12; "tireModelError", Real, "1", true, [0.0, 1.0], "Relative error of the Dugoff tire model's normalized force at full friction utilisation, growing linearly from 0 with the utilisation; enters the AUKF's muStd as a bias bound that no averaging removes. Choice: 0.12, the Dugoff vs Magic-Formula spread measured on the force-mode plant (4-12 % of mu at utilisation 0.4-1.0, sim preset).";
+    tire_model_error: f64 = 0.12; "tireModelError", Real, "1", true, [0.0, 1.0], "Relative error of the Dugoff tire model's normalized force at full friction utilisation, growing linearly from 0 with the utilisation; enters the AUKF's muStd as a bias bound that no averaging removes. Choice: 0.12. Measured on the force-mode plant (a_y row: Magic-Formula vs Dugoff F0 force sums at the plant's own slip angles and loads, last 2 s of the 8 paper levels): |error|/utilisation 0.036-0.137, RMS 0.104; it predicts the sim AUKF bias to 0.3 points.";
+
+    // --- Fusion honesty (appended: earlier value references stay stable) ---
+    max_valid_rel_std: f64 = 0.05; "maxValidRelStd", Real, "1", true, [0.0, 10.0], "The estimate is flagged valid only while its 1-sigma (muStd) is also at most this share of the fused mu: 2 sigma inside the paper's +-10 % band. Choice: 0.05; maxValidStd (absolute) alone let a 0.32 road pass with sigma at 31 % of mu.";
+    variance_weighted_blend: bool = true; "varianceWeightedBlend", Boolean, "", true, [0.0, 1.0], "Between angleLow and angleHigh (hard switch) weigh the AUKF and the rack mu by their inverse variances instead of the paper's plain average (false gives the paper's average).";
 }
 
 impl Params {
