@@ -2,8 +2,10 @@
 //! validity gate (method notes §7).
 //!
 //! Segments on |δ|: below θ_low the AUKF, above θ_high the rack force, in between the
-//! average (the paper's hard switch, the default). The optional smooth blend ramps the
-//! rack weight linearly from 0 at θ_low to 1 at θ_high. Both are driven through a play
+//! average (the paper's hard switch, the default), weighted by the sources' inverse
+//! variances unless `varianceWeightedBlend` is off (deviation, see [`variance_weighted`]).
+//! The optional smooth blend ramps the rack weight linearly from 0 at θ_low to 1 at
+//! θ_high. Both are driven through a play
 //! (backlash) operator of width `angleHysteresis`: the smooth weight is continuous in |δ|
 //! (no jump at any boundary), and neither chatters while |δ| dithers by less than the
 //! hysteresis.
@@ -19,7 +21,7 @@
 //!
 //! Validity: a source counts only where it has weight; every source with non-zero weight
 //! must be valid for the fused μ to be valid. The fused 1-σ combines the sources'
-//! 1-σ as independent errors: σ² = (1−w)² σ_a² + w² σ_r².
+//! 1-σ as independent errors plus their disagreement (see [`fuse`]).
 
 use super::params::Params;
 use super::{Inputs, Segment};
