@@ -98,8 +98,8 @@ def test_peak_mode_valid_estimates_are_within_ten_percent(fmu_path, scenario, mu
 
 
 # Force plant: valid means σ ≤ 5 % of μ̂ (maxValidRelStd), i.e. 2σ inside ±10 %. Measured per source
-# (force plant, both presets, 8 levels) |error|/σ has a 95th percentile of at most 2.1 where σ is
-# honest, so at most 5 % of the valid samples may leave ±10 %.
+# (force plant, both presets, 8 levels) |error|/σ has a 95th percentile of at most 2.1, except the
+# AUKF in hil (2.7–4.4), so at most 5 % of the valid samples may leave ±10 %.
 VALID_BAD_SHARE = 0.05
 _HIL_S2_085 = pytest.mark.xfail(strict=True, reason=(
     "known gap: hil S2 mu 0.85 at 2.78 deg, the AUKF's sigma (5 % of mu) under-reads its error "
