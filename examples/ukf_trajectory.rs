@@ -7,27 +7,21 @@
 //!
 //! INPUTS.csv has one row per 1 ms sample and a header with the FMU input names (roadsim's
 //! `SIGNALS`). Writes `OUT_PREFIX.json` (every setting the filter runs with: Q, R, P0, x0,
-//! the sigma-point spread, the bounds, the process decay and the vehicle parameters of the
-//! measurement model) and `OUT_PREFIX.csv` (per sample: H, y and the four wheel μ's after the
-//! update). Prints the median over REPEATS runs of the predict + update time per sample.
+//! the sigma-point spread, the bounds, the process decay and the parameters of the
+//! measurement model) and `OUT_PREFIX.csv` (per sample: H, y, the R the update used and the
+//! four wheel μ's after the update). Prints the median over REPEATS runs of the R + predict +
+//! update time per sample.
 //!
 //! The filter is the estimator's own `MuFilter`, taken from an `Estimator` built with
-//! filterType 0, and it is driven the way `Estimator::step_aukf` drives it (H at the
-//! low-passed operating point of a_x, a_y, r, v_x and the wheel speeds; R = nominal + the
-//! slip-ratio spread of H at the current μ's; y = [a_x, a_y, filtered ṙ]; the mean-reverting
-//! wheel process), with one difference: no excitation gate.
-//!
-//! The measurement model mirrored here is `step_aukf` as of commit 424a83c. Since 4fef0a3
-//! the estimator evaluates H as the 3-point unscented expectation of F0 over an online
-//! estimate of the slip-ratio error, with δ and β low-passed too; the filter being compared
-//! (`ukf.rs`: sigma points, predict, update, clamp, projection) is unchanged by that, and it
-//! is the filter, not the tire model, that the peer comparison checks and times. Every sample is a predict + update, since the
+//! filterType 0, and the measurement model is the estimator's own `vehicle::Measurement`
+//! (H and R as `Estimator::step_aukf` builds them), driven the way `step_aukf` drives them,
+//! with one difference: no excitation gate. Every sample is a predict + update, since the
 //! gate is the estimator's and not part of the UKF being compared.
 
 use std::error::Error;
 use std::time::Instant;
 
-use nalgebra::{Matrix3, Matrix4, Vector3};
+use nalgebra::{Matrix3, Vector3};
 use RoadAdhesionEstimator::estimator::{vehicle, Estimator, Inputs, MuFilter, Params, RackTable};
 
 const DT: f64 = 1.0e-3;
@@ -73,55 +67,41 @@ fn placeholder_table() -> RackTable {
     .expect("placeholder table is valid")
 }
 
-/// One sample's measurement model, as `Estimator::step_aukf` builds it: H and the secant
-/// spread of H over λ ± slipRatioNoise, both at the low-passed operating point, and y.
+/// One sample's measurement model and y.
 struct Sample {
-    h: vehicle::MeasurementMatrix,
-    spread: vehicle::MeasurementMatrix,
+    model: vehicle::Measurement,
     y: Vector3<f64>,
 }
 
 fn measurements(p: &Params, inputs: &[Inputs]) -> Vec<Sample> {
     let mut yaw = vehicle::YawAccelerationFilter::default();
     let mut op = vehicle::LowPass::<8>::default();
+    let mut slip_noise = vehicle::SlipNoiseEstimator::default();
     inputs
         .iter()
         .map(|u| {
             let yaw_acc = yaw.update(u.yaw_rate, DT, p.yaw_acc_tau);
-            let w = u.wheel_speed;
-            let raw = [u.longitudinal_acceleration, u.lateral_acceleration, u.yaw_rate, u.vehicle_speed, w[0], w[1], w[2], w[3]];
-            let [ax, ay, r, vx, w0, w1, w2, w3] = op.update(raw, DT, p.load_tau);
-            let y = Vector3::new(u.longitudinal_acceleration, u.lateral_acceleration, yaw_acc);
-            let (mut h, mut spread) = (vehicle::MeasurementMatrix::zeros(), vehicle::MeasurementMatrix::zeros());
-            if u.vehicle_speed >= p.v_min && vx > 0.0 {
-                let d = u.front_wheel_angle;
-                let loads = vehicle::wheel_loads(p, ax, ay);
-                let alpha = vehicle::slip_angles(p, d, vx, u.sideslip_angle, r);
-                let lambda = vehicle::slip_ratios(p, d, vx, u.sideslip_angle, r, &[w0, w1, w2, w3]);
-                h = vehicle::measurement_matrix(p, d, &vehicle::normalized_forces(p, &loads, &lambda, &alpha));
-                let f_spread = vehicle::normalized_force_slip_spread(p, &loads, &lambda, &alpha, p.slip_noise);
-                spread = vehicle::measurement_matrix(p, d, &f_spread);
-            }
-            Sample { h, spread, y }
+            let point = op.update(vehicle::operating_point_signals(u), DT, p.load_tau);
+            let model = vehicle::Measurement::build(p, u, &point, &mut slip_noise, DT);
+            Sample { model, y: Vector3::new(u.longitudinal_acceleration, u.lateral_acceleration, yaw_acc) }
         })
         .collect()
 }
 
-/// Runs the filter over every sample; returns the μ's after each update. R is the nominal
-/// diagonal plus the slip spread's effect at the current μ's, as in `step_aukf`.
-fn run(filter: &mut MuFilter, samples: &[Sample], r_nominal: &Matrix3<f64>, decay: f64) -> Vec<[f64; 4]> {
+/// Runs the filter over every sample; returns the R each update used and the μ's after it.
+fn run(filter: &mut MuFilter, samples: &[Sample], r_nominal: &Matrix3<f64>, decay: f64) -> Vec<(Matrix3<f64>, [f64; 4])> {
     samples
         .iter()
         .map(|s| {
-            let g = s.spread * Matrix4::from_diagonal(&filter.x);
-            filter.r = r_nominal + g * g.transpose();
+            let r = s.model.noise(r_nominal, &filter.x);
+            filter.r = r;
             filter.predict(|x| {
                 let mean = x.mean();
                 x.map(|v| mean + (v - mean) * decay)
             });
-            let h = s.h;
+            let h = s.model.h;
             filter.update(&s.y, |x| h * x);
-            [filter.x[0], filter.x[1], filter.x[2], filter.x[3]]
+            (r, [filter.x[0], filter.x[1], filter.x[2], filter.x[3]])
         })
         .collect()
 }
@@ -162,15 +142,18 @@ fn main() -> Result<(), Box<dyn Error>> {
             "mass": p.mass, "a": p.a, "b": p.b, "h_cg": p.h_cg, "track": p.track,
             "wheel_radius": p.wheel_radius, "c_x": p.c_x, "c_y": p.c_y, "i_z": p.i_z, "gravity": p.gravity,
             "yaw_acc_tau": p.yaw_acc_tau, "load_tau": p.load_tau, "v_min": p.v_min, "slip_noise": p.slip_noise,
+            "slip_noise_window": vehicle::SLIP_NOISE_WINDOW, "slip_resolved_sigmas": vehicle::SLIP_RESOLVED_SIGMAS,
         },
     });
     std::fs::write(format!("{}.json", args[2]), serde_json::to_string_pretty(&settings)?)?;
-    let mut csv = String::from("h00,h01,h02,h03,h10,h11,h12,h13,h20,h21,h22,h23,y0,y1,y2,muFL,muFR,muRL,muRR\n");
-    for (s, m) in samples.iter().zip(&mu) {
+    let mut csv = String::from("h00,h01,h02,h03,h10,h11,h12,h13,h20,h21,h22,h23,y0,y1,y2,");
+    csv.push_str("r00,r01,r02,r10,r11,r12,r20,r21,r22,muFL,muFR,muRL,muRR\n");
+    for (s, (r, m)) in samples.iter().zip(&mu) {
         let row: Vec<String> = (0..3)
-            .flat_map(|r| (0..4).map(move |c| (r, c)))
-            .map(|(r, c)| s.h[(r, c)])
+            .flat_map(|i| (0..4).map(move |j| (i, j)))
+            .map(|(i, j)| s.model.h[(i, j)])
             .chain(s.y.iter().copied())
+            .chain((0..3).flat_map(|i| (0..3).map(move |j| r[(i, j)])))
             .chain(m.iter().copied())
             .map(|v| format!("{v:.17e}"))
             .collect();

@@ -97,9 +97,6 @@ const RHO_MAX: f64 = 100.0;
 /// The yaw-rate derivative is trusted after this many filter time constants of sane
 /// input (e⁻⁵ of a start-up transient left).
 const YAW_SETTLE_TIME_CONSTANTS: f64 = 5.0;
-/// Averaging time of the online slip-noise estimate: 1000 samples at 1 kHz (a ±5 % 1-σ
-/// variance estimate) and short against a change of road or speed sensor quality.
-const SLIP_NOISE_WINDOW: f64 = 1.0;
 /// Averaging time of the normalized innovation squared that scales muStd: long against the
 /// yaw-acceleration filter's 20 ms correlation, short against a steering segment.
 const CONSISTENCY_WINDOW: f64 = 0.5;
@@ -247,12 +244,8 @@ impl Estimator {
         }
         let force = self.observer.step(u.motor_angle, u.rack_position, u.motor_torque, dt);
         let yaw_acc = self.yaw_acc.update(u.yaw_rate, dt, self.params.yaw_acc_tau);
-        let w = u.wheel_speed;
-        let operating_point = self.operating_point.update(
-            [u.longitudinal_acceleration, u.lateral_acceleration, u.yaw_rate, u.vehicle_speed, w[0], w[1], w[2], w[3]],
-            dt,
-            self.params.load_tau,
-        );
+        let operating_point =
+            self.operating_point.update(vehicle::operating_point_signals(u), dt, self.params.load_tau);
         let aukf_updated = self.step_aukf(u, yaw_acc, operating_point, dt);
         self.aukf_support.observe(aukf_updated, dt);
         let aukf_valid = aukf_updated && self.aukf_support.recovered(&self.params);
@@ -264,45 +257,17 @@ impl Estimator {
 
     /// AUKF predict + update when the excitation gate allows it; otherwise μ is held and
     /// its covariance ages. Returns whether the estimate is supported this sample.
-    /// H is evaluated at the low-passed operating point: with the raw signals the same
-    /// noise would sit in H and in y, and their correlation drives the weakly observed
-    /// left/right μ split (errors in variables). What noise is left in the slip ratios
-    /// enters R through H's spread over λ ± σ_λ, so a slip that is mostly noise cannot
-    /// steer the wheel μ's.
+    /// H and R: [`vehicle::Measurement`].
     fn step_aukf(&mut self, u: &Inputs, yaw_acc: f64, operating_point: [f64; 8], dt: f64) -> bool {
         let p = &self.params;
         let yaw_settled = self.recovery.sane_for >= YAW_SETTLE_TIME_CONSTANTS * p.yaw_acc_tau;
         let (a_x, a_y) = (u.longitudinal_acceleration, u.lateral_acceleration);
         let v_x = u.vehicle_speed;
         let mu_hat = self.filter.x.mean();
-        let mut h = vehicle::MeasurementMatrix::zeros();
-        let mut r = nominal_measurement_noise(p);
         self.utilisation = (operating_point[0].hypot(operating_point[1]) / (mu_hat.max(p.mu_min) * p.gravity)).clamp(0.0, 1.0);
+        let model = vehicle::Measurement::build(p, u, &operating_point, &mut self.slip_noise, dt);
+        let (h, r) = (model.h, model.noise(&nominal_measurement_noise(p), &self.filter.x));
         let mut sensitivity = 0.0;
-        let [ax_op, ay_op, r_op, vx_op, w_fl, w_fr, w_rl, w_rr] = operating_point;
-        if v_x >= p.v_min && vx_op > 0.0 {
-            let (d, beta) = (u.front_wheel_angle, u.sideslip_angle);
-            let loads = vehicle::wheel_loads(p, ax_op, ay_op);
-            let alpha = vehicle::slip_angles(p, d, vx_op, beta, r_op);
-            let lambda = vehicle::slip_ratios(p, d, vx_op, beta, r_op, &[w_fl, w_fr, w_rl, w_rr]);
-            let raw = vehicle::slip_ratios(p, u.front_wheel_angle, v_x, u.sideslip_angle, u.yaw_rate, &u.wheel_speed);
-            let residual: [f64; 4] = std::array::from_fn(|i| raw[i] - lambda[i]);
-            // Slip error covariance: the signals' own noise, estimated online, plus
-            // `slipRatioNoise` as a common error the noise cannot reveal (speed-sensor
-            // scale, rolling-radius error).
-            let cov = self.slip_noise.update(&residual, dt, SLIP_NOISE_WINDOW, p.load_tau)
-                + SMatrix::<f64, 4, 4>::repeat(p.slip_noise * p.slip_noise);
-            let (lambda, cov) = vehicle::shrink_slip_ratios(&lambda, &cov);
-            let sigma: [f64; 4] = std::array::from_fn(|i| cov[(i, i)].max(0.0).sqrt());
-            let forces = vehicle::uncertain_forces(p, &loads, &lambda, &alpha, &sigma);
-            h = vehicle::measurement_matrix(p, d, &forces.map(|f| f.mean));
-            // R = nominal + the slip errors' effect on H μ at the current wheel μ's: the
-            // linear part with the slip errors' correlation, the curvature part per wheel.
-            let mu = SMatrix::<f64, 4, 4>::from_diagonal(&self.filter.x);
-            let slope = vehicle::measurement_matrix(p, d, &forces.map(|f| f.slope)) * mu;
-            let curvature = vehicle::measurement_matrix(p, d, &forces.map(|f| f.curvature)) * mu;
-            r += slope * cov * slope.transpose() + curvature * curvature.transpose();
-        }
         // Sensitivity: how many measurement-noise σ a unit change of the common μ moves y,
         // ‖R^{-1/2} H 1‖. Forces that are mostly slip noise (or unmodelled drag balanced by
         // a tiny drive slip) do not count.

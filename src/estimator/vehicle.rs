@@ -10,9 +10,14 @@ use nalgebra::{SMatrix, SVector};
 use super::params::Params;
 use super::state_io::{StateReader, StateWriter};
 use super::tire::{self, TireForce, MAX_SLIP_RATIO};
+use super::Inputs;
 
 /// H: rows a_x, a_y, ṙ; columns the wheel μ's FL, FR, RL, RR.
 pub type MeasurementMatrix = SMatrix<f64, 3, 4>;
+
+/// Averaging time of the online slip-noise estimate: 1000 samples at 1 kHz (a ±5 % 1-σ
+/// variance estimate) and short against a change of road or speed sensor quality.
+pub const SLIP_NOISE_WINDOW: f64 = 1.0;
 
 /// Wheel-centre positions (x_i, y_i) relative to the CG [m].
 pub fn wheel_positions(p: &Params) -> [(f64, f64); 4] {
@@ -101,24 +106,6 @@ pub fn normalized_forces(
     std::array::from_fn(|i| tire::normalized(loads[i], p.c_x, p.c_y, slip_ratio[i], slip_angle[i]))
 }
 
-/// 1-σ spread of each wheel's normalized force for a slip-ratio error of ±`sigma`: half the
-/// change of F0 between λ − σ and λ + σ. A secant, not ∂F0/∂λ: with Table 2's C_x = 10.8 MN
-/// per unit slip a 2·10⁻⁴ error already spans the tire from saturation to saturation, where
-/// the tangent would claim certainty. This decides how far the a_x row of H can be trusted.
-pub fn normalized_force_slip_spread(
-    p: &Params,
-    loads: &[f64; 4],
-    slip_ratio: &[f64; 4],
-    slip_angle: &[f64; 4],
-    sigma: f64,
-) -> [TireForce; 4] {
-    std::array::from_fn(|i| {
-        let hi = tire::normalized(loads[i], p.c_x, p.c_y, slip_ratio[i] + sigma, slip_angle[i]);
-        let lo = tire::normalized(loads[i], p.c_x, p.c_y, slip_ratio[i] - sigma, slip_angle[i]);
-        TireForce { fx: 0.5 * (hi.fx - lo.fx), fy: 0.5 * (hi.fy - lo.fy) }
-    })
-}
-
 /// A wheel's normalized force given a slip-ratio estimate λ̂ whose error has 1-σ `sigma`,
 /// by the three-point unscented (Gauss–Hermite) rule over λ ∈ {λ̂, λ̂ ± √3σ}:
 /// `mean` = E[F0], `slope` = the secant ∂F0/∂λ over ±√3σ (the part of the error that is
@@ -162,18 +149,19 @@ pub fn uncertain_forces(
     })
 }
 
+/// A slip counts as resolved from this many noise σ on: the prior variance is λ̂² − (3σ)²,
+/// so a noise excursion (3σ: 0.3 % of samples) does not pass as drive slip.
+pub const SLIP_RESOLVED_SIGMAS: f64 = 3.0;
+
 /// Posterior of the slip ratios given their low-passed estimate λ̂ with error covariance
 /// `cov`, by positive-part James–Stein (empirical Bayes) shrinkage toward free rolling:
-/// per wheel the prior variance is s² = max(0, λ̂² − σ²), the posterior mean
-/// λ̂ s²/(s² + σ²) and 1-σ σ s/√(s² + σ²); the cross terms scale with the 1-σ's. At
+/// per wheel the prior variance is s² = max(0, λ̂² − (kσ)²) with k = [`SLIP_RESOLVED_SIGMAS`],
+/// the posterior mean λ̂ s²/(s² + σ²) and 1-σ σ s/√(s² + σ²); the cross terms scale with
+/// the 1-σ's. At
 /// constant speed the true slip (drag only, ~10⁻⁵) is far below the noise: without the
 /// prior, E[F0] over λ̂ ± σ averages the noise twice and, through Dugoff's combined slip,
 /// lowers F0_y and raises μ (+0.10 at μ = 0.85, hil preset). A resolved slip (|λ̂| ≫ σ)
 /// passes unchanged.
-/// A slip counts as resolved from this many noise σ on: the prior variance is λ̂² − (3σ)²,
-/// so a noise excursion (3σ: 0.3 % of samples) does not pass as drive slip.
-const SLIP_RESOLVED_SIGMAS: f64 = 3.0;
-
 pub fn shrink_slip_ratios(lambda: &[f64; 4], cov: &SMatrix<f64, 4, 4>) -> ([f64; 4], SMatrix<f64, 4, 4>) {
     let mut scale = [0.0; 4];
     let shrunk = std::array::from_fn(|i| {
@@ -208,6 +196,82 @@ pub fn measurement_matrix(p: &Params, delta: f64, f0: &[TireForce; 4]) -> Measur
         );
     }
     h
+}
+
+/// The signals low-passed into the operating point, in the order [`Measurement::build`]
+/// reads them: a_x, a_y, r, v_x, ω_FL, ω_FR, ω_RL, ω_RR.
+pub fn operating_point_signals(u: &Inputs) -> [f64; 8] {
+    let w = u.wheel_speed;
+    [u.longitudinal_acceleration, u.lateral_acceleration, u.yaw_rate, u.vehicle_speed, w[0], w[1], w[2], w[3]]
+}
+
+/// One sample's measurement model y = [a_x, a_y, ṙ] = H μ + v, v ~ N(0, R(μ)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    pub h: MeasurementMatrix,
+    /// How the slip-ratio error moves H; `None` where no slips are evaluated (below minSpeed).
+    slip: Option<SlipTerms>,
+}
+
+/// H built from the slopes and from the curvature parts of [`UncertainForce`], and the
+/// covariance of the slip-ratio error.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SlipTerms {
+    slope: MeasurementMatrix,
+    curvature: MeasurementMatrix,
+    cov: SMatrix<f64, 4, 4>,
+}
+
+impl Measurement {
+    /// H at the low-passed operating point `op` ([`operating_point_signals`] through
+    /// [`LowPass`]): with the raw signals the same noise would sit in H and in y, and their
+    /// correlation drives the weakly observed left/right μ split (errors in variables). δ and
+    /// β stay raw: a lagging δ in a steering step makes α too small while a_y already
+    /// responds, which threw μ to its upper clamp. The noise left in the slip ratios enters
+    /// R (see [`Measurement::noise`]), so a slip that is mostly noise cannot steer the wheel
+    /// μ's. Updates `slip_noise` from the raw-minus-low-passed slips. Below `minSpeed`, or
+    /// at a non-positive low-passed speed, H = 0 and `slip_noise` is left alone.
+    pub fn build(p: &Params, u: &Inputs, op: &[f64; 8], slip_noise: &mut SlipNoiseEstimator, dt: f64) -> Self {
+        let [ax_op, ay_op, r_op, vx_op, w_fl, w_fr, w_rl, w_rr] = *op;
+        if !(u.vehicle_speed >= p.v_min && vx_op > 0.0) {
+            return Self { h: MeasurementMatrix::zeros(), slip: None };
+        }
+        let (d, beta) = (u.front_wheel_angle, u.sideslip_angle);
+        let loads = wheel_loads(p, ax_op, ay_op);
+        let alpha = slip_angles(p, d, vx_op, beta, r_op);
+        let lambda = slip_ratios(p, d, vx_op, beta, r_op, &[w_fl, w_fr, w_rl, w_rr]);
+        let raw = slip_ratios(p, d, u.vehicle_speed, beta, u.yaw_rate, &u.wheel_speed);
+        let residual: [f64; 4] = std::array::from_fn(|i| raw[i] - lambda[i]);
+        // Slip error covariance: the signals' own noise, estimated online, plus
+        // `slipRatioNoise` as a common error the noise cannot reveal (speed-sensor scale,
+        // rolling-radius error).
+        let cov = slip_noise.update(&residual, dt, SLIP_NOISE_WINDOW, p.load_tau)
+            + SMatrix::<f64, 4, 4>::repeat(p.slip_noise * p.slip_noise);
+        let (lambda, cov) = shrink_slip_ratios(&lambda, &cov);
+        let sigma: [f64; 4] = std::array::from_fn(|i| cov[(i, i)].max(0.0).sqrt());
+        let forces = uncertain_forces(p, &loads, &lambda, &alpha, &sigma);
+        Self {
+            h: measurement_matrix(p, d, &forces.map(|f| f.mean)),
+            slip: Some(SlipTerms {
+                slope: measurement_matrix(p, d, &forces.map(|f| f.slope)),
+                curvature: measurement_matrix(p, d, &forces.map(|f| f.curvature)),
+                cov,
+            }),
+        }
+    }
+
+    /// R = `nominal` + the slip errors' effect on H μ at the wheel μ's `mu`: the linear part
+    /// with the slip errors' correlation, the curvature part per wheel.
+    pub fn noise(&self, nominal: &SMatrix<f64, 3, 3>, mu: &SVector<f64, 4>) -> SMatrix<f64, 3, 3> {
+        let mut r = *nominal;
+        if let Some(s) = &self.slip {
+            let mu = SMatrix::<f64, 4, 4>::from_diagonal(mu);
+            let slope = s.slope * mu;
+            let curvature = s.curvature * mu;
+            r += slope * s.cov * slope.transpose() + curvature * curvature.transpose();
+        }
+        r
+    }
 }
 
 /// Filtered yaw-rate derivative ṙ ≈ s/(τ s + 1)·r, discretized by backward Euler so it is
