@@ -5,7 +5,8 @@
 //! that the data-dependent code sees varying data:
 //! - `aukf_step` / `ukf_step`: predict + update of the 4-wheel μ filter (filterType 1 / 0),
 //!   measurement matrix precomputed;
-//! - `measurement_model`: loads, slip angles and ratios, Dugoff F0 and H for one sample;
+//! - `measurement_model`: the estimator's `vehicle::Measurement` (operating point, loads,
+//!   slips, slip-noise estimate, shrinkage, 3-point F0, H and R) for one sample;
 //! - `eso_step`: the rack-force observer's corrector + predictor;
 //! - `table_inversion`: rack force → μ through the 25-speed table;
 //! - `estimator_step/{aukf,rack}`: the full `Estimator::step` at 2.3° (AUKF segment) and
@@ -32,24 +33,30 @@ fn setup(filter_type: i32, delta: f64) -> (Estimator, Vec<Inputs>) {
     (est, support::drive(delta, support::SIM_NOISE, CYCLE, 2))
 }
 
+/// The estimator's measurement model with the state it carries between samples.
+#[derive(Default)]
+struct Model {
+    operating_point: vehicle::LowPass<8>,
+    slip_noise: vehicle::SlipNoiseEstimator,
+}
+
+impl Model {
+    fn build(&mut self, est: &Estimator, u: &Inputs) -> vehicle::Measurement {
+        let p = est.params();
+        let point = self.operating_point.update(vehicle::operating_point_signals(u), support::DT, p.load_tau);
+        vehicle::Measurement::build(p, u, &point, &mut self.slip_noise, support::DT)
+    }
+}
+
 /// The measurement matrix and measurement [a_x, a_y, ṙ] the estimator builds per sample.
 fn measurements(est: &Estimator, inputs: &[Inputs]) -> Vec<(vehicle::MeasurementMatrix, Vector3<f64>)> {
     let p = est.params();
     let mut yaw = vehicle::YawAccelerationFilter::default();
+    let mut model = Model::default();
     inputs
         .iter()
-        .map(|u| (measurement_matrix(est, u), Vector3::new(u.longitudinal_acceleration, u.lateral_acceleration, yaw.update(u.yaw_rate, support::DT, p.yaw_acc_tau))))
+        .map(|u| (model.build(est, u).h, Vector3::new(u.longitudinal_acceleration, u.lateral_acceleration, yaw.update(u.yaw_rate, support::DT, p.yaw_acc_tau))))
         .collect()
-}
-
-fn measurement_matrix(est: &Estimator, u: &Inputs) -> vehicle::MeasurementMatrix {
-    let p = est.params();
-    let d = u.front_wheel_angle;
-    let loads = vehicle::wheel_loads(p, u.longitudinal_acceleration, u.lateral_acceleration);
-    let alpha = vehicle::slip_angles(p, d, u.vehicle_speed, u.sideslip_angle, u.yaw_rate);
-    let lambda = vehicle::slip_ratios(p, d, u.vehicle_speed, u.sideslip_angle, u.yaw_rate, &u.wheel_speed);
-    let f0 = vehicle::normalized_forces(p, &loads, &lambda, &alpha);
-    vehicle::measurement_matrix(p, d, &f0)
 }
 
 fn filter_step(c: &mut Criterion, name: &str, filter_type: i32) {
@@ -77,11 +84,15 @@ fn bench_ukf(c: &mut Criterion) {
 
 fn bench_measurement_model(c: &mut Criterion) {
     let (est, inputs) = setup(1, DELTA_AUKF);
+    let p = est.params();
+    let nominal = nalgebra::Matrix3::from_diagonal(&Vector3::new(p.r_ax, p.r_ay, p.r_rdot));
+    let mut model = Model::default();
     let mut i = 0;
     c.bench_function("measurement_model", |b| {
         b.iter(|| {
             i += 1;
-            measurement_matrix(&est, black_box(&inputs[i % CYCLE]))
+            let m = model.build(&est, black_box(&inputs[i % CYCLE]));
+            (m.h, m.noise(&nominal, &est.filter().x))
         })
     });
 }
