@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{f5a359b3-6074-9cb6-932e-d4ea9c53e686}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{18bfc7e6-772b-9b93-5683-4955d9f8a3ef}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -261,7 +261,7 @@
       <Real unit="s" start="0.5" min="0.01" max="10000"/>
     </ScalarVariable>
     <!-- index 48 -->
-    <ScalarVariable name="processNoiseMu" valueReference="1023" description="Random-walk process noise variance of the common mu per step, the nominal Q (the Sage-Husa Q-hat stays within 0.01x..100x of it); choice: 1e-6, about 0.03 per second at 1 kHz." causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="processNoiseMu" valueReference="1023" description="Random-walk process noise variance of the common mu per step, the nominal Q (the Sage-Husa Q-hat is 1x..100x of it, in its shape); choice: 1e-6, about 0.03 per second at 1 kHz." causality="parameter" variability="tunable" initial="exact">
       <Real unit="1" start="0.000001" min="0.000000000001" max="1"/>
     </ScalarVariable>
     <!-- index 49 -->
@@ -297,7 +297,7 @@
       <Real unit="1" start="0" min="-3" max="10"/>
     </ScalarVariable>
     <!-- index 57 -->
-    <ScalarVariable name="divergenceThreshold" valueReference="1032" description="Covariance-matching divergence threshold zeta (&gt; 1); choice: 3, a false-alarm rate of about 3 % for the 3-dof innovation on consistent data." causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="divergenceThreshold" valueReference="1032" description="Covariance-matching divergence threshold zeta (&gt; 1) on the innovation ratio y&apos;y/tr(P_yy) averaged over 2*max(yawAccFilterTime, loadTransferFilterTime) = 0.1 s (deviation: the paper tests one sample, which coloured innovations fire). Choice: 3; even if the colour left only 3 independent samples in the window, consistent data exceeds it with probability 2.9 % (chi2_3 &gt; 9)." causality="parameter" variability="tunable" initial="exact">
       <Real unit="1" start="3" min="1" max="100"/>
     </ScalarVariable>
     <!-- index 58 -->

@@ -12,14 +12,16 @@ type H = SMatrix<f64, 3, 4>;
 type Filter = Ukf<4, 3, 9>;
 
 const SPREAD: SigmaSpread = SigmaSpread { alpha: 1.0, beta: 2.0, kappa: 0.0 };
+/// The estimator's adaptive settings (its divergence window is 100 samples at 1 kHz).
 const OFF: Adaptive = Adaptive {
     enabled: false,
     zeta: 2.0,
     decay_b: 0.95,
     forget_c: 0.98,
     rho_max: 100.0,
-    q_min: 1e-8,
-    q_max: 1e-2,
+    q_min: 1.0,
+    q_max: 1e2,
+    detect_window: 100.0,
 };
 const ON: Adaptive = Adaptive { enabled: true, ..OFF };
 /// Bounds wide enough never to bind in the linear toy (clamping would break exactness).
@@ -98,13 +100,10 @@ fn rho_stays_one_on_consistent_noise_free_data() {
     }
 }
 
-#[test]
-fn rho_is_rarely_above_one_on_consistent_noisy_data() {
-    // Noise drawn from R exactly: divergence (ỹᵀỹ > ζ tr P_yy) is then a chance event of
-    // the 3-dof innovation, P(χ²₃ > 3ζ) ≈ 2.9 % for the default ζ = 3 with P_yy ≈ R
-    // isotropic. Bound: ρ > 1 on under 5 % of steps (and never without the test firing).
+/// Fraction of 20 000 steps on which ρ > 1 when the noise is drawn from R exactly.
+fn false_alarm_rate(adaptive: Adaptive) -> f64 {
     let (h, r) = mu_problem();
-    let mut f = mu_filter(Adaptive { zeta: 3.0, ..ON });
+    let mut f = mu_filter(adaptive);
     let mut rng = rand::rngs::StdRng::seed_from_u64(5);
     let n = Normal::new(0.0, 1.0).unwrap();
     let truth = SVector::<f64, 4>::repeat(0.8);
@@ -119,9 +118,21 @@ fn rho_is_rarely_above_one_on_consistent_noisy_data() {
             above += 1;
         }
     }
-    let frac = above as f64 / steps as f64;
-    println!("fraction of steps with rho > 1 on consistent data: {frac:.4}");
-    assert!(frac < 0.05, "{frac}");
+    above as f64 / steps as f64
+}
+
+#[test]
+fn rho_is_rarely_above_one_on_consistent_noisy_data() {
+    // Noise drawn from R exactly: ỹᵀỹ/tr P_yy has mean 1 and, averaged over the 100-sample
+    // window, σ ≈ 0.06–0.1 (between 3 and 1 effective dof), so crossing ζ = 3 is a
+    // 20σ event: bound 0.1 % of steps (and ρ > 1 never without the test firing). The
+    // paper's single-sample test (window 1) fires on 11 % of these steps (measured; more
+    // than χ²₃'s 2.9 % because each ρ > 1 inflates Q̂ through the Sage–Husa bracket, which
+    // makes P_yy anisotropic).
+    let single = false_alarm_rate(Adaptive { zeta: 3.0, detect_window: 1.0, ..ON });
+    let averaged = false_alarm_rate(Adaptive { zeta: 3.0, ..ON });
+    println!("fraction of steps with rho > 1 on consistent data: single-sample {single:.4}, averaged {averaged:.4}");
+    assert!(averaged < 0.001, "{averaged}");
 }
 
 #[test]
@@ -162,10 +173,12 @@ fn rho_rises_above_one_when_mu_steps_and_the_aukf_recovers_faster() {
 #[test]
 fn sage_husa_q_hat_stays_positive_definite_under_adversarial_data() {
     // 10⁵ steps of hostile measurements: huge outliers, sign flips, near-singular and
-    // random H, μ far outside its clamp. Q̂ must stay symmetric with every eigenvalue in
-    // [q_min, q_max] (up to 1e-12 relative rounding) and P finite and PSD.
+    // random H, μ far outside its clamp. Q̂ = s·Q must stay symmetric with every eigenvalue
+    // in [q_min·λ_min(Q), q_max·λ_max(Q)] (up to 1e-9 relative rounding) and P finite and PSD.
     let mut rng = rand::rngs::StdRng::seed_from_u64(3);
     let mut f = mu_filter(ON);
+    let q_eig = f.q.symmetric_eigen().eigenvalues;
+    let (lo, hi) = (ON.q_min * q_eig.min(), ON.q_max * q_eig.max());
     let mut min_eig = f64::INFINITY;
     for k in 0..100_000u32 {
         let h = match k % 4 {
@@ -182,10 +195,70 @@ fn sage_husa_q_hat_stays_positive_definite_under_adversarial_data() {
         assert!((q - q.transpose()).abs().max() <= 1e-12 * q.abs().max(), "step {k}: Q̂ not symmetric");
         let eig = q.symmetric_eigen().eigenvalues;
         min_eig = min_eig.min(eig.min());
-        assert!(eig.min() >= ON.q_min * (1.0 - 1e-9), "step {k}: λ_min(Q̂) = {}", eig.min());
-        assert!(eig.max() <= ON.q_max * (1.0 + 1e-9), "step {k}: λ_max(Q̂) = {}", eig.max());
+        assert!(eig.min() >= lo * (1.0 - 1e-9), "step {k}: λ_min(Q̂) = {}", eig.min());
+        assert!(eig.max() <= hi * (1.0 + 1e-9), "step {k}: λ_max(Q̂) = {}", eig.max());
         assert!(f.p.iter().all(|v| v.is_finite()) && f.p.symmetric_eigen().eigenvalues.min() >= -1e-12);
         assert!(f.x.iter().all(|&v| (0.05..=1.2).contains(&v)));
     }
     println!("smallest eigenvalue of Q̂ seen: {min_eig:e}");
+}
+
+/// σ²·(c·11ᵀ + (1 − c)·I), the estimator's wheel covariance (one road under four wheels).
+fn wheel_cov(variance: f64, corr: f64) -> M4 {
+    (M4::from_element(corr) + M4::identity() * (1.0 - corr)) * variance
+}
+
+/// Mean |μ̂ − μ| of the wheel mean over the last 80 % of a run at constant μ = 0.8 with
+/// coloured, biased measurement error and short model-error bursts, the estimator's process
+/// (common random walk, split reverting with 500 steps) and its R and Q shapes.
+fn coloured_run(adaptive: Adaptive, seed: u64) -> f64 {
+    let (h, _) = mu_problem();
+    let r = M3::from_diagonal(&nalgebra::Vector3::new(0.05, 0.05, 1.0));
+    let q = wheel_cov(1e-6, 0.99);
+    let x0 = SVector::<f64, 4>::repeat(0.5);
+    let b = Bounds { x_min: 0.05, x_max: 1.2, p_max: 1.0 };
+    let mut f: Filter = Ukf::new(x0, wheel_cov(1.0, 0.99), q, r, SPREAD, adaptive, b);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let n = Normal::new(0.0, 1.0).unwrap();
+    let truth = SVector::<f64, 4>::repeat(0.8);
+    // AR(1) noise with a 40-sample correlation time and half of R's variance, a constant
+    // bias, and every 1000 samples a 30-sample burst of +2 m/s² on a_x: the HIL preset's
+    // derivative-filtered yaw rate, IMU bias and slip-noise excursions.
+    let a = (-1.0_f64 / 40.0).exp();
+    let sd = r.diagonal().map(|v| (0.5 * v * (1.0 - a * a)).sqrt());
+    let bias = SVector::<f64, 3>::new(0.05, 0.03, 0.1);
+    let mut colour = SVector::<f64, 3>::zeros();
+    let decay = (-1.0_f64 / 500.0).exp();
+    let steps = 20_000;
+    let mut err = 0.0;
+    for k in 0..steps {
+        colour = colour * a + SVector::<f64, 3>::from_fn(|i, _| sd[i] * n.sample(&mut rng));
+        let burst = if k % 1000 < 30 { 2.0 } else { 0.0 };
+        let y = h * truth + colour + bias + SVector::<f64, 3>::new(burst, 0.0, 0.0);
+        f.predict(|x| {
+            let m = x.mean();
+            x.map(|v| m + (v - m) * decay)
+        });
+        f.update(&y, |x| h * x);
+        if k >= steps / 5 {
+            err += (f.x.mean() - 0.8).abs();
+        }
+    }
+    err / (steps - steps / 5) as f64
+}
+
+#[test]
+fn aukf_is_no_worse_than_the_ukf_on_coloured_biased_noise() {
+    // Constant μ: the plain UKF's Q is right and Q̂ may not go below it, so the best the
+    // AUKF can do is match the UKF. Coloured error must not make it inflate Q̂ or ρ and so
+    // turn colour into μ noise: over 5 seeds its mean error may exceed the UKF's by at most
+    // 10 % (measured: 1.03×). With the paper's single-sample divergence test it is 3.1×,
+    // with a 50-sample window 1.4× (the 30-sample bursts then still fire it).
+    let (mut aukf, mut ukf) = (0.0, 0.0);
+    for seed in 0..5 {
+        aukf += coloured_run(ON, seed);
+        ukf += coloured_run(OFF, seed);
+    }
+    println!("mean |μ̂ − μ|: AUKF {:.4}, UKF {:.4}", aukf / 5.0, ukf / 5.0);
+    assert!(aukf <= 1.10 * ukf, "AUKF {aukf} vs UKF {ukf}");
 }

@@ -87,11 +87,19 @@ pub type MuFilter = Ukf<4, 3, 9>;
 /// Marks the start of a saved estimator state ("RAESTAT1", little-endian).
 const STATE_MAGIC: u64 = u64::from_le_bytes(*b"RAESTAT1");
 
-/// Lower and upper eigenvalue bounds of the Sage–Husa Q̂, relative to the nominal q_μ:
-/// Q̂ may shrink 100× (trust the model more) or grow 10⁴× (σ per step 100× nominal) but
-/// never lose definiteness or explode.
-const Q_HAT_FLOOR: f64 = 1.0e-2;
+/// Bounds of the Sage–Husa scale s of Q̂ = s·Q. Q̂ may grow 100× (σ per step 10× nominal)
+/// but not shrink below the nominal Q: q_μ is the design's bound on how fast the road may
+/// change, and a smaller Q̂ fitted to coloured innovations shrank P, and so muStd, below
+/// the plain UKF's (peak plant, S2 HIL μ 0.32: 3370 valid samples >10 % off vs 3165).
+const Q_HAT_FLOOR: f64 = 1.0;
 const Q_HAT_CEILING: f64 = 1.0e2;
+/// The AUKF's divergence statistic is averaged over this many of the longer of the two
+/// low-pass times the measurement passes through (yaw-acceleration filter, operating point):
+/// the innovation's colour and its model-error bursts (measured 10–40 ms on the HIL preset)
+/// last about that long, a real μ change longer. Measured on the paper runs: 0.5–2 give the
+/// same steady-state errors; 2 let the S2 sim μ 0.85 steering transient through (113 valid
+/// samples >10 % off vs 2).
+const DIVERGENCE_WINDOW_TIME_CONSTANTS: f64 = 2.0;
 /// Largest adaptive weighting ρ_k of one step.
 const RHO_MAX: f64 = 100.0;
 /// The yaw-rate derivative is trusted after this many filter time constants of sane
@@ -116,6 +124,11 @@ fn nominal_measurement_noise(p: &Params) -> SMatrix<f64, 3, 3> {
     SMatrix::<f64, 3, 3>::from_diagonal(&Vector3::new(p.r_ax, p.r_ay, p.r_rdot))
 }
 
+/// The divergence-averaging window in samples of `dt`.
+fn divergence_window(p: &Params, dt: f64) -> f64 {
+    DIVERGENCE_WINDOW_TIME_CONSTANTS * p.yaw_acc_tau.max(p.load_tau) / dt
+}
+
 fn filter_settings(p: &Params) -> (SMatrix<f64, 4, 4>, SMatrix<f64, 3, 3>, SigmaSpread, Adaptive, Bounds) {
     let q = wheel_covariance(p.q_mu, p.wheel_corr);
     let r = nominal_measurement_noise(p);
@@ -126,8 +139,9 @@ fn filter_settings(p: &Params) -> (SMatrix<f64, 4, 4>, SMatrix<f64, 3, 3>, Sigma
         decay_b: p.decay_b,
         forget_c: p.forget_c,
         rho_max: RHO_MAX,
-        q_min: p.q_mu * Q_HAT_FLOOR,
-        q_max: p.q_mu * Q_HAT_CEILING,
+        q_min: Q_HAT_FLOOR,
+        q_max: Q_HAT_CEILING,
+        detect_window: divergence_window(p, p.internal_step),
     };
     let bounds = Bounds { x_min: p.mu_min, x_max: p.mu_max, p_max: p.p0.max(1.0) };
     (q, r, spread, adaptive, bounds)
@@ -317,6 +331,8 @@ impl Estimator {
         }
         let y = Vector3::new(a_x, a_y, yaw_acc);
         self.filter.r = r;
+        // The window is a time; a host may step at any dt.
+        self.filter.adaptive.detect_window = divergence_window(p, dt);
         // Process: the common μ is a random walk; each wheel's deviation from it decays
         // with `wheelSplitTime` (deviation from the paper's pure random walk). Measurement
         // y = H μ (linear in μ: F = μ F0).

@@ -9,17 +9,26 @@
 //!   when divergence is detected `P_{k|k−1} = ρ_k Σ W^(c)(χ − x̂)(χ − x̂)ᵀ + Q̂`;
 //! - [`Ukf::sage_husa`]: `d_k = (1 − c)/(1 − c^k)`,
 //!   `q̂_k = (1 − d_k) q̂_{k−1} + d_k (x̂_{k|k} − Σ W^(m) χ_{k|k−1})`,
-//!   `Q̂_k = (1 − d_k) Q̂_{k−1} + d_k (K ỹỹᵀ Kᵀ + P_{k|k} − (P_{k|k−1} − Q̂_{k−1}))`, projected
-//!   back onto symmetric positive-definite matrices (eigenvalue clipping), since this update
-//!   is known to lose definiteness.
+//!   `Q̂_k = (1 − d_k) Q̂_{k−1} + d_k (K ỹỹᵀ Kᵀ + P_{k|k} − (P_{k|k−1} − Q̂_{k−1}))`.
 //!
 //! Deviations (read as), each because the literal reading fails:
 //! - the divergence test compares with the predicted innovation covariance P_yy (the
-//!   paper's E[ỹỹᵀ]);
+//!   paper's E[ỹỹᵀ]), and tests ỹᵀỹ / tr(P_yy) averaged over `Adaptive::detect_window`
+//!   samples, not one sample: the estimator's innovations are coloured (derivative-filtered
+//!   yaw rate, H at a low-passed operating point), and their 10–40 ms bursts of model error
+//!   fired the single-sample test, whose ρ = 100 then pulled μ̂ into the burst (S2 HIL,
+//!   μ 0.85, large angle: muAukf 4.0 % off against the plain UKF's 1.8 %);
 //! - ρ is capped at `rho_max`, and the update redraws the sigma points from P_{k|k−1} so
 //!   that Q and ρ reach P_yy (filterpy reuses the propagated points, which drops Q from P_yy);
 //! - in Q̂ the predicted covariance enters without Q̂ (Sage & Husa's original Φ P Φᵀ); with
 //!   Q̂ inside, E[Q̂] decays to zero on consistent data;
+//! - Q̂ keeps the nominal Q's shape, Q̂ = s·Q, and the recursion above runs on the scale s
+//!   (the least-squares fit of the bracket to Q). The full matrix is not identifiable from
+//!   3 measurements: in the wheel-split directions, which the measurements barely see, the
+//!   bracket is dominated by coloured model error, and on the HIL preset it drove those
+//!   eigenvalues of Q̂ from 0.01·q_μ to the 100·q_μ cap, the wheel μ's to their clamps and
+//!   muAukf 10.3 % off against the plain UKF's 5.2 % (S2, μ 0.85, small angle). The scaled
+//!   form is SPD by construction (the full one needed eigenvalue clipping);
 //! - q̂ is estimated but not added to the prediction: μ is a zero-mean random walk, and fed
 //!   back q̂ integrates K ỹ into a drift that 3 measurements cannot correct in the direction
 //!   of H's null space (4 wheel μ's).
@@ -43,7 +52,7 @@ pub struct SigmaSpread {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Adaptive {
     pub enabled: bool,
-    /// Divergence threshold ζ > 1.
+    /// Divergence threshold ζ > 1 on the averaged statistic (see `detect_window`).
     pub zeta: f64,
     /// Decay coefficient b of N_k.
     pub decay_b: f64,
@@ -51,9 +60,12 @@ pub struct Adaptive {
     pub forget_c: f64,
     /// Cap on the adaptive weighting ρ_k (one step inflates P by at most this factor).
     pub rho_max: f64,
-    /// Eigenvalue bounds of Q̂ (its SPD projection).
+    /// Bounds of the scale s of Q̂ = s·Q (Q the nominal process noise).
     pub q_min: f64,
     pub q_max: f64,
+    /// Samples over which the divergence statistic ỹᵀỹ / tr(P_yy) is averaged before it is
+    /// compared with ζ (1: the paper's single-sample test).
+    pub detect_window: f64,
 }
 
 /// Physical range of each state and the largest variance P may hold.
@@ -298,6 +310,8 @@ pub struct Ukf<const N: usize, const M: usize, const S: usize> {
     pub rho: f64,
     /// The last update's divergence test fired.
     pub diverged: bool,
+    /// Running mean of ỹᵀỹ / tr(P_yy) over `detect_window` samples (1 on consistent data).
+    pub divergence_stat: f64,
     /// The last innovation ỹ.
     pub innovation: SVector<f64, M>,
     /// The last update's normalized innovation squared ỹᵀ P_yy⁻¹ ỹ / M (1 on average when
@@ -349,6 +363,7 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
             k: 0,
             rho: 1.0,
             diverged: false,
+            divergence_stat: 1.0,
             innovation: SVector::zeros(),
             nis: 1.0,
             x_prior: x0,
@@ -448,9 +463,18 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         Innovation { y_hat, p_yy, p_xy }
     }
 
-    /// Covariance matching: the innovation is larger than ζ times its predicted spread.
-    pub fn detect_divergence(&self, innovation: &SVector<f64, M>, p_yy: &SMatrix<f64, M, M>) -> bool {
-        innovation.norm_squared() > self.adaptive.zeta * p_yy.trace()
+    /// Covariance matching: the innovation is larger than ζ times its predicted spread,
+    /// ỹᵀỹ / tr(P_yy) averaged over `detect_window` samples. Averaged because the innovation
+    /// is coloured: a burst of measurement-model error a few tens of samples long (a slip-
+    /// noise excursion) passes the single-sample test as often as a real μ change does,
+    /// whereas a real μ change keeps the ratio up and crosses ζ within a few samples.
+    pub fn detect_divergence(&mut self, innovation: &SVector<f64, M>, p_yy: &SMatrix<f64, M, M>) -> bool {
+        let ratio = innovation.norm_squared() / p_yy.trace();
+        if ratio.is_finite() {
+            let w = 1.0 / self.adaptive.detect_window.max(1.0);
+            self.divergence_stat += w * (ratio - self.divergence_stat);
+        }
+        self.divergence_stat > self.adaptive.zeta
     }
 
     /// N_k = (b N_{k−1} + ỹỹᵀ)/(1 + b).
@@ -470,17 +494,25 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         (num / den).clamp(1.0, self.adaptive.rho_max)
     }
 
-    /// Sage–Husa estimate of the process-noise mean and covariance with forgetting.
+    /// Sage–Husa estimate of the process-noise mean and covariance with forgetting. Q̂ keeps
+    /// the nominal Q's shape, Q̂ = s·Q: the recursion runs on the scale s, fed with the
+    /// Frobenius least-squares scale of the Sage–Husa term T, ⟨T, Q⟩/⟨Q, Q⟩, and s stays in
+    /// [q_min, q_max]; Q̂ is then SPD by construction.
     fn sage_husa(&mut self, gain: &SMatrix<f64, N, M>) {
         let c = self.adaptive.forget_c;
         let d = (1.0 - c) / (1.0 - c.powf(self.k as f64));
         let step = self.x - self.x_propagated;
-        let q_lim = self.adaptive.q_max.sqrt();
+        let q_lim = (self.adaptive.q_max * self.q.abs().max()).sqrt(); // 1 σ of the largest Q̂
         self.q_mean = (self.q_mean * (1.0 - d) + step * d).map(|v| v.clamp(-q_lim, q_lim));
         let ky = gain * self.innovation;
         let spread = self.p_prior - self.q_hat; // ρ Σ W^(c)(χ − x̂)(χ − x̂)ᵀ
-        let raw = self.q_hat * (1.0 - d) + (ky * ky.transpose() + self.p - spread) * d;
-        self.q_hat = project_spd(&raw, self.adaptive.q_min, self.adaptive.q_max);
+        let term = ky * ky.transpose() + self.p - spread;
+        let qq = self.q.norm_squared();
+        let scale = self.q_hat.dot(&self.q) / qq;
+        let raw = scale * (1.0 - d) + term.dot(&self.q) / qq * d;
+        // A non-finite scale (Q = 0, overflow) restarts from the nominal Q.
+        let scale = if raw.is_finite() { raw.clamp(self.adaptive.q_min, self.adaptive.q_max) } else { 1.0 };
+        self.q_hat = self.q * scale;
     }
 
     /// Measurement update with measurement `y` and model `hx`; returns false (and leaves the
@@ -492,8 +524,9 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         self.rho = 1.0;
         self.diverged = false;
         if self.adaptive.enabled {
-            self.update_innovation_covariance(&self.innovation.clone());
-            self.diverged = self.detect_divergence(&self.innovation, &inn.p_yy);
+            let innovation = self.innovation;
+            self.update_innovation_covariance(&innovation);
+            self.diverged = self.detect_divergence(&innovation, &inn.p_yy);
             if self.diverged {
                 self.rho = self.adaptive_weight(&inn.p_yy);
             }
@@ -535,7 +568,7 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         self.x = self.x.map(|v| if v.is_finite() { v.clamp(lo, hi) } else { 0.5 * (lo + hi) });
     }
 
-    /// Dynamic state in a fixed order (x, P, q̂, Q̂, N_k, k, ρ, diverged, ỹ).
+    /// Dynamic state in a fixed order (x, P, q̂, Q̂, N_k, k, ρ, diverged, ỹ, NIS, divergence statistic).
     pub fn save(&self, w: &mut StateWriter) {
         w.f64s(self.x.as_slice());
         w.f64s(self.p.as_slice());
@@ -547,6 +580,7 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         w.bool(self.diverged);
         w.f64s(self.innovation.as_slice());
         w.f64(self.nis);
+        w.f64(self.divergence_stat);
     }
 
     pub fn load(&mut self, r: &mut StateReader) -> Result<(), String> {
@@ -560,6 +594,10 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         self.diverged = r.bool()?;
         r.f64s(self.innovation.as_mut_slice())?;
         self.nis = r.f64()?;
+        self.divergence_stat = r.f64()?;
+        if !(self.divergence_stat.is_finite() && self.divergence_stat >= 0.0) {
+            return Err(format!("divergence statistic {} is not a finite mean of squares", self.divergence_stat));
+        }
         // Finite words are not enough: a state the filter itself can never reach (μ outside
         // its clamp, a covariance that is not SPD or above its cap) is refused, not run.
         let (lo, hi) = (self.bounds.x_min, self.bounds.x_max);
