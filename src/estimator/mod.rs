@@ -96,9 +96,10 @@ const Q_HAT_CEILING: f64 = 1.0e2;
 /// The AUKF's divergence statistic is averaged over this many of the longer of the two
 /// low-pass times the measurement passes through (yaw-acceleration filter, operating point):
 /// the innovation's colour and its model-error bursts (measured 10–40 ms on the HIL preset)
-/// last about that long, a real μ change longer. Measured on the paper runs: 0.5–2 give the
-/// same steady-state errors; 2 let the S2 sim μ 0.85 steering transient through (113 valid
-/// samples >10 % off vs 2).
+/// last about that long, a real μ change longer. 2 (0.1 s): at 1 (50 ms) synthetic 30 ms
+/// bursts still fire the test (tests/core_filters.rs); the paper runs give the same
+/// steady-state errors for 0.5–2, but at 2 the S2 sim μ 0.85 steering transient no longer
+/// fires it and the filter leaves it more slowly (113 valid samples >10 % off vs 2).
 const DIVERGENCE_WINDOW_TIME_CONSTANTS: f64 = 2.0;
 /// Largest adaptive weighting ρ_k of one step.
 const RHO_MAX: f64 = 100.0;

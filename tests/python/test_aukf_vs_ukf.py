@@ -20,8 +20,8 @@ def aukf_error(fmu_path, mu, filter_type):
 
 @pytest.mark.parametrize("mu", paper.MUS)
 def test_aukf_is_no_worse_than_plain_ukf_on_hil_noise(fmu_path, mu):
-    # Measured: AUKF/UKF = 1.00 (μ 0.85) and 0.99 (μ 0.32); each fix alone gives 1.10 and
-    # 1.16 at μ 0.85, the paper's form 2.03. 5 % separates these and leaves room for
-    # platform rounding.
+    # Measured: AUKF/UKF = 0.99 (μ 0.85) and 1.00 (μ 0.32); at μ 0.85 the paper's form
+    # gives 2.03 and each fix alone 1.10 (averaged test) / 1.16 (scaled Q̂). 5 % separates
+    # these and leaves room for platform rounding.
     aukf, ukf = aukf_error(fmu_path, mu, 1), aukf_error(fmu_path, mu, 0)
     assert aukf <= 1.05 * ukf, (aukf, ukf)
