@@ -55,3 +55,35 @@ def test_peak_table_separates_mu_above_three_degrees_at_50_kmh():
     res = estimator_defaults()["rackForceResolution"]
     use = (ang >= np.radians(3.2)) & (ang <= np.radians(12.0))
     assert np.all(np.diff(f[:, use], axis=0) > res)
+
+
+def held_rack_force(fmu_path, table_path, speed, mu, angle, mode, duration=20.0, window=5.0):
+    """ESO rackForce at a held δ on the default plant (its own speed loop): δ ramped in 2 s, held,
+    averaged over the last `window` s. Past the μ 0.32 peak a lightly damped yaw mode rings for
+    ~10 s (force 478–555 N at 3.89°), so the hold is 20 s; the state is unique (reached from
+    2° and from 8° alike within 1 N)."""
+    from roadsim.driver import run_scenario
+    from roadsim.plant import VehiclePlant
+    from roadsim.scenario import Scenario, constant
+
+    sc = Scenario(name="held", duration=duration, speed=speed, mu=constant(mu), preset="none",
+                  delta=lambda t: min(t / 2.0, 1.0) * angle)
+    res = run_scenario(fmu_path, VehiclePlant(mode=mode), sc, calibrate.STEP, {"rackTableFile": table_path})
+    return float(np.mean(res.outputs["rackForce"][res.time >= duration - window]))
+
+
+@pytest.mark.parametrize("mu, angle_deg", [(0.85, 2.78), (0.32, 3.89)])
+def test_sweep_matches_the_held_steady_state(fmu_path, mu, angle_deg):
+    # The table stands for steady cornering: at the paper's S2 angles (50 km/h, force plant) the
+    # sweep must read what a held δ reads. 10 N is a quarter of rackForceResolution (40 N), the
+    # spread the estimator treats as indistinguishable (at μ 0.85 40 N ≈ 0.07 in μ). The former
+    # 16 s triangle sweep read +36 N (2.78°, μ 0.85: speed-loop drift, 200 Hz ESO ripple
+    # aliased by the resampling) and +40 N (3.89°, μ 0.32: the slow dynamics at the tire peak);
+    # the current procedure reads +0.2 N and +3 N.
+    speed, angle = 50 / 3.6, np.radians(angle_deg)
+    with tempfile.TemporaryDirectory() as tmp:
+        boot = calibrate.bootstrap_table(tmp)
+        curve = calibrate.sweep(fmu_path, speed, mu, "force", boot)
+        held = held_rack_force(fmu_path, boot, speed, mu, angle, "force")
+    swept = float(np.interp(angle, calibrate.ANGLES, curve))
+    assert abs(swept - held) <= 10.0, (mu, angle_deg, swept, held)
