@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{173661df-4260-4639-e591-a63ba777bb88}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{5e88a7eb-4252-c87d-cc5e-33ffa450b553}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -401,6 +401,10 @@
       <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 83 -->
+    <ScalarVariable name="rackTableForceError" valueReference="1058" description="1-sigma of a calibrated table&apos;s force against the held quasi-static rack force (calibration sweep and interpolation between the curves); enters the rack muStd, where no averaging reduces it. rackForceResolution stays the identifiability limit. Choice: 15 N, the calibration&apos;s measured sweep-versus-hold error with margin (docs/experiments.md)." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="N" start="15" min="0" max="100000"/>
+    </ScalarVariable>
+    <!-- index 84 -->
     <ScalarVariable name="rackTableFile" valueReference="2000" description="Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>

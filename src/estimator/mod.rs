@@ -333,7 +333,7 @@ impl Estimator {
                 // claims to resolve; it covers the measured interpolation error, ≤ 0.009 in μ).
                 let o = &self.observer;
                 let (var, long_run) = (o.force_std().powi(2), o.force_long_run_variance());
-                self.rack_mu.update(mu.clamp(p.mu_min, p.mu_max), dmu_dforce, var, long_run, p.force_resolution, dt);
+                self.rack_mu.update(mu.clamp(p.mu_min, p.mu_max), dmu_dforce, var, long_run, p.table_force_error, dt);
                 true
             }
             RackMu::NotIdentifiable => {

@@ -151,6 +151,9 @@ params! {
     // --- Fusion honesty (appended: earlier value references stay stable) ---
     max_valid_rel_std: f64 = 0.05; "maxValidRelStd", Real, "1", true, [0.0, 10.0], "The estimate is flagged valid only while its 1-sigma (muStd) is also at most this share of the fused mu: 2 sigma inside the paper's +-10 % band. Choice: 0.05; maxValidStd (absolute) alone let a 0.32 road pass with sigma at 31 % of mu.";
     variance_weighted_blend: bool = true; "varianceWeightedBlend", Boolean, "", true, [0.0, 1.0], "Between angleLow and angleHigh (hard switch) weigh the AUKF and the rack mu by their inverse variances instead of the paper's plain average (false gives the paper's average).";
+
+    // --- Rack-path honesty (appended: earlier value references stay stable) ---
+    table_force_error: f64 = 15.0; "rackTableForceError", Real, "N", true, [0.0, 1.0e5], "1-sigma of a calibrated table's force against the held quasi-static rack force (calibration sweep and interpolation between the curves); enters the rack muStd, where no averaging reduces it. rackForceResolution stays the identifiability limit. Choice: 15 N, the calibration's measured sweep-versus-hold error with margin (docs/experiments.md).";
 }
 
 impl Params {

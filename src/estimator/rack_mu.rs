@@ -42,17 +42,16 @@ impl RackMuAverage {
 
     /// Adds one inversion `mu` with sensitivity `dmu_dforce` [1/N]. `force_var` is the ESO's
     /// one-sample error variance P⁺ [N²], `force_long_run_var` its long-run variance (Σ of
-    /// the error's autocovariance, [N²]), `resolution` the table's force resolution [N].
-    pub fn update(&mut self, mu: f64, dmu_dforce: f64, force_var: f64, force_long_run_var: f64, resolution: f64, dt: f64) {
+    /// the error's autocovariance, [N²]), `table_error` the table's own 1-σ force error [N].
+    pub fn update(&mut self, mu: f64, dmu_dforce: f64, force_var: f64, force_long_run_var: f64, table_error: f64, dt: f64) {
         let w = dt / (self.since + dt).min(AVERAGING_TIME);
         self.mu += w * (mu - self.mu);
         self.weight_sq = (1.0 - w).powi(2) * self.weight_sq + w * w;
         self.since += dt;
         // Correlated noise: a mean keeps long-run variance × Σw², but never more than one
-        // sample's own variance. The resolution (the table's claimed accuracy) does not
-        // average away.
+        // sample's own variance. The table's own error does not average away.
         let noise_var = force_var.min(force_long_run_var * self.weight_sq);
-        self.std = dmu_dforce.abs() * (noise_var + resolution * resolution).sqrt();
+        self.std = dmu_dforce.abs() * (noise_var + table_error * table_error).sqrt();
     }
 
     pub fn save(&self, w: &mut StateWriter) {

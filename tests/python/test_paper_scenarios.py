@@ -32,17 +32,18 @@ def test_s1_large_angle_matches_paper_table3(fmu_path, mu):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "known gap (docs/experiments.md): the plant's Magic-Formula tire is 2.5 % softer than the "
-    "estimator's linear Dugoff F0 at the small-angle operating point and its cornering stiffness "
-    "is load dependent; measured 4.4 % (0.85) and 5.8 % (0.32) vs the paper's 2.9 % / 5.3 %"))
+    "known gap (docs/experiments.md, attribution): the tire-curve form. The plant's Magic-Formula "
+    "curve lies 4 % below Dugoff's linear branch at μ 0.85 and above its tail at 0.32; measured "
+    "4.1 % / 5.8 % vs the paper's 2.9 % / 5.3 %. The same runs on a Dugoff-curve plant read "
+    "0.7 % / 0.2 % (tests/python/test_tire_attribution.py)"))
 @pytest.mark.parametrize("mu", paper.MUS)
 def test_s1_small_angle_matches_paper_table3(fmu_path, mu):
     _, m = run(fmu_path, paper.Case("S1", mu, "sim", 1, "force"))
     assert m["small"].rel_err <= TABLE3[mu][0], m["small"]
 
 
-# Regression guard for the small angle until the gap above is closed: the measured 4.4 % / 5.8 %
-# plus 1.5 points for seed and platform variation.
+# Regression guard for the small angle until the gap above is closed: the measured 4.1 % / 5.8 %
+# plus about 1.5 points for seed and platform variation.
 SMALL_GUARD = {0.85: 0.06, 0.32: 0.073}
 
 
@@ -55,23 +56,28 @@ def test_s1_small_angle_regression_guard(fmu_path, mu):
         assert m["small"].valid_share > 0.9
 
 
-# hil, μ = 0.85: the AUKF reads −10 % (±5 %) at 2.78° where the plain UKF reads −5 %, and the rack
-# −7 %: no weighting of the two sources reaches the UKF (measured 9.7 + 2.8 % vs 5.2 + 1.8 %).
-_HIL_085 = pytest.mark.xfail(strict=True, reason=(
-    "known gap: in hil the adaptive filter is worse than the plain UKF at 2.78 deg, mu 0.85 "
-    "(AUKF -10 %, UKF -5 %, rack -7 %); fusion cannot recover it"))
+# Table 4 (HIL, S2): relative error, 2.78° / 3.89°. The paper's 9.4 % at μ 0.32 contradicts its own
+# 0.017 absolute error (5.3 % of 0.32); the stricter, consistent 5.3 % is used.
+TABLE4 = {0.85: (0.023, 0.059), 0.32: (0.053, 0.0625)}
 
 
-@pytest.mark.parametrize("preset,mu", [("sim", 0.85), ("sim", 0.32), pytest.param("hil", 0.85, marks=_HIL_085), ("hil", 0.32)])
+@pytest.mark.parametrize("mu", paper.MUS)
+def test_s2_hil_matches_paper_table4(fmu_path, mu):
+    _, m = run(fmu_path, paper.Case("S2", mu, "hil", 1, "force"))
+    assert m["small"].rel_err <= TABLE4[mu][0], m["small"]
+    assert m["large"].rel_err <= TABLE4[mu][1], m["large"]
+
+
+@pytest.mark.parametrize("preset", paper.PRESETS)
+@pytest.mark.parametrize("mu", paper.MUS)
 def test_s2_segmented_estimate_beats_plain_ukf(fmu_path, preset, mu):
     _, ours = run(fmu_path, paper.Case("S2", mu, preset, 1, "force"))
     # The paper's "UKF algorithm" is the plain filter alone over the whole range: the filter
     # output (muAukf) of a filterType = 0 run.
     _, ukf = run(fmu_path, paper.Case("S2", mu, preset, 0, "force"), signal="muAukf")
-    # Figs. 9 / 14: over both steering levels, the AUKF + rack estimate is closer to the truth.
-    e_ours = ours["small"].abs_err + ours["large"].abs_err
-    e_ukf = ukf["small"].abs_err + ukf["large"].abs_err
-    assert e_ours < e_ukf, (ours, ukf)
+    # Figs. 9 / 14: at each steering level the AUKF + rack estimate is closer to the truth.
+    for level in ("small", "large"):
+        assert ours[level].abs_err < ukf[level].abs_err, (level, ours[level], ukf[level])
 
 
 @pytest.mark.parametrize("mu", paper.MUS)
@@ -86,12 +92,13 @@ def test_rack_force_observer_tracks_the_plant(fmu_path, mu):
         assert abs(est - true) < 20.0, (t0, est, true)
 
 
+@pytest.mark.parametrize("preset", paper.PRESETS)
 @pytest.mark.parametrize("scenario", ["S1", "S2"])
 @pytest.mark.parametrize("mu", paper.MUS)
-def test_peak_mode_valid_estimates_are_within_ten_percent(fmu_path, scenario, mu):
+def test_peak_mode_valid_estimates_are_within_ten_percent(fmu_path, scenario, mu, preset):
     # Physical tires: μ is invisible in the linear range. Wherever the FMU claims `valid`, the
     # fused μ must be within 10 % of the truth; elsewhere it must say it does not know.
-    res = paper.run_case(fmu_path, paper.Case(scenario, mu, "sim", 1, "peak"))
+    res = paper.run_case(fmu_path, paper.Case(scenario, mu, preset, 1, "peak"))
     v = valid_violations(res, 0.10)
     assert v["violations"] == 0, v
     assert np.all(np.isfinite(res.outputs["mu"]))
@@ -101,14 +108,10 @@ def test_peak_mode_valid_estimates_are_within_ten_percent(fmu_path, scenario, mu
 # (force plant, both presets, 8 levels) |error|/σ has a 95th percentile of at most 2.1, except the
 # AUKF in hil (2.7–4.4), so at most 5 % of the valid samples may leave ±10 %.
 VALID_BAD_SHARE = 0.05
-_HIL_S2_085 = pytest.mark.xfail(strict=True, reason=(
-    "known gap: hil S2 mu 0.85 at 2.78 deg, the AUKF's sigma (5 % of mu) under-reads its error "
-    "(-10 % +- 5 %) by 2x; 26 % of its valid samples are >10 % off"))
 
 
 @pytest.mark.parametrize("scenario,preset,mu", [
-    (sc, pr, mu) if (sc, pr, mu) != ("S2", "hil", 0.85) else pytest.param(sc, pr, mu, marks=_HIL_S2_085)
-    for sc in ("S1", "S2") for pr in paper.PRESETS for mu in paper.MUS])
+    (sc, pr, mu) for sc in ("S1", "S2") for pr in paper.PRESETS for mu in paper.MUS])
 def test_force_mode_valid_estimates_are_within_ten_percent(fmu_path, scenario, preset, mu):
     res, _ = run(fmu_path, paper.Case(scenario, mu, preset, 1, "force"))
     v = valid_violations(res, 0.10)
