@@ -111,7 +111,9 @@ def attribution_table(runs):
     lines = ["### Attribution: the small-angle AUKF error on the estimator's own tire curve", "",
              "S1, plant mode `force`, AUKF output (`muAukf`) at 2.22°. Same plant, sensors and seed; only the "
              "tire's resultant-force curve differs: the test plant's Magic Formula vs the estimator's normalised "
-             "Dugoff curve (`roadsim.paper.attribution_cases`). The difference is what the tire-model form costs.", "",
+             "Dugoff curve (`roadsim.paper.attribution_cases`). The difference is what the tire-model form costs. "
+             "Only the AUKF is compared: the rack table was calibrated on the Magic-Formula plant, so these runs' "
+             "rack segments are not meaningful and are left out of every other table.", "",
              "| preset | μ | paper rel. | Magic-Formula plant | Dugoff-curve plant |", "|---|---|---|---|---|"]
     for preset in paper.PRESETS:
         for mu in paper.MUS:
