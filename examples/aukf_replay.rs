@@ -13,14 +13,12 @@
 
 use std::error::Error;
 
+#[path = "support/input_csv.rs"]
+mod input_csv;
+
 use RoadAdhesionEstimator::estimator::{Estimator, Inputs, Params, RackTable, PARAMS};
 
 const DT: f64 = 1.0e-3;
-const SIGNALS: [&str; 13] = [
-    "frontWheelAngle", "vehicleSpeed", "longitudinalAcceleration", "lateralAcceleration", "yawRate",
-    "sideslipAngle", "wheelSpeedFL", "wheelSpeedFR", "wheelSpeedRL", "wheelSpeedRR", "motorAngle",
-    "rackPosition", "motorTorque",
-];
 
 struct Row {
     t: f64,
@@ -29,34 +27,8 @@ struct Row {
 }
 
 fn read(path: &str) -> Result<Vec<Row>, Box<dyn Error>> {
-    let text = std::fs::read_to_string(path)?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().ok_or("empty CSV")?.split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).ok_or(format!("CSV has no column {name}"));
-    let idx: Vec<usize> = SIGNALS.iter().map(|n| col(&format!("in.{n}"))).collect::<Result<_, _>>()?;
-    let (it, imu) = (col("truth.time")?, col("truth.mu")?);
-    lines
-        .map(|line| {
-            let v: Vec<f64> = line.split(',').map(str::parse).collect::<Result<_, _>>()?;
-            let g = |i: usize| v[idx[i]];
-            Ok(Row {
-                t: v[it],
-                mu: v[imu],
-                u: Inputs {
-                    front_wheel_angle: g(0),
-                    vehicle_speed: g(1),
-                    longitudinal_acceleration: g(2),
-                    lateral_acceleration: g(3),
-                    yaw_rate: g(4),
-                    sideslip_angle: g(5),
-                    wheel_speed: [g(6), g(7), g(8), g(9)],
-                    motor_angle: g(10),
-                    rack_position: g(11),
-                    motor_torque: g(12),
-                },
-            })
-        })
-        .collect()
+    let rows = input_csv::read(path, "in.", &["truth.time", "truth.mu"])?;
+    Ok(rows.into_iter().map(|r| Row { t: r.extra[0], mu: r.extra[1], u: r.inputs }).collect())
 }
 
 #[derive(Default)]

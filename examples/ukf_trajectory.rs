@@ -19,6 +19,9 @@
 //! gate is the estimator's and not part of the UKF being compared.
 
 use std::error::Error;
+
+#[path = "support/input_csv.rs"]
+mod input_csv;
 use std::time::Instant;
 
 use nalgebra::{Matrix3, Vector3};
@@ -26,37 +29,6 @@ use RoadAdhesionEstimator::estimator::{vehicle, Estimator, Inputs, MuFilter, Par
 
 const DT: f64 = 1.0e-3;
 
-/// The sample's inputs from a CSV row, by the FMU input names.
-fn parse_inputs(path: &str) -> Result<Vec<Inputs>, Box<dyn Error>> {
-    let text = std::fs::read_to_string(path)?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().ok_or("empty CSV")?.split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).ok_or(format!("CSV has no column {name}"));
-    let names = [
-        "frontWheelAngle", "vehicleSpeed", "longitudinalAcceleration", "lateralAcceleration", "yawRate",
-        "sideslipAngle", "wheelSpeedFL", "wheelSpeedFR", "wheelSpeedRL", "wheelSpeedRR", "motorAngle",
-        "rackPosition", "motorTorque",
-    ];
-    let idx: Vec<usize> = names.iter().map(|n| col(n)).collect::<Result<_, _>>()?;
-    lines
-        .map(|line| {
-            let v: Vec<f64> = line.split(',').map(str::parse).collect::<Result<_, _>>()?;
-            let g = |i: usize| v[idx[i]];
-            Ok(Inputs {
-                front_wheel_angle: g(0),
-                vehicle_speed: g(1),
-                longitudinal_acceleration: g(2),
-                lateral_acceleration: g(3),
-                yaw_rate: g(4),
-                sideslip_angle: g(5),
-                wheel_speed: [g(6), g(7), g(8), g(9)],
-                motor_angle: g(10),
-                rack_position: g(11),
-                motor_torque: g(12),
-            })
-        })
-        .collect()
-}
 
 /// A one-speed, two-curve table: the plain UKF does not read it, `Estimator::new` needs one.
 fn placeholder_table() -> RackTable {
@@ -112,7 +84,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         return Err("usage: ukf_trajectory INPUTS.csv OUT_PREFIX [REPEATS]".into());
     }
     let repeats: usize = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(5).max(1);
-    let inputs = parse_inputs(&args[1])?;
+    let inputs: Vec<Inputs> = input_csv::read(&args[1], "", &[])?.into_iter().map(|r| r.inputs).collect();
     let params = Params { filter_type: 0, ..Params::default() };
     let est = Estimator::new(params, placeholder_table())?;
     let p = est.params();
