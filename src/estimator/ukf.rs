@@ -617,6 +617,14 @@ mod tests {
     use super::*;
     use nalgebra::Matrix4;
 
+    /// Deterministic uniform numbers in [−0.5, 0.5) (an LCG: no test dependency on a seeded RNG).
+    fn uniform_from(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
+
     /// The eigen-decomposition path of `project_spd`, without the Cholesky fast path.
     fn project_by_eigen(m: &Matrix4<f64>, lo: f64, hi: f64) -> Matrix4<f64> {
         let (v, lambda) = symmetric_eigen(m);
@@ -630,11 +638,7 @@ mod tests {
         // and the zero matrix. Both decompositions must reconstruct A and be orthogonal to
         // 1e-13 (a few hundred ε: the Householder/QL and Jacobi error bounds), and give the
         // same sorted eigenvalues to 1e-13·‖A‖.
-        let mut seed = 3_u64;
-        let mut uniform = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut uniform = uniform_from(3);
         let mut cases: Vec<Matrix4<f64>> = (0..200)
             .map(|i| {
                 let a = Matrix4::from_fn(|_, _| uniform());
@@ -667,11 +671,7 @@ mod tests {
         // Covariances inside the bounds (fast path), straddling them and outside (eigen
         // path): the two must agree to rounding, 1e-13 relative to the bound (the Jacobi
         // reconstruction V Λ Vᵀ itself carries errors of a few ε·‖m‖).
-        let mut seed = 1_u64;
-        let mut uniform = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut uniform = uniform_from(1);
         for scale in [1e-6, 1e-3, 0.1, 0.5, 2.0] {
             for _ in 0..50 {
                 let a = Matrix4::from_fn(|_, _| uniform());
