@@ -104,13 +104,11 @@ def attribution_cases():
 
 def run_case(fmu_path: str, case: Case, csv_dir: str | None = None):
     """Run one case; returns roadsim.driver.Results."""
-    import dataclasses
-
     from .driver import run_scenario
     from .params import PlantParams
     from .plant import VehiclePlant
 
     csv_path = os.path.join(csv_dir, case.name + ".csv") if csv_dir else None
-    params = dataclasses.replace(PlantParams.from_estimator(), tire_shape=case.tire_shape)
+    params = PlantParams.from_estimator(tire_shape=case.tire_shape)
     return run_scenario(fmu_path, VehiclePlant(params, mode=case.mode), scenario(case), 1e-3,
                         setup(case.mode, case.filter_type), csv_path)

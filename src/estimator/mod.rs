@@ -329,8 +329,8 @@ impl Estimator {
         match inverted {
             RackMu::Identified { mu, dmu_dforce } => {
                 // Force uncertainty: the ESO's noise as it survives the mean, plus the table's
-                // own, taken as the force resolution (the smallest difference the calibration
-                // claims to resolve; it covers the measured interpolation error, ≤ 0.009 in μ).
+                // own measured error (`rackTableForceError`: calibration sweep vs held state
+                // and interpolation between the curves), which no averaging removes.
                 let o = &self.observer;
                 let (var, long_run) = (o.force_std().powi(2), o.force_long_run_variance());
                 self.rack_mu.update(mu.clamp(p.mu_min, p.mu_max), dmu_dforce, var, long_run, p.table_force_error, dt);

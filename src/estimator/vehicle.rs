@@ -157,8 +157,7 @@ pub const SLIP_RESOLVED_SIGMAS: f64 = 3.0;
 /// `cov`, by positive-part James–Stein (empirical Bayes) shrinkage toward free rolling:
 /// per wheel the prior variance is s² = max(0, λ̂² − (kσ)²) with k = [`SLIP_RESOLVED_SIGMAS`],
 /// the posterior mean λ̂ s²/(s² + σ²) and 1-σ σ s/√(s² + σ²); the cross terms scale with
-/// the 1-σ's. At
-/// constant speed the true slip (drag only, ~10⁻⁵) is far below the noise: without the
+/// the 1-σ's. At constant speed the true slip (drag only, ~10⁻⁵) is far below the noise: without the
 /// prior, E[F0] over λ̂ ± σ averages the noise twice and, through Dugoff's combined slip,
 /// lowers F0_y and raises μ (+0.10 at μ = 0.85, hil preset). A resolved slip (|λ̂| ≫ σ)
 /// passes unchanged.
