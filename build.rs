@@ -8,7 +8,10 @@ fn main() {
     let script = out.join("fmi2_exports.map");
     std::fs::write(&script, "{\n  global: fmi2*;\n  local: *;\n};\n").expect("OUT_DIR is writable");
     if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
-        println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={}", script.display());
+        println!(
+            "cargo:rustc-cdylib-link-arg=-Wl,--version-script={}",
+            script.display()
+        );
     }
     println!("cargo:rerun-if-changed=build.rs");
 }

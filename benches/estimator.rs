@@ -29,7 +29,10 @@ const DELTA_RACK: f64 = 0.1;
 /// A warmed-up estimator and the samples to cycle through.
 fn setup(filter_type: i32, delta: f64) -> (Estimator, Vec<Inputs>) {
     let mut est = support::estimator(filter_type);
-    support::warm_up(&mut est, &support::drive(delta, support::SIM_NOISE, CYCLE, 1));
+    support::warm_up(
+        &mut est,
+        &support::drive(delta, support::SIM_NOISE, CYCLE, 1),
+    );
     (est, support::drive(delta, support::SIM_NOISE, CYCLE, 2))
 }
 
@@ -43,19 +46,35 @@ struct Model {
 impl Model {
     fn build(&mut self, est: &Estimator, u: &Inputs) -> vehicle::Measurement {
         let p = est.params();
-        let point = self.operating_point.update(vehicle::operating_point_signals(u), support::DT, p.load_tau);
+        let point = self.operating_point.update(
+            vehicle::operating_point_signals(u),
+            support::DT,
+            p.load_tau,
+        );
         vehicle::Measurement::build(p, u, &point, &mut self.slip_noise, support::DT)
     }
 }
 
 /// The measurement matrix and measurement [a_x, a_y, ṙ] the estimator builds per sample.
-fn measurements(est: &Estimator, inputs: &[Inputs]) -> Vec<(vehicle::MeasurementMatrix, Vector3<f64>)> {
+fn measurements(
+    est: &Estimator,
+    inputs: &[Inputs],
+) -> Vec<(vehicle::MeasurementMatrix, Vector3<f64>)> {
     let p = est.params();
     let mut yaw = vehicle::YawAccelerationFilter::default();
     let mut model = Model::default();
     inputs
         .iter()
-        .map(|u| (model.build(est, u).h, Vector3::new(u.longitudinal_acceleration, u.lateral_acceleration, yaw.update(u.yaw_rate, support::DT, p.yaw_acc_tau))))
+        .map(|u| {
+            (
+                model.build(est, u).h,
+                Vector3::new(
+                    u.longitudinal_acceleration,
+                    u.lateral_acceleration,
+                    yaw.update(u.yaw_rate, support::DT, p.yaw_acc_tau),
+                ),
+            )
+        })
         .collect()
 }
 
@@ -121,7 +140,12 @@ fn bench_table(c: &mut Criterion) {
         b.iter(|| {
             let u = black_box(&inputs[i % CYCLE]);
             i += 1;
-            table.invert(force + 50.0 * (i % 7) as f64, u.front_wheel_angle.abs(), u.vehicle_speed, resolution)
+            table.invert(
+                force + 50.0 * (i % 7) as f64,
+                u.front_wheel_angle.abs(),
+                u.vehicle_speed,
+                resolution,
+            )
         })
     });
 }
@@ -143,10 +167,16 @@ fn bench_full_step(c: &mut Criterion) {
 }
 
 fn bench_fmi(c: &mut Criterion) {
-    let inputs: Vec<[f64; 13]> = support::drive(DELTA_AUKF, support::SIM_NOISE, CYCLE, 2).iter().map(support::fmu::input_values).collect();
+    let inputs: Vec<[f64; 13]> = support::drive(DELTA_AUKF, support::SIM_NOISE, CYCLE, 2)
+        .iter()
+        .map(support::fmu::input_values)
+        .collect();
     let mut fmu = support::fmu::Fmu::new(&[]);
     let mut out = vec![0.0; fmu.real_outputs()];
-    for u in support::drive(DELTA_AUKF, support::SIM_NOISE, CYCLE, 1).iter().map(support::fmu::input_values) {
+    for u in support::drive(DELTA_AUKF, support::SIM_NOISE, CYCLE, 1)
+        .iter()
+        .map(support::fmu::input_values)
+    {
         fmu.step(&u, support::DT, &mut out);
     }
     let mut i = 0;

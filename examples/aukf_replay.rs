@@ -28,7 +28,14 @@ struct Row {
 
 fn read(path: &str) -> Result<Vec<Row>, Box<dyn Error>> {
     let rows = input_csv::read(path, "in.", &["truth.time", "truth.mu"])?;
-    Ok(rows.into_iter().map(|r| Row { t: r.extra[0], mu: r.extra[1], u: r.inputs }).collect())
+    Ok(rows
+        .into_iter()
+        .map(|r| Row {
+            t: r.extra[0],
+            mu: r.extra[1],
+            u: r.inputs,
+        })
+        .collect())
 }
 
 #[derive(Default)]
@@ -46,14 +53,23 @@ struct Stats {
 
 fn main() -> Result<(), Box<dyn Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let path = args.first().ok_or("usage: aukf_replay RUN.csv [name=value ...] [--trace OUT.csv]")?;
+    let path = args
+        .first()
+        .ok_or("usage: aukf_replay RUN.csv [name=value ...] [--trace OUT.csv]")?;
     let mut params = Params::default();
     let mut trace_path = None;
-    let mut table_path = concat!(env!("CARGO_MANIFEST_DIR"), "/resources/rack_table_force.json").to_string();
+    let mut table_path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/resources/rack_table_force.json"
+    )
+    .to_string();
     let mut i = 1;
     while i < args.len() {
         if args[i] == "--trace" || args[i] == "--table" {
-            let v = args.get(i + 1).cloned().ok_or("--trace and --table need a path")?;
+            let v = args
+                .get(i + 1)
+                .cloned()
+                .ok_or("--trace and --table need a path")?;
             if args[i] == "--trace" {
                 trace_path = Some(v);
             } else {
@@ -62,8 +78,13 @@ fn main() -> Result<(), Box<dyn Error>> {
             i += 2;
             continue;
         }
-        let (name, value) = args[i].split_once('=').ok_or(format!("expected name=value, got {}", args[i]))?;
-        let spec = PARAMS.iter().find(|s| s.name == name).ok_or(format!("no parameter {name}"))?;
+        let (name, value) = args[i]
+            .split_once('=')
+            .ok_or(format!("expected name=value, got {}", args[i]))?;
+        let spec = PARAMS
+            .iter()
+            .find(|s| s.name == name)
+            .ok_or(format!("no parameter {name}"))?;
         (spec.set)(&mut params, value.parse()?);
         i += 1;
     }
@@ -74,7 +95,9 @@ fn main() -> Result<(), Box<dyn Error>> {
     // The paper's segments: 1 s straight, then 6 s per level; metrics over the last 2 s.
     let windows = [("small", 5.0, 7.0), ("large", 11.0, 13.0)];
     let mut stats: [Stats; 2] = Default::default();
-    let mut trace = String::from("t,mu,muAukf,updated,diverged,rho,qHatTrace,qHatCommon,nis,ex,ey,er,fl,fr,rl,rr\n");
+    let mut trace = String::from(
+        "t,mu,muAukf,updated,diverged,rho,qHatTrace,qHatCommon,nis,ex,ey,er,fl,fr,rl,rr\n",
+    );
     let mut last_k = 0;
     let mut violations = 0;
     for row in &rows {
@@ -124,7 +147,10 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     println!("valid & >10 % off: {violations} samples");
     let e = est.filter().q_hat.symmetric_eigen();
-    println!("final Q̂/q_mu eigenvalues {:?}", e.eigenvalues.map(|v| v / q_nominal).as_slice());
+    println!(
+        "final Q̂/q_mu eigenvalues {:?}",
+        e.eigenvalues.map(|v| v / q_nominal).as_slice()
+    );
     if let Some(p) = trace_path {
         std::fs::write(p, trace)?;
     }

@@ -30,14 +30,19 @@ const INTERNAL_MAX: f64 = 1e-2;
 
 /// An initialised instance (set-up excluded from every timing).
 fn instance(internal: Option<f64>) -> Fmu {
-    let params: Vec<(&str, f64)> = internal.map(|v| vec![("internalStepSize", v)]).unwrap_or_default();
+    let params: Vec<(&str, f64)> = internal
+        .map(|v| vec![("internalStepSize", v)])
+        .unwrap_or_default();
     Fmu::new(&params)
 }
 
 /// CPU time of the calling thread [s]: unlike wall time, it does not grow when other jobs
 /// take the core away.
 fn thread_cpu_seconds() -> f64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
     // SAFETY: a valid clock id and a pointer to a live timespec.
     unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
     ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
@@ -81,8 +86,14 @@ fn parallel(n: usize, sim_seconds: f64, inputs: &[[f64; 13]]) -> (f64, f64) {
                 })
             })
             .collect();
-        let times: Vec<(f64, f64)> = threads.into_iter().map(|t| t.join().expect("bench thread")).collect();
-        (times.iter().map(|t| t.0).fold(0.0, f64::max), times.iter().map(|t| t.1).sum::<f64>() / n as f64)
+        let times: Vec<(f64, f64)> = threads
+            .into_iter()
+            .map(|t| t.join().expect("bench thread"))
+            .collect();
+        (
+            times.iter().map(|t| t.0).fold(0.0, f64::max),
+            times.iter().map(|t| t.1).sum::<f64>() / n as f64,
+        )
     })
 }
 
@@ -93,11 +104,23 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 fn main() {
     let argv: Vec<String> = std::env::args().collect();
-    let inputs: Vec<[f64; 13]> = support::drive(0.04, support::SIM_NOISE, 1000, 2).iter().map(input_values).collect();
+    let inputs: Vec<[f64; 13]> = support::drive(0.04, support::SIM_NOISE, 1000, 2)
+        .iter()
+        .map(input_values)
+        .collect();
     if argv.get(1).map(String::as_str) == Some("one") {
-        let num = |i: usize| argv.get(i).and_then(|s| s.parse::<f64>().ok()).expect("scaling one H INTERNAL SIM_SECONDS");
+        let num = |i: usize| {
+            argv.get(i)
+                .and_then(|s| s.parse::<f64>().ok())
+                .expect("scaling one H INTERNAL SIM_SECONDS")
+        };
         let internal = num(3);
-        run(num(2), (internal > 0.0).then_some(internal), num(4), &inputs);
+        run(
+            num(2),
+            (internal > 0.0).then_some(internal),
+            num(4),
+            &inputs,
+        );
         return;
     }
     let mut args = argv.into_iter().skip(1);
@@ -105,20 +128,49 @@ fn main() {
     let repeats: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(5).max(1);
 
     println!("cost per simulated second vs communication step ({sim_seconds} s simulated, median of {repeats})");
-    println!("{:>8} {:>10} {:>22} {:>26}", "h [ms]", "calls/s", "internal 1 ms [ms/s]", "internal = h [ms/s]");
+    println!(
+        "{:>8} {:>10} {:>22} {:>26}",
+        "h [ms]", "calls/s", "internal 1 ms [ms/s]", "internal = h [ms/s]"
+    );
     for &h in &STEPS {
-        let fixed = median((0..repeats).map(|_| run(h, None, sim_seconds, &inputs)).collect()) / sim_seconds;
+        let fixed = median(
+            (0..repeats)
+                .map(|_| run(h, None, sim_seconds, &inputs))
+                .collect(),
+        ) / sim_seconds;
         let follow = (INTERNAL_MIN..=INTERNAL_MAX).contains(&h).then(|| {
-            median((0..repeats).map(|_| run(h, Some(h), sim_seconds, &inputs)).collect()) / sim_seconds
+            median(
+                (0..repeats)
+                    .map(|_| run(h, Some(h), sim_seconds, &inputs))
+                    .collect(),
+            ) / sim_seconds
         });
-        let follow = follow.map_or("n/a (above 10 ms)".to_string(), |f| format!("{:.3}", f * 1e3));
-        println!("{:>8.1} {:>10.0} {:>22.3} {:>26}", h * 1e3, 1.0 / h, fixed * 1e3, follow);
+        let follow = follow.map_or("n/a (above 10 ms)".to_string(), |f| {
+            format!("{:.3}", f * 1e3)
+        });
+        println!(
+            "{:>8.1} {:>10.0} {:>22.3} {:>26}",
+            h * 1e3,
+            1.0 / h,
+            fixed * 1e3,
+            follow
+        );
     }
 
-    println!("\nparallel instances (h = 1 ms, {sim_seconds} s simulated each, median of {repeats})");
-    println!("{:>10} {:>30} {:>30} {:>22}", "instances", "wall per sim s per inst [ms]", "CPU per sim s per inst [ms]", "throughput [sim s/s]");
+    println!(
+        "\nparallel instances (h = 1 ms, {sim_seconds} s simulated each, median of {repeats})"
+    );
+    println!(
+        "{:>10} {:>30} {:>30} {:>22}",
+        "instances",
+        "wall per sim s per inst [ms]",
+        "CPU per sim s per inst [ms]",
+        "throughput [sim s/s]"
+    );
     for n in [1usize, 2] {
-        let runs: Vec<(f64, f64)> = (0..repeats).map(|_| parallel(n, sim_seconds, &inputs)).collect();
+        let runs: Vec<(f64, f64)> = (0..repeats)
+            .map(|_| parallel(n, sim_seconds, &inputs))
+            .collect();
         let wall = median(runs.iter().map(|r| r.0).collect());
         let cpu = median(runs.iter().map(|r| r.1).collect());
         println!(

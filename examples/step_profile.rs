@@ -15,7 +15,10 @@ fn main() {
     let steps: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(10_000);
     let delta: f64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(0.04);
     let filter_type: i32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(1);
-    let noise: f64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(support::SIM_NOISE);
+    let noise: f64 = args
+        .next()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(support::SIM_NOISE);
     let mut est = support::estimator(filter_type);
     support::warm_up(&mut est, &support::drive(delta, noise, 1000, 1));
     let inputs = support::drive(delta, noise, 1000, 2);

@@ -29,7 +29,6 @@ use RoadAdhesionEstimator::estimator::{vehicle, Estimator, Inputs, MuFilter, Par
 
 const DT: f64 = 1.0e-3;
 
-
 /// A one-speed, two-curve table: the plain UKF does not read it, `Estimator::new` needs one.
 fn placeholder_table() -> RackTable {
     RackTable::from_json_str(
@@ -55,13 +54,21 @@ fn measurements(p: &Params, inputs: &[Inputs]) -> Vec<Sample> {
             let yaw_acc = yaw.update(u.yaw_rate, DT, p.yaw_acc_tau);
             let point = op.update(vehicle::operating_point_signals(u), DT, p.load_tau);
             let model = vehicle::Measurement::build(p, u, &point, &mut slip_noise, DT);
-            Sample { model, y: Vector3::new(u.longitudinal_acceleration, u.lateral_acceleration, yaw_acc) }
+            Sample {
+                model,
+                y: Vector3::new(u.longitudinal_acceleration, u.lateral_acceleration, yaw_acc),
+            }
         })
         .collect()
 }
 
 /// Runs the filter over every sample; returns the R each update used and the μ's after it.
-fn run(filter: &mut MuFilter, samples: &[Sample], r_nominal: &Matrix3<f64>, decay: f64) -> Vec<(Matrix3<f64>, [f64; 4])> {
+fn run(
+    filter: &mut MuFilter,
+    samples: &[Sample],
+    r_nominal: &Matrix3<f64>,
+    decay: f64,
+) -> Vec<(Matrix3<f64>, [f64; 4])> {
     samples
         .iter()
         .map(|s| {
@@ -83,9 +90,20 @@ fn main() -> Result<(), Box<dyn Error>> {
     if args.len() < 3 {
         return Err("usage: ukf_trajectory INPUTS.csv OUT_PREFIX [REPEATS]".into());
     }
-    let repeats: usize = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(5).max(1);
-    let inputs: Vec<Inputs> = input_csv::read(&args[1], "", &[])?.into_iter().map(|r| r.inputs).collect();
-    let params = Params { filter_type: 0, ..Params::default() };
+    let repeats: usize = args
+        .get(3)
+        .map(|s| s.parse())
+        .transpose()?
+        .unwrap_or(5)
+        .max(1);
+    let inputs: Vec<Inputs> = input_csv::read(&args[1], "", &[])?
+        .into_iter()
+        .map(|r| r.inputs)
+        .collect();
+    let params = Params {
+        filter_type: 0,
+        ..Params::default()
+    };
     let est = Estimator::new(params, placeholder_table())?;
     let p = est.params();
     let initial: MuFilter = est.filter().clone();
@@ -117,7 +135,10 @@ fn main() -> Result<(), Box<dyn Error>> {
             "slip_noise_window": vehicle::SLIP_NOISE_WINDOW, "slip_resolved_sigmas": vehicle::SLIP_RESOLVED_SIGMAS,
         },
     });
-    std::fs::write(format!("{}.json", args[2]), serde_json::to_string_pretty(&settings)?)?;
+    std::fs::write(
+        format!("{}.json", args[2]),
+        serde_json::to_string_pretty(&settings)?,
+    )?;
     let mut csv = String::from("h00,h01,h02,h03,h10,h11,h12,h13,h20,h21,h22,h23,y0,y1,y2,");
     csv.push_str("r00,r01,r02,r10,r11,r12,r20,r21,r22,muFL,muFR,muRL,muRR\n");
     for (s, (r, m)) in samples.iter().zip(&mu) {
@@ -133,6 +154,11 @@ fn main() -> Result<(), Box<dyn Error>> {
         csv.push('\n');
     }
     std::fs::write(format!("{}.csv", args[2]), csv)?;
-    println!("rust_ukf_step_seconds_median {:.6e} samples {} repeats {}", times[times.len() / 2], samples.len(), repeats);
+    println!(
+        "rust_ukf_step_seconds_median {:.6e} samples {} repeats {}",
+        times[times.len() / 2],
+        samples.len(),
+        repeats
+    );
     Ok(())
 }

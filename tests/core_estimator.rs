@@ -24,7 +24,10 @@ fn run(e: &mut Estimator, s: &Scenario, from: f64, seconds: f64) -> Vec<(f64, Ou
 }
 
 fn all_finite(o: &Outputs) -> bool {
-    [o.mu, o.mu_aukf, o.mu_rack, o.mu_std, o.rack_force].iter().chain(o.mu_wheel.iter()).all(|v| v.is_finite())
+    [o.mu, o.mu_aukf, o.mu_rack, o.mu_std, o.rack_force]
+        .iter()
+        .chain(o.mu_wheel.iter())
+        .all(|v| v.is_finite())
 }
 
 /// Sensor noise (1-σ) added to model-consistent inputs, from a fixed seed.
@@ -39,11 +42,29 @@ struct SensorNoise {
 }
 
 /// A mid-grade MEMS IMU at 1 kHz, exact speeds.
-const IMU: SensorNoise = SensorNoise { accel: 0.1, yaw_rate: 0.002, speed: 0.0, wheel_speed: 0.0, zero_ax: false };
+const IMU: SensorNoise = SensorNoise {
+    accel: 0.1,
+    yaw_rate: 0.002,
+    speed: 0.0,
+    wheel_speed: 0.0,
+    zero_ax: false,
+};
 /// The plant team's `sim` preset: IMU plus 0.003 m/s on v_x and 0.005 rad/s per wheel.
-const IMU_AND_SPEEDS: SensorNoise = SensorNoise { accel: 0.05, yaw_rate: 0.003, speed: 0.003, wheel_speed: 0.005, zero_ax: false };
+const IMU_AND_SPEEDS: SensorNoise = SensorNoise {
+    accel: 0.05,
+    yaw_rate: 0.003,
+    speed: 0.003,
+    wheel_speed: 0.005,
+    zero_ax: false,
+};
 
-fn noisy_run(e: &mut Estimator, s: &Scenario, seconds: f64, seed: u64, noise: SensorNoise) -> Vec<(f64, Outputs)> {
+fn noisy_run(
+    e: &mut Estimator,
+    s: &Scenario,
+    seconds: f64,
+    seed: u64,
+    noise: SensorNoise,
+) -> Vec<(f64, Outputs)> {
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
@@ -78,7 +99,11 @@ fn aukf_converges_within_one_second_in_a_well_excited_turn() {
         for mu in [0.3, 0.85] {
             // The data are the estimator's own Dugoff model: no tire-model error to bound
             // (its bound, 12 % of μ at full utilisation, alone fails maxValidRelStd).
-            let mut e = estimator(Params { filter_type, tire_model_error: 0.0, ..Params::default() });
+            let mut e = estimator(Params {
+                filter_type,
+                tire_model_error: 0.0,
+                ..Params::default()
+            });
             let trace = noisy_run(&mut e, &Scenario::cornering(mu), 3.0, 17, IMU);
             let settled = trace
                 .iter()
@@ -89,7 +114,10 @@ fn aukf_converges_within_one_second_in_a_well_excited_turn() {
                 .unwrap_or(f64::INFINITY);
             let last = trace.last().unwrap().1;
             println!("filter {filter_type}, μ {mu}: within 0.05 and valid from {settled:.3} s; final μ {:.4} ± {:.4}", last.mu, last.mu_std);
-            assert!(settled < 1.0, "filter {filter_type}, μ {mu}: settled at {settled}");
+            assert!(
+                settled < 1.0,
+                "filter {filter_type}, μ {mu}: settled at {settled}"
+            );
             assert_eq!(last.segment, Segment::Aukf);
             assert!((last.mu - mu).abs() < 3.0 * last.mu_std + 0.01);
         }
@@ -101,11 +129,18 @@ fn rack_segment_reads_mu_from_the_table_at_large_angles() {
     // 5° at 20 m/s: the rack segment, μ from the settled ESO and the table within 0.03 (the
     // table's between-curve interpolation error bound) within 0.5 s.
     for mu in [0.35, 0.75] {
-        let s = Scenario { delta: 5.0_f64.to_radians(), ..Scenario::cornering(mu) }.steady(&Params::default());
+        let s = Scenario {
+            delta: 5.0_f64.to_radians(),
+            ..Scenario::cornering(mu)
+        }
+        .steady(&Params::default());
         let mut e = estimator(Params::default());
         let trace = run(&mut e, &s, 0.0, 1.0);
         let (_, o) = trace[499];
-        println!("rack: μ {mu} → {:.4} ± {:.4}, F {:.1} N, valid {}", o.mu, o.mu_std, o.rack_force, o.valid);
+        println!(
+            "rack: μ {mu} → {:.4} ± {:.4}, F {:.1} N, valid {}",
+            o.mu, o.mu_std, o.rack_force, o.valid
+        );
         assert_eq!(o.segment, Segment::Rack);
         assert!(o.valid);
         assert!((o.mu - mu).abs() < 0.03, "{}", o.mu);
@@ -116,26 +151,48 @@ fn rack_segment_reads_mu_from_the_table_at_large_angles() {
 #[test]
 fn right_turns_read_like_left_turns() {
     // The rack force is odd in δ; folding its sign must give the same μ for a right turn.
-    let s = Scenario { delta: -5.0_f64.to_radians(), yaw_rate: -0.3, sideslip: 0.02, ..Scenario::cornering(0.6) }.steady(&Params::default());
+    let s = Scenario {
+        delta: -5.0_f64.to_radians(),
+        yaw_rate: -0.3,
+        sideslip: 0.02,
+        ..Scenario::cornering(0.6)
+    }
+    .steady(&Params::default());
     let mut e = estimator(Params::default());
     let o = run(&mut e, &s, 0.0, 0.5).last().unwrap().1;
-    assert!(o.rack_force < 0.0 && (o.mu_rack - 0.6).abs() < 0.03, "{o:?}");
+    assert!(
+        o.rack_force < 0.0 && (o.mu_rack - 0.6).abs() < 0.03,
+        "{o:?}"
+    );
 }
 
 #[test]
 fn linear_range_is_held_not_guessed() {
     // A gentle turn (≈ 0.03 g): a physical tire is in its linear range, where μ is not
     // observable. The gate must hold μ at its prior and report invalid — not converge.
-    let s = Scenario { delta: 0.004, yaw_rate: 0.03, sideslip: -0.002, ..Scenario::cornering(0.3) }.steady(&Params::default());
+    let s = Scenario {
+        delta: 0.004,
+        yaw_rate: 0.03,
+        sideslip: -0.002,
+        ..Scenario::cornering(0.3)
+    }
+    .steady(&Params::default());
     let mut e = estimator(Params::default());
     let trace = run(&mut e, &s, 0.0, 2.0);
     let o = trace.last().unwrap().1;
     assert_eq!(o.mu_aukf, Params::default().mu_init, "held at the prior");
     assert!(trace.iter().all(|(_, o)| !o.valid));
     // A μ-scaled ("force" mode) plant opts out of the utilisation gate and converges.
-    let mut e = estimator(Params { min_saturation: 0.0, min_sensitivity: 0.0, ..Params::default() });
+    let mut e = estimator(Params {
+        min_saturation: 0.0,
+        min_sensitivity: 0.0,
+        ..Params::default()
+    });
     let o = run(&mut e, &s, 0.0, 2.0).last().unwrap().1;
-    println!("gentle turn, utilisation gate off: μ {:.3} ± {:.3}", o.mu, o.mu_std);
+    println!(
+        "gentle turn, utilisation gate off: μ {:.3} ± {:.3}",
+        o.mu, o.mu_std
+    );
     assert!((o.mu_aukf - 0.3).abs() < 0.1);
 }
 
@@ -145,8 +202,15 @@ fn speed_sensor_noise_does_not_throw_the_wheels_between_the_clamps() {
     // normalized longitudinal force. The filtered operating point and the slip term in R
     // must keep every wheel μ off the clamps (within 0.25 of the truth) and the mean within
     // 0.05 from 0.5 s on (the plant team measured 0.05 ↔ 1.2 jumps before the fix).
-    let s = Scenario { speed: 13.9, ..Scenario::cornering(0.85) }.steady(&Params::default());
-    let mut e = estimator(Params { min_saturation: 0.0, ..Params::default() });
+    let s = Scenario {
+        speed: 13.9,
+        ..Scenario::cornering(0.85)
+    }
+    .steady(&Params::default());
+    let mut e = estimator(Params {
+        min_saturation: 0.0,
+        ..Params::default()
+    });
     let trace = noisy_run(&mut e, &s, 3.0, 23, IMU_AND_SPEEDS);
     let (mut worst_wheel, mut worst_mean): (f64, f64) = (0.0, 0.0);
     for (_, o) in trace.iter().filter(|(t, _)| *t >= 0.5) {
@@ -156,7 +220,10 @@ fn speed_sensor_noise_does_not_throw_the_wheels_between_the_clamps() {
         }
     }
     println!("speed noise: worst wheel error {worst_wheel:.3}, worst mean error {worst_mean:.3}");
-    assert!(worst_wheel < 0.25 && worst_mean < 0.05, "{worst_wheel} {worst_mean}");
+    assert!(
+        worst_wheel < 0.25 && worst_mean < 0.05,
+        "{worst_wheel} {worst_mean}"
+    );
 }
 
 #[test]
@@ -164,12 +231,36 @@ fn straight_driving_holds_mu_even_without_the_utilisation_gate() {
     // Constant speed: the drive slip only balances drag, so the IMU reads a_x ≈ 0 while the
     // model's F_x0 is not zero. Nothing here carries μ: with minTireUtilisation = 0 the
     // sensitivity gate must still hold μ at its prior (±0.02) and report invalid.
-    let s = Scenario { delta: 0.0, sideslip: 0.0, yaw_rate: 0.0, speed: 13.9, ..Scenario::cornering(0.85) };
-    let mut e = estimator(Params { min_saturation: 0.0, ..Params::default() });
-    let trace = noisy_run(&mut e, &s, 3.0, 29, SensorNoise { zero_ax: true, ..IMU_AND_SPEEDS });
+    let s = Scenario {
+        delta: 0.0,
+        sideslip: 0.0,
+        yaw_rate: 0.0,
+        speed: 13.9,
+        ..Scenario::cornering(0.85)
+    };
+    let mut e = estimator(Params {
+        min_saturation: 0.0,
+        ..Params::default()
+    });
+    let trace = noisy_run(
+        &mut e,
+        &s,
+        3.0,
+        29,
+        SensorNoise {
+            zero_ax: true,
+            ..IMU_AND_SPEEDS
+        },
+    );
     let valid = trace.iter().filter(|(_, o)| o.valid).count();
-    let drift = trace.iter().map(|(_, o)| (o.mu_aukf - 0.5).abs()).fold(0.0, f64::max);
-    println!("straight: valid {valid} of {} samples, max drift {drift:.4}", trace.len());
+    let drift = trace
+        .iter()
+        .map(|(_, o)| (o.mu_aukf - 0.5).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "straight: valid {valid} of {} samples, max drift {drift:.4}",
+        trace.len()
+    );
     assert!(drift < 0.02 && valid == 0, "drift {drift}, valid {valid}");
 }
 
@@ -200,7 +291,10 @@ fn hostile_input_never_reaches_an_output_and_recovery_is_timely() {
     // recoveryTime of continuous updates before it counts as supported; the ESO re-settles
     // in 5 time constants ≈ 47 ms, inside that; the 50 ms is margin. μ is still within 0.05.
     // Model-consistent data: no tire-model error to bound (see the convergence test).
-    let p = Params { tire_model_error: 0.0, ..Params::default() };
+    let p = Params {
+        tire_model_error: 0.0,
+        ..Params::default()
+    };
     let s = Scenario::cornering(0.6);
     let mut base = estimator(p);
     let mut t = 0.0;
@@ -221,9 +315,16 @@ fn hostile_input_never_reaches_an_output_and_recovery_is_timely() {
             }
             let back = t + 10.0;
             let trace = run(&mut e, &s, back, 1.0);
-            let first_valid = trace.iter().find(|(_, o)| o.valid).map(|(tt, _)| tt - back).unwrap_or(f64::INFINITY);
+            let first_valid = trace
+                .iter()
+                .find(|(_, o)| o.valid)
+                .map(|(tt, _)| tt - back)
+                .unwrap_or(f64::INFINITY);
             worst_recovery = worst_recovery.max(first_valid);
-            assert!(first_valid <= 5.0 * p.yaw_acc_tau + p.hold_timeout + 0.05, "field {field}, {bad}: recovery {first_valid}");
+            assert!(
+                first_valid <= 5.0 * p.yaw_acc_tau + p.hold_timeout + 0.05,
+                "field {field}, {bad}: recovery {first_valid}"
+            );
             assert!((trace.last().unwrap().1.mu - 0.6).abs() < 0.05);
         }
     }
@@ -287,14 +388,24 @@ fn load_rejects_a_wrong_length_or_marker_and_keeps_the_state() {
     e.save_state(&mut blob);
     let before = e.outputs();
     let err = e.load_state(&blob[..blob.len() - 8]).unwrap_err();
-    assert!(err.contains(&format!("has {} bytes, expected {}", blob.len() - 8, blob.len())), "{err}");
+    assert!(
+        err.contains(&format!(
+            "has {} bytes, expected {}",
+            blob.len() - 8,
+            blob.len()
+        )),
+        "{err}"
+    );
     let mut bad = blob.clone();
     bad[0] ^= 0xff;
     assert!(e.load_state(&bad).unwrap_err().contains("RAESTAT1"));
     let mut bad_flag = blob.clone();
     let n = bad_flag.len();
     bad_flag[n - 8] = 7; // the final word is the `valid` flag
-    assert!(e.load_state(&bad_flag).unwrap_err().contains("is not 0 or 1"));
+    assert!(e
+        .load_state(&bad_flag)
+        .unwrap_err()
+        .contains("is not 0 or 1"));
     assert_eq!(e.outputs(), before);
 }
 
@@ -303,14 +414,27 @@ fn tunable_parameters_change_mid_run() {
     // Switching to the smooth blend and moving the thresholds between steps takes effect at
     // once; invalid values are refused with the parameter's name.
     let mut e = estimator(Params::default());
-    let s = Scenario { delta: 3.0_f64.to_radians(), ..Scenario::cornering(0.6) }.steady(&Params::default());
+    let s = Scenario {
+        delta: 3.0_f64.to_radians(),
+        ..Scenario::cornering(0.6)
+    }
+    .steady(&Params::default());
     run(&mut e, &s, 0.0, 0.3);
     assert_eq!(e.outputs().segment, Segment::Blend);
-    let p = Params { theta_low: 0.06, theta_high: 0.08, ..*e.params() };
+    let p = Params {
+        theta_low: 0.06,
+        theta_high: 0.08,
+        ..*e.params()
+    };
     e.set_params(p).unwrap();
     run(&mut e, &s, 0.3, 0.01);
     assert_eq!(e.outputs().segment, Segment::Aukf);
-    let err = e.set_params(Params { theta_low: 0.09, ..p }).unwrap_err();
+    let err = e
+        .set_params(Params {
+            theta_low: 0.09,
+            ..p
+        })
+        .unwrap_err();
     assert!(err.contains("angleLow"), "{err}");
     assert_eq!(*e.params(), p);
 }
@@ -327,16 +451,32 @@ fn validity_needs_sigma_inside_a_share_of_mu() {
         let mut e = estimator(p);
         let trace = noisy_run(&mut e, &s, 2.0, 17, IMU);
         let tail = &trace[trace.len() - 500..];
-        let sd = tail.iter().map(|(_, o)| o.mu_std / o.mu).fold(0.0_f64, f64::max);
-        (tail.iter().filter(|(_, o)| o.valid).count(), sd, tail.iter().map(|(_, o)| o.mu_std).fold(0.0_f64, f64::max))
+        let sd = tail
+            .iter()
+            .map(|(_, o)| o.mu_std / o.mu)
+            .fold(0.0_f64, f64::max);
+        (
+            tail.iter().filter(|(_, o)| o.valid).count(),
+            sd,
+            tail.iter().map(|(_, o)| o.mu_std).fold(0.0_f64, f64::max),
+        )
     };
     let base = Params::default();
-    let (clean, _, _) = flags(Params { tire_model_error: 0.0, ..base });
+    let (clean, _, _) = flags(Params {
+        tire_model_error: 0.0,
+        ..base
+    });
     let (bounded, rel, abs) = flags(base);
-    let (lifted, _, _) = flags(Params { max_valid_rel_std: 10.0, ..base });
+    let (lifted, _, _) = flags(Params {
+        max_valid_rel_std: 10.0,
+        ..base
+    });
     println!("valid of 500: clean {clean}, with tire bound {bounded} (σ/μ ≤ {rel:.3}, σ ≤ {abs:.3}), relative limit lifted {lifted}");
     assert_eq!(clean, 500);
-    assert!(abs < base.max_valid_std && rel > base.max_valid_rel_std, "σ {abs}, σ/μ {rel}");
+    assert!(
+        abs < base.max_valid_std && rel > base.max_valid_rel_std,
+        "σ {abs}, σ/μ {rel}"
+    );
     assert_eq!(bounded, 0);
     assert_eq!(lifted, 500);
 }

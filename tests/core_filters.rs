@@ -11,7 +11,11 @@ type M3 = SMatrix<f64, 3, 3>;
 type H = SMatrix<f64, 3, 4>;
 type Filter = Ukf<4, 3, 9>;
 
-const SPREAD: SigmaSpread = SigmaSpread { alpha: 1.0, beta: 2.0, kappa: 0.0 };
+const SPREAD: SigmaSpread = SigmaSpread {
+    alpha: 1.0,
+    beta: 2.0,
+    kappa: 0.0,
+};
 /// The estimator's adaptive settings (its divergence window is 100 samples at 1 kHz).
 const OFF: Adaptive = Adaptive {
     enabled: false,
@@ -23,9 +27,16 @@ const OFF: Adaptive = Adaptive {
     q_max: 1e2,
     detect_window: 100.0,
 };
-const ON: Adaptive = Adaptive { enabled: true, ..OFF };
+const ON: Adaptive = Adaptive {
+    enabled: true,
+    ..OFF
+};
 /// Bounds wide enough never to bind in the linear toy (clamping would break exactness).
-const WIDE: Bounds = Bounds { x_min: -1e9, x_max: 1e9, p_max: 1e9 };
+const WIDE: Bounds = Bounds {
+    x_min: -1e9,
+    x_max: 1e9,
+    p_max: 1e9,
+};
 
 fn random_h(rng: &mut impl Rng) -> H {
     H::from_fn(|_, _| rng.gen_range(-2.0..2.0))
@@ -38,7 +49,13 @@ fn plain_ukf_equals_the_exact_kalman_filter_on_a_linear_gaussian_problem() {
     // for the Cholesky factors and eigenvalue clipping over 500 steps.
     let mut rng = rand::rngs::StdRng::seed_from_u64(11);
     let n = Normal::new(0.0, 1.0).unwrap();
-    let f = M4::from_fn(|i, j| if i == j { 0.95 } else { 0.02 * (i as f64 - j as f64) });
+    let f = M4::from_fn(|i, j| {
+        if i == j {
+            0.95
+        } else {
+            0.02 * (i as f64 - j as f64)
+        }
+    });
     let q = M4::from_diagonal_element(1e-3) + M4::from_element(2e-4);
     let r = M3::from_diagonal(&nalgebra::Vector3::new(0.05, 0.02, 0.1));
     let x0 = SVector::<f64, 4>::new(0.3, -0.2, 0.5, 0.1);
@@ -50,7 +67,8 @@ fn plain_ukf_equals_the_exact_kalman_filter_on_a_linear_gaussian_problem() {
     for _ in 0..500 {
         let h = random_h(&mut rng);
         truth = f * truth + SVector::<f64, 4>::from_fn(|_, _| 0.03 * n.sample(&mut rng));
-        let y = h * truth + SVector::<f64, 3>::from_fn(|i, _| r[(i, i)].sqrt() * n.sample(&mut rng));
+        let y =
+            h * truth + SVector::<f64, 3>::from_fn(|i, _| r[(i, i)].sqrt() * n.sample(&mut rng));
         // Exact KF.
         x = f * x;
         p = f * p * f.transpose() + q;
@@ -62,7 +80,9 @@ fn plain_ukf_equals_the_exact_kalman_filter_on_a_linear_gaussian_problem() {
         // UKF.
         ukf.predict(|s| f * s);
         assert!(ukf.update(&y, |s| h * s));
-        worst = worst.max((ukf.x - x).abs().max()).max((ukf.p - p).abs().max());
+        worst = worst
+            .max((ukf.x - x).abs().max())
+            .max((ukf.p - p).abs().max());
     }
     println!("max |UKF − KF| = {worst:e}");
     assert!(worst < 1e-9, "{worst}");
@@ -81,8 +101,20 @@ fn mu_problem() -> (H, M3) {
 fn mu_filter(adaptive: Adaptive) -> Filter {
     let (_, r) = mu_problem();
     let x0 = SVector::<f64, 4>::repeat(0.8);
-    let b = Bounds { x_min: 0.05, x_max: 1.2, p_max: 1.0 };
-    Ukf::new(x0, M4::identity() * 1e-4, M4::identity() * 1e-6, r, SPREAD, adaptive, b)
+    let b = Bounds {
+        x_min: 0.05,
+        x_max: 1.2,
+        p_max: 1.0,
+    };
+    Ukf::new(
+        x0,
+        M4::identity() * 1e-4,
+        M4::identity() * 1e-6,
+        r,
+        SPREAD,
+        adaptive,
+        b,
+    )
 }
 
 #[test]
@@ -110,7 +142,8 @@ fn false_alarm_rate(adaptive: Adaptive) -> f64 {
     let steps = 20_000;
     let mut above = 0;
     for _ in 0..steps {
-        let y = h * truth + SVector::<f64, 3>::from_fn(|i, _| r[(i, i)].sqrt() * n.sample(&mut rng));
+        let y =
+            h * truth + SVector::<f64, 3>::from_fn(|i, _| r[(i, i)].sqrt() * n.sample(&mut rng));
         f.predict(|x| *x);
         f.update(&y, |x| h * x);
         if f.rho > 1.0 {
@@ -129,7 +162,11 @@ fn rho_is_rarely_above_one_on_consistent_noisy_data() {
     // paper's single-sample test (window 1) fires on 11 % of these steps (measured; more
     // than χ²₃'s 2.9 % because each ρ > 1 inflates Q̂ through the Sage–Husa bracket, which
     // makes P_yy anisotropic).
-    let single = false_alarm_rate(Adaptive { zeta: 3.0, detect_window: 1.0, ..ON });
+    let single = false_alarm_rate(Adaptive {
+        zeta: 3.0,
+        detect_window: 1.0,
+        ..ON
+    });
     let averaged = false_alarm_rate(Adaptive { zeta: 3.0, ..ON });
     println!("fraction of steps with rho > 1 on consistent data: single-sample {single:.4}, averaged {averaged:.4}");
     assert!(averaged < 0.001, "{averaged}");
@@ -143,8 +180,9 @@ fn rho_rises_above_one_when_mu_steps_and_the_aukf_recovers_faster() {
     let (h, r) = mu_problem();
     let mut rng = rand::rngs::StdRng::seed_from_u64(9);
     let n = Normal::new(0.0, 1.0).unwrap();
-    let noise: Vec<SVector<f64, 3>> =
-        (0..3000).map(|_| SVector::<f64, 3>::from_fn(|i, _| r[(i, i)].sqrt() * n.sample(&mut rng))).collect();
+    let noise: Vec<SVector<f64, 3>> = (0..3000)
+        .map(|_| SVector::<f64, 3>::from_fn(|i, _| r[(i, i)].sqrt() * n.sample(&mut rng)))
+        .collect();
     let run = |adaptive: Adaptive| {
         let mut f = mu_filter(adaptive);
         let mut max_rho: f64 = 1.0;
@@ -167,7 +205,10 @@ fn rho_rises_above_one_when_mu_steps_and_the_aukf_recovers_faster() {
     let (_, ukf_steps) = run(OFF);
     println!("max rho after the step {rho:.1}; steps to 0.05: AUKF {aukf_steps}, UKF {ukf_steps}");
     assert!(rho >= 5.0, "{rho}");
-    assert!(aukf_steps < ukf_steps, "AUKF {aukf_steps} vs UKF {ukf_steps}");
+    assert!(
+        aukf_steps < ukf_steps,
+        "AUKF {aukf_steps} vs UKF {ukf_steps}"
+    );
 }
 
 #[test]
@@ -184,7 +225,13 @@ fn sage_husa_q_hat_stays_positive_definite_under_adversarial_data() {
         let h = match k % 4 {
             0 => random_h(&mut rng),
             1 => random_h(&mut rng) * 1e-6,
-            2 => H::from_fn(|_, j| if j == 0 { rng.gen_range(-5.0..5.0) } else { 0.0 }),
+            2 => H::from_fn(|_, j| {
+                if j == 0 {
+                    rng.gen_range(-5.0..5.0)
+                } else {
+                    0.0
+                }
+            }),
             _ => mu_problem().0,
         };
         let scale = [1.0, 1e3, 1e6][(k % 3) as usize];
@@ -192,12 +239,25 @@ fn sage_husa_q_hat_stays_positive_definite_under_adversarial_data() {
         f.predict(|x| *x);
         f.update(&y, |x| h * x);
         let q = f.q_hat;
-        assert!((q - q.transpose()).abs().max() <= 1e-12 * q.abs().max(), "step {k}: Q̂ not symmetric");
+        assert!(
+            (q - q.transpose()).abs().max() <= 1e-12 * q.abs().max(),
+            "step {k}: Q̂ not symmetric"
+        );
         let eig = q.symmetric_eigen().eigenvalues;
         min_eig = min_eig.min(eig.min());
-        assert!(eig.min() >= lo * (1.0 - 1e-9), "step {k}: λ_min(Q̂) = {}", eig.min());
-        assert!(eig.max() <= hi * (1.0 + 1e-9), "step {k}: λ_max(Q̂) = {}", eig.max());
-        assert!(f.p.iter().all(|v| v.is_finite()) && f.p.symmetric_eigen().eigenvalues.min() >= -1e-12);
+        assert!(
+            eig.min() >= lo * (1.0 - 1e-9),
+            "step {k}: λ_min(Q̂) = {}",
+            eig.min()
+        );
+        assert!(
+            eig.max() <= hi * (1.0 + 1e-9),
+            "step {k}: λ_max(Q̂) = {}",
+            eig.max()
+        );
+        assert!(
+            f.p.iter().all(|v| v.is_finite()) && f.p.symmetric_eigen().eigenvalues.min() >= -1e-12
+        );
         assert!(f.x.iter().all(|&v| (0.05..=1.2).contains(&v)));
     }
     println!("smallest eigenvalue of Q̂ seen: {min_eig:e}");
@@ -216,7 +276,11 @@ fn coloured_run(adaptive: Adaptive, seed: u64) -> f64 {
     let r = M3::from_diagonal(&nalgebra::Vector3::new(0.05, 0.05, 1.0));
     let q = wheel_cov(1e-6, 0.99);
     let x0 = SVector::<f64, 4>::repeat(0.5);
-    let b = Bounds { x_min: 0.05, x_max: 1.2, p_max: 1.0 };
+    let b = Bounds {
+        x_min: 0.05,
+        x_max: 1.2,
+        p_max: 1.0,
+    };
     let mut f: Filter = Ukf::new(x0, wheel_cov(1.0, 0.99), q, r, SPREAD, adaptive, b);
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let n = Normal::new(0.0, 1.0).unwrap();

@@ -1,7 +1,9 @@
 //! Segment selection: the paper's hard switch, its average band, and the smooth blend with
 //! hysteresis (continuous, chatter-free); validity and 1-σ combination.
 
-use RoadAdhesionEstimator::estimator::fusion::{fuse, variance_weighted, SegmentSelector, Source, Weighting};
+use RoadAdhesionEstimator::estimator::fusion::{
+    fuse, variance_weighted, SegmentSelector, Source, Weighting,
+};
 use RoadAdhesionEstimator::estimator::{Params, Segment};
 
 fn deg(d: f64) -> f64 {
@@ -11,7 +13,10 @@ fn deg(d: f64) -> f64 {
 #[test]
 fn hard_switch_uses_the_paper_thresholds_and_averages_between() {
     // Without hysteresis the switch is the paper's exactly.
-    let p = Params { hysteresis: 0.0, ..Params::default() };
+    let p = Params {
+        hysteresis: 0.0,
+        ..Params::default()
+    };
     let mut s = SegmentSelector::default();
     // Defaults are the paper's 2.78° and 3.2° (to the 1e-5 rad the table stores them).
     assert!((p.theta_low - deg(2.78)).abs() < 1e-5 && (p.theta_high - deg(3.2)).abs() < 1e-5);
@@ -24,15 +29,33 @@ fn hard_switch_uses_the_paper_thresholds_and_averages_between() {
         (deg(3.21), 1.0, Segment::Rack),
         (deg(11.0), 1.0, Segment::Rack),
     ] {
-        assert_eq!(s.weigh(angle, &p), Weighting { w_rack: w, segment: seg }, "{angle}");
+        assert_eq!(
+            s.weigh(angle, &p),
+            Weighting {
+                w_rack: w,
+                segment: seg
+            },
+            "{angle}"
+        );
     }
 }
 
 #[test]
 fn average_band_gives_the_mean_of_the_two_methods() {
-    let w = Weighting { w_rack: 0.5, segment: Segment::Blend };
-    let a = Source { mu: 0.8, std: 0.04, valid: true };
-    let r = Source { mu: 0.6, std: 0.03, valid: true };
+    let w = Weighting {
+        w_rack: 0.5,
+        segment: Segment::Blend,
+    };
+    let a = Source {
+        mu: 0.8,
+        std: 0.04,
+        valid: true,
+    };
+    let r = Source {
+        mu: 0.6,
+        std: 0.03,
+        valid: true,
+    };
     let f = fuse(a, r, &w);
     assert!((f.mu - 0.7).abs() < 1e-15);
     // Independent errors plus the disagreement: σ = sqrt(0.25·0.04² + 0.25·0.03² + 0.25·0.2²)
@@ -47,13 +70,35 @@ fn average_band_gives_the_mean_of_the_two_methods() {
 
 #[test]
 fn validity_requires_every_weighted_source() {
-    let good = Source { mu: 0.5, std: 0.01, valid: true };
-    let bad = Source { valid: false, ..good };
-    let aukf_only = Weighting { w_rack: 0.0, segment: Segment::Aukf };
-    let rack_only = Weighting { w_rack: 1.0, segment: Segment::Rack };
-    let blend = Weighting { w_rack: 0.5, segment: Segment::Blend };
-    assert!(fuse(good, bad, &aukf_only).valid, "an unweighted rack does not matter");
-    assert!(fuse(bad, good, &rack_only).valid, "an unweighted AUKF does not matter");
+    let good = Source {
+        mu: 0.5,
+        std: 0.01,
+        valid: true,
+    };
+    let bad = Source {
+        valid: false,
+        ..good
+    };
+    let aukf_only = Weighting {
+        w_rack: 0.0,
+        segment: Segment::Aukf,
+    };
+    let rack_only = Weighting {
+        w_rack: 1.0,
+        segment: Segment::Rack,
+    };
+    let blend = Weighting {
+        w_rack: 0.5,
+        segment: Segment::Blend,
+    };
+    assert!(
+        fuse(good, bad, &aukf_only).valid,
+        "an unweighted rack does not matter"
+    );
+    assert!(
+        fuse(bad, good, &rack_only).valid,
+        "an unweighted AUKF does not matter"
+    );
     assert!(!fuse(good, bad, &blend).valid && !fuse(bad, good, &blend).valid);
     assert!(!fuse(bad, good, &aukf_only).valid && !fuse(good, bad, &rack_only).valid);
 }
@@ -63,7 +108,10 @@ fn smooth_blend_has_no_jump_anywhere() {
     // Sweep |δ| from 0 to 6° and back in 0.001° steps: the rack weight may change by at
     // most the ramp slope times the step (plus rounding), i.e. it is continuous, and it
     // spans the full 0 → 1 → 0.
-    let p = Params { smooth_blend: true, ..Params::default() };
+    let p = Params {
+        smooth_blend: true,
+        ..Params::default()
+    };
     let mut s = SegmentSelector::default();
     let step = deg(0.001);
     let slope = 1.0 / (p.theta_high - p.theta_low);
@@ -73,7 +121,10 @@ fn smooth_blend_has_no_jump_anywhere() {
     let down = (0..=6000).rev().map(|i| i as f64 * step);
     for a in up.chain(down) {
         let w = s.weigh(a, &p).w_rack;
-        assert!((w - last).abs() <= slope * step + 1e-12, "jump {last} → {w} at {a}");
+        assert!(
+            (w - last).abs() <= slope * step + 1e-12,
+            "jump {last} → {w} at {a}"
+        );
         last = w;
         lo = lo.min(w);
         hi = hi.max(w);
@@ -83,7 +134,14 @@ fn smooth_blend_has_no_jump_anywhere() {
 
 /// Sweeps |δ| with `step` from `from` towards `to`; returns the first angle at which the
 /// segment becomes `target`.
-fn switch_point(s: &mut SegmentSelector, p: &Params, from: f64, to: f64, step: f64, target: Segment) -> f64 {
+fn switch_point(
+    s: &mut SegmentSelector,
+    p: &Params,
+    from: f64,
+    to: f64,
+    step: f64,
+    target: Segment,
+) -> f64 {
     let n = ((to - from) / step).abs().ceil() as usize;
     let dir = (to - from).signum();
     (0..=n)
@@ -94,7 +152,10 @@ fn switch_point(s: &mut SegmentSelector, p: &Params, from: f64, to: f64, step: f
 
 #[test]
 fn hysteresis_stops_chatter_and_shifts_the_switching_points() {
-    let p = Params { smooth_blend: true, ..Params::default() };
+    let p = Params {
+        smooth_blend: true,
+        ..Params::default()
+    };
     let h = p.hysteresis;
     let step = deg(0.0005);
     // Mid-band: once a ±h/4 dither (peak-to-peak h/2, inside the play) has pushed the play
@@ -116,7 +177,10 @@ fn hysteresis_stops_chatter_and_shifts_the_switching_points() {
     let mut s = SegmentSelector::default();
     let up = switch_point(&mut s, &p, 0.0, deg(6.0), step, Segment::Rack);
     let down = switch_point(&mut s, &p, deg(6.0), 0.0, step, Segment::Blend);
-    assert!((up - down - h).abs() <= 2.0 * step, "up {up}, down {down}, h {h}");
+    assert!(
+        (up - down - h).abs() <= 2.0 * step,
+        "up {up}, down {down}, h {h}"
+    );
     assert!((up - p.theta_high).abs() <= 2.0 * step);
 }
 
@@ -132,24 +196,51 @@ fn hard_switch_hysteresis_stops_chatter_on_a_threshold() {
         s.weigh(i as f64 * step, &p);
     }
     let dither = |s: &mut SegmentSelector, p: &Params| {
-        (0..1000).map(|k| s.weigh(p.theta_low + if k % 2 == 0 { 9e-4 } else { -9e-4 }, p).segment).collect::<Vec<_>>()
+        (0..1000)
+            .map(|k| {
+                s.weigh(p.theta_low + if k % 2 == 0 { 9e-4 } else { -9e-4 }, p)
+                    .segment
+            })
+            .collect::<Vec<_>>()
     };
     // The paper's rule at |δ| = θ_low: not "less than 2.78°", so the average band. The first
     // dither above θ_low enters it and the rest (down to θ_low − 9e-4 > θ_low − h) keep it.
     let segs = dither(&mut s, &p);
-    assert!(segs.iter().all(|&g| g == Segment::Blend), "chatter or not the band with hysteresis");
-    let paper = Params { hysteresis: 0.0, ..Params::default() };
+    assert!(
+        segs.iter().all(|&g| g == Segment::Blend),
+        "chatter or not the band with hysteresis"
+    );
+    let paper = Params {
+        hysteresis: 0.0,
+        ..Params::default()
+    };
     let segs = dither(&mut SegmentSelector::default(), &paper);
-    assert!(segs.contains(&Segment::Aukf) && segs.contains(&Segment::Blend), "the paper's switch should chatter");
+    assert!(
+        segs.contains(&Segment::Aukf) && segs.contains(&Segment::Blend),
+        "the paper's switch should chatter"
+    );
     // Rising, the blend starts at θ_low and the rack at θ_high, exactly; falling, the blend
     // ends at θ_low − h (to two sweep steps).
     let mut s = SegmentSelector::default();
-    let up = switch_point(&mut s, &p, 0.0, deg(2.0) + p.theta_low, step, Segment::Blend);
+    let up = switch_point(
+        &mut s,
+        &p,
+        0.0,
+        deg(2.0) + p.theta_low,
+        step,
+        Segment::Blend,
+    );
     assert!((up - p.theta_low).abs() <= 2.0 * step, "up {up}");
     let up_rack = switch_point(&mut s, &p, up, deg(6.0), step, Segment::Rack);
-    assert!((up_rack - p.theta_high).abs() <= 2.0 * step, "rack from {up_rack}");
+    assert!(
+        (up_rack - p.theta_high).abs() <= 2.0 * step,
+        "rack from {up_rack}"
+    );
     let down = switch_point(&mut s, &p, deg(6.0), 0.0, step, Segment::Aukf);
-    assert!((down - (p.theta_low - p.hysteresis)).abs() <= 2.0 * step, "down {down}");
+    assert!(
+        (down - (p.theta_low - p.hysteresis)).abs() <= 2.0 * step,
+        "down {down}"
+    );
 }
 
 #[test]
@@ -164,12 +255,19 @@ fn a_level_held_at_theta_low_is_the_band_despite_an_overshoot() {
         for k in 0..3000 {
             let t = k as f64 * 1e-3;
             let rise = (t / 0.1).min(1.0);
-            let over = if t > 0.1 { overshoot * (-(t - 0.1) / 0.05).exp() } else { 0.0 };
+            let over = if t > 0.1 {
+                overshoot * (-(t - 0.1) / 0.05).exp()
+            } else {
+                0.0
+            };
             let noise = 0.03 * if k % 3 == 0 { 1.0 } else { -1.0 };
             let a = deg(2.78 * (rise + over) + if t > 0.1 { noise } else { 0.0 });
             segs.push(s.weigh(a, &p).segment);
         }
-        assert!(segs[150..].iter().all(|&g| g == Segment::Blend), "overshoot {overshoot}");
+        assert!(
+            segs[150..].iter().all(|&g| g == Segment::Blend),
+            "overshoot {overshoot}"
+        );
     }
 }
 
@@ -178,29 +276,87 @@ fn band_weights_by_inverse_variance() {
     // σ_a = 0.03, σ_r = 0.04: w_rack = 0.03²/(0.03² + 0.04²) = 0.36, and for agreeing sources
     // the fused σ is the minimum-variance σ_a σ_r/√(σ_a² + σ_r²) = 0.024, below either.
     let p = Params::default();
-    let a = Source { mu: 0.8, std: 0.03, valid: true };
-    let r = Source { mu: 0.8, std: 0.04, valid: true };
-    let band = Weighting { w_rack: 0.5, segment: Segment::Blend };
+    let a = Source {
+        mu: 0.8,
+        std: 0.03,
+        valid: true,
+    };
+    let r = Source {
+        mu: 0.8,
+        std: 0.04,
+        valid: true,
+    };
+    let band = Weighting {
+        w_rack: 0.5,
+        segment: Segment::Blend,
+    };
     let w = variance_weighted(band, &a, &r, &p);
-    assert!((w.w_rack - 0.36).abs() < 1e-12 && w.segment == Segment::Blend, "{w:?}");
+    assert!(
+        (w.w_rack - 0.36).abs() < 1e-12 && w.segment == Segment::Blend,
+        "{w:?}"
+    );
     let f = fuse(a, r, &w);
-    assert!((f.std - 0.024).abs() < 1e-12 && f.std < a.std.min(r.std), "{f:?}");
+    assert!(
+        (f.std - 0.024).abs() < 1e-12 && f.std < a.std.min(r.std),
+        "{f:?}"
+    );
     // The S2 μ = 0.32 case (2.78°, sim): AUKF +10.4 % with σ 11.2 %, rack +0.5 % with σ
     // 7.3 % (measured). The weighted mean must sit nearer the rack than the average does.
-    let (a32, r32) = (Source { mu: 0.32 * 1.104, std: 0.32 * 0.112, valid: true }, Source { mu: 0.32 * 1.005, std: 0.32 * 0.073, valid: true });
+    let (a32, r32) = (
+        Source {
+            mu: 0.32 * 1.104,
+            std: 0.32 * 0.112,
+            valid: true,
+        },
+        Source {
+            mu: 0.32 * 1.005,
+            std: 0.32 * 0.073,
+            valid: true,
+        },
+    );
     let f = fuse(a32, r32, &variance_weighted(band, &a32, &r32, &p));
     let avg = fuse(a32, r32, &band);
-    assert!((f.mu / 0.32 - 1.0).abs() < 0.04 && (avg.mu / 0.32 - 1.0).abs() > 0.05, "{f:?} {avg:?}");
+    assert!(
+        (f.mu / 0.32 - 1.0).abs() < 0.04 && (avg.mu / 0.32 - 1.0).abs() > 0.05,
+        "{f:?} {avg:?}"
+    );
     // Outside the band, with the smooth ramp, or switched off: the weighting is unchanged.
     for (w, q) in [
-        (Weighting { w_rack: 0.0, segment: Segment::Aukf }, p),
-        (Weighting { w_rack: 1.0, segment: Segment::Rack }, p),
-        (band, Params { smooth_blend: true, ..p }),
-        (band, Params { variance_weighted_blend: false, ..p }),
+        (
+            Weighting {
+                w_rack: 0.0,
+                segment: Segment::Aukf,
+            },
+            p,
+        ),
+        (
+            Weighting {
+                w_rack: 1.0,
+                segment: Segment::Rack,
+            },
+            p,
+        ),
+        (
+            band,
+            Params {
+                smooth_blend: true,
+                ..p
+            },
+        ),
+        (
+            band,
+            Params {
+                variance_weighted_blend: false,
+                ..p
+            },
+        ),
     ] {
         assert_eq!(variance_weighted(w, &a, &r, &q), w);
     }
     // No σ to weigh by (both zero): the paper's average.
     let z = Source { std: 0.0, ..a };
-    assert_eq!(variance_weighted(band, &z, &Source { std: 0.0, ..r }, &p).w_rack, 0.5);
+    assert_eq!(
+        variance_weighted(band, &z, &Source { std: 0.0, ..r }, &p).w_rack,
+        0.5
+    );
 }

@@ -46,19 +46,33 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn step_never_allocates() {
-    let p = Params { smooth_blend: true, ..Params::default() };
+    let p = Params {
+        smooth_blend: true,
+        ..Params::default()
+    };
     let mut e = Estimator::new(p, synthetic_table()).unwrap();
     let angles = [0.04, 0.052, 0.09];
     // Inputs are prepared before counting so that only `step` is measured.
     let inputs: Vec<_> = angles
         .iter()
-        .map(|&delta| Scenario { delta, ..Scenario::cornering(0.6) }.steady(&p).inputs(&p, 0.0))
+        .map(|&delta| {
+            Scenario {
+                delta,
+                ..Scenario::cornering(0.6)
+            }
+            .steady(&p)
+            .inputs(&p, 0.0)
+        })
         .collect();
     let mut hostile = inputs[0];
     hostile.lateral_acceleration = f64::NAN;
     COUNTING.with(|c| c.set(true));
     for k in 0..20_000usize {
-        let u = if (5_000..5_500).contains(&k) { &hostile } else { &inputs[(k / 2_000) % 3] };
+        let u = if (5_000..5_500).contains(&k) {
+            &hostile
+        } else {
+            &inputs[(k / 2_000) % 3]
+        };
         let dt = if k < 15_000 { 1.0e-3 } else { 2.0e-3 };
         std::hint::black_box(e.step(u, dt));
     }

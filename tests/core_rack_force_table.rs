@@ -11,12 +11,42 @@ const SPEED: f64 = 13.888889;
 const ANGLES_DEG: [f64; 9] = [3.20, 3.90, 5.00, 6.00, 8.00, 10.00, 11.10, 13.00, 15.00];
 /// ESO rack force [N] of the extra sweeps at the angles above, per true μ.
 const TRUTH: [(f64, [f64; 9]); 6] = [
-    (0.3, [536.1, 487.2, 450.2, 443.5, 414.5, 399.8, 396.0, 391.9, 391.3]),
-    (0.32, [582.0, 530.3, 484.3, 472.9, 439.9, 424.0, 418.7, 412.0, 410.4]),
-    (0.5, [1017.3, 981.3, 865.2, 791.7, 711.0, 657.8, 635.4, 608.7, 591.2]),
-    (0.7, [1309.9, 1415.6, 1420.0, 1301.7, 1095.7, 976.3, 927.8, 863.0, 819.4]),
-    (0.85, [1435.8, 1609.6, 1760.0, 1743.9, 1473.8, 1274.8, 1195.6, 1090.0, 1009.8]),
-    (0.9, [1467.2, 1659.5, 1847.6, 1876.9, 1621.0, 1388.9, 1296.9, 1174.2, 1080.8]),
+    (
+        0.3,
+        [
+            536.1, 487.2, 450.2, 443.5, 414.5, 399.8, 396.0, 391.9, 391.3,
+        ],
+    ),
+    (
+        0.32,
+        [
+            582.0, 530.3, 484.3, 472.9, 439.9, 424.0, 418.7, 412.0, 410.4,
+        ],
+    ),
+    (
+        0.5,
+        [
+            1017.3, 981.3, 865.2, 791.7, 711.0, 657.8, 635.4, 608.7, 591.2,
+        ],
+    ),
+    (
+        0.7,
+        [
+            1309.9, 1415.6, 1420.0, 1301.7, 1095.7, 976.3, 927.8, 863.0, 819.4,
+        ],
+    ),
+    (
+        0.85,
+        [
+            1435.8, 1609.6, 1760.0, 1743.9, 1473.8, 1274.8, 1195.6, 1090.0, 1009.8,
+        ],
+    ),
+    (
+        0.9,
+        [
+            1467.2, 1659.5, 1847.6, 1876.9, 1621.0, 1388.9, 1296.9, 1174.2, 1080.8,
+        ],
+    ),
 ];
 
 #[test]
@@ -26,7 +56,11 @@ fn plant_forces_between_the_curves_invert_to_their_mu() {
     // RMS 0.004 and worst 0.012, about a third above the measured. Per point also within 2σ
     // of the table term in muStd (2·|dμ/dF|·rackTableForceError, 15 N): measured at most
     // 0.68 of it.
-    let json = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/resources/rack_table_force.json")).unwrap();
+    let json = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/resources/rack_table_force.json"
+    ))
+    .unwrap();
     let t = RackTable::from_json_str(&json).unwrap();
     let table_error = RoadAdhesionEstimator::estimator::Params::default().table_force_error;
     let (mut sum_sq, mut worst, mut n) = (0.0_f64, 0.0_f64, 0);
@@ -37,8 +71,15 @@ fn plant_forces_between_the_curves_invert_to_their_mu() {
                 panic!("μ {mu} at {deg}° not identifiable");
             };
             let e = m - mu;
-            println!("μ {mu} at {deg:5.2}°: {m:.4} ({e:+.4}), resolution in μ {:.4}", dmu_dforce * 40.0);
-            assert!(e.abs() < 2.0 * dmu_dforce * table_error, "μ {mu} at {deg}°: error {e} vs 2σ {}", 2.0 * dmu_dforce * table_error);
+            println!(
+                "μ {mu} at {deg:5.2}°: {m:.4} ({e:+.4}), resolution in μ {:.4}",
+                dmu_dforce * 40.0
+            );
+            assert!(
+                e.abs() < 2.0 * dmu_dforce * table_error,
+                "μ {mu} at {deg}°: error {e} vs 2σ {}",
+                2.0 * dmu_dforce * table_error
+            );
             sum_sq += e * e;
             worst = worst.max(e.abs());
             n += 1;

@@ -27,7 +27,11 @@ struct Stats {
 
 fn noisy_rack_run(mu: f64, seed: u64) -> Stats {
     let p = Params::default();
-    let s = Scenario { delta: 5.0_f64.to_radians(), ..Scenario::cornering(mu) }.steady(&p);
+    let s = Scenario {
+        delta: 5.0_f64.to_radians(),
+        ..Scenario::cornering(mu)
+    }
+    .steady(&p);
     let mut e = Estimator::new(p, synthetic_table()).unwrap();
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let n = Normal::new(0.0, 1.0).unwrap();
@@ -43,7 +47,10 @@ fn noisy_rack_run(mu: f64, seed: u64) -> Stats {
             continue;
         }
         assert_eq!(o.segment, Segment::Rack);
-        if let RackMu::Identified { mu: m, .. } = e.rack_table().invert(o.rack_force, s.delta, s.speed, p.force_resolution) {
+        if let RackMu::Identified { mu: m, .. } =
+            e.rack_table()
+                .invert(o.rack_force, s.delta, s.speed, p.force_resolution)
+        {
             raw.push(m - mu);
         }
         publ.push(o.mu_rack - mu);
@@ -80,7 +87,12 @@ fn averaging_removes_the_eso_noise_and_the_sigma_covers_the_rest() {
                 st.raw_sd, st.sd, st.rms, st.bias, st.std, st.valid_share
             );
             assert!(st.valid_share > 0.99, "valid share {}", st.valid_share);
-            assert!(st.sd < st.raw_sd / 3.0, "published spread {} vs raw {}", st.sd, st.raw_sd);
+            assert!(
+                st.sd < st.raw_sd / 3.0,
+                "published spread {} vs raw {}",
+                st.sd,
+                st.raw_sd
+            );
             assert!(st.rms <= st.std, "rms {} above muStd {}", st.rms, st.std);
             assert!(st.bias.abs() < 0.0065 + 3.0 * st.sd, "bias {}", st.bias);
         }

@@ -7,7 +7,9 @@
 
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
-use RoadAdhesionEstimator::estimator::rack_observer::{ActuatorModel, ObserverDesign, RackForceObserver, NoiseModel};
+use RoadAdhesionEstimator::estimator::rack_observer::{
+    ActuatorModel, NoiseModel, ObserverDesign, RackForceObserver,
+};
 use RoadAdhesionEstimator::estimator::Params;
 
 const SUB_STEP: f64 = 1.0e-5;
@@ -25,7 +27,13 @@ impl Force {
     fn at(self, t: f64) -> f64 {
         let s = (t - 0.5).max(0.0);
         match self {
-            Force::Step => if t >= 0.5 { 1000.0 } else { 0.0 },
+            Force::Step => {
+                if t >= 0.5 {
+                    1000.0
+                } else {
+                    0.0
+                }
+            }
             Force::Ramp => 1000.0 * (s / 0.5).min(1.0),
             Force::Sine => 1000.0 * (2.0 * std::f64::consts::PI * 2.0 * s).sin(),
         }
@@ -45,11 +53,20 @@ struct Run {
 
 impl Run {
     fn rms_error(&self, from: f64) -> f64 {
-        let e: Vec<f64> = self.trace.iter().filter(|s| s.0 >= from).map(|s| s.2 - s.1).collect();
+        let e: Vec<f64> = self
+            .trace
+            .iter()
+            .filter(|s| s.0 >= from)
+            .map(|s| s.2 - s.1)
+            .collect();
         (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
     }
     fn max_error(&self, from: f64) -> f64 {
-        self.trace.iter().filter(|s| s.0 >= from).map(|s| (s.2 - s.1).abs()).fold(0.0, f64::max)
+        self.trace
+            .iter()
+            .filter(|s| s.0 >= from)
+            .map(|s| (s.2 - s.1).abs())
+            .fold(0.0, f64::max)
     }
     /// First time after which |error| stays below `tol`.
     fn settling_time(&self, tol: f64) -> f64 {
@@ -95,8 +112,16 @@ fn simulate(p: &Params, dt: f64, force: Force, noise: &Noise, duration: f64, see
     Run { trace }
 }
 
-const CLEAN: Noise = Noise { theta: 0.0, xr: 0.0, torque: 0.0 };
-const REALISTIC: Noise = Noise { theta: 2.0e-4, xr: 2.0e-6, torque: 0.02 };
+const CLEAN: Noise = Noise {
+    theta: 0.0,
+    xr: 0.0,
+    torque: 0.0,
+};
+const REALISTIC: Noise = Noise {
+    theta: 2.0e-4,
+    xr: 2.0e-6,
+    torque: 0.02,
+};
 
 const STEPS: [f64; 3] = [1.0e-4, 1.0e-3, 1.0e-2];
 
@@ -115,7 +140,10 @@ fn zoh_is_exact_at_every_step_size() {
     }
     for c in 0..6 {
         let scale = big.column(c).norm().max(1e-300);
-        assert!((big.column(c) - phi.column(c)).norm() < 1e-8 * scale, "column {c}");
+        assert!(
+            (big.column(c) - phi.column(c)).norm() < 1e-8 * scale,
+            "column {c}"
+        );
     }
     assert!((gbig - gamma).norm() < 1e-8 * gbig.norm());
 }
@@ -131,14 +159,22 @@ fn error_dynamics_eigenvalues_lie_in_the_open_left_half_plane() {
             let re_s = z.norm().ln() / dt;
             assert!(re_s < -50.0, "dt {dt}: pole z = {z}, Re(s) = {re_s}");
         }
-        println!("dt {dt}: slowest error time constant {:.2} ms", 1e3 * d.time_constant());
+        println!(
+            "dt {dt}: slowest error time constant {:.2} ms",
+            1e3 * d.time_constant()
+        );
     }
     // Eq. 41's gains (Z_1…Z_6) of the documented design at 1 ms, for the record.
     let eso = RackForceObserver::new(&p, 1.0e-3);
     let l = eso.injection_gains();
     println!(
         "Z1..Z6 = {:.3e} {:.3e} {:.3e} {:.3e} {:.3e} {:.3e}",
-        l[(0, 0)], l[(1, 0)], l[(2, 1)], l[(3, 1)], l[(4, 0)], l[(4, 1)]
+        l[(0, 0)],
+        l[(1, 0)],
+        l[(2, 1)],
+        l[(3, 1)],
+        l[(4, 0)],
+        l[(4, 1)]
     );
     for v in l.iter() {
         assert!(v.is_finite());
@@ -168,8 +204,14 @@ fn kalman_gain_solves_the_riccati_equation() {
         for i in 0..6 {
             for j in 0..6 {
                 let scale = (d.p_prior[(i, i)] * d.p_prior[(j, j)]).sqrt();
-                assert!((prior[(i, j)] - d.p_prior[(i, j)]).abs() < 1e-9 * scale, "dt {dt} P⁻[{i},{j}]");
-                assert!((k[(i, j % 2)] - d.gain[(i, j % 2)]).abs() <= 1e-9 * d.gain.column(j % 2).abs().max());
+                assert!(
+                    (prior[(i, j)] - d.p_prior[(i, j)]).abs() < 1e-9 * scale,
+                    "dt {dt} P⁻[{i},{j}]"
+                );
+                assert!(
+                    (k[(i, j % 2)] - d.gain[(i, j % 2)]).abs()
+                        <= 1e-9 * d.gain.column(j % 2).abs().max()
+                );
             }
         }
     }
@@ -181,7 +223,10 @@ fn bandwidth_only_gains_amplify_position_noise_into_kilonewtons() {
     // pretends F_e may change arbitrarily fast (force-rate drift 10⁹ N/s) leans on the
     // noisy positions; its error on the same noisy run exceeds 300 N (30 %), over ten times
     // the documented design's.
-    let p = Params { eso_force_rate: 1.0e9, ..Params::default() };
+    let p = Params {
+        eso_force_rate: 1.0e9,
+        ..Params::default()
+    };
     let run = simulate(&p, 1.0e-3, Force::Sine, &REALISTIC, 2.0, 1);
     println!("bandwidth-only rms error {:.0} N", run.rms_error(0.6));
     assert!(run.rms_error(0.6) > 300.0);
@@ -198,10 +243,18 @@ fn settles_on_steps_ramps_and_sine_at_every_step_size() {
         // 2 kN/s ramp: the Ḟ state tracks it without lag; within 20 N from 0.1 s after its
         // start and after its end.
         let ramp = simulate(&p, dt, Force::Ramp, &CLEAN, 1.5, 1);
-        assert!(ramp.max_error(0.6) < 20.0, "dt {dt}: ramp error {}", ramp.max_error(0.6));
+        assert!(
+            ramp.max_error(0.6) < 20.0,
+            "dt {dt}: ramp error {}",
+            ramp.max_error(0.6)
+        );
         // 1 kN, 2 Hz sine: RMS error under 3 % of the amplitude once settled (from 0.6 s).
         let sine = simulate(&p, dt, Force::Sine, &CLEAN, 2.0, 1);
-        assert!(sine.rms_error(0.6) < 30.0, "dt {dt}: sine rms error {}", sine.rms_error(0.6));
+        assert!(
+            sine.rms_error(0.6) < 30.0,
+            "dt {dt}: sine rms error {}",
+            sine.rms_error(0.6)
+        );
         println!(
             "dt {dt}: step settle {:.1} ms, ramp max err {:.2} N, sine rms err {:.2} N",
             1e3 * settle,
@@ -236,7 +289,10 @@ fn design_sigma_matches_the_measured_noise() {
     let run = simulate(&p, dt, Force::Step, &REALISTIC, 2.0, 7);
     let eso = RackForceObserver::new(&p, dt);
     let ratio = run.rms_error(0.7) / eso.force_std();
-    println!("measured/design sigma {ratio:.2} (design {:.1} N)", eso.force_std());
+    println!(
+        "measured/design sigma {ratio:.2} (design {:.1} N)",
+        eso.force_std()
+    );
     assert!(ratio > 0.5 && ratio < 2.0, "{ratio}");
 }
 
@@ -255,7 +311,12 @@ fn long_run_variance_predicts_the_spread_of_averaged_forces() {
     let mut count = 0;
     for seed in 0..8 {
         let run = simulate(&p, dt, Force::Step, &REALISTIC, 3.2, 100 + seed);
-        let err: Vec<f64> = run.trace.iter().filter(|s| s.0 >= 0.7).map(|s| s.2 - s.1).collect();
+        let err: Vec<f64> = run
+            .trace
+            .iter()
+            .filter(|s| s.0 >= 0.7)
+            .map(|s| s.2 - s.1)
+            .collect();
         for chunk in err.chunks_exact(block) {
             let mean = chunk.iter().sum::<f64>() / block as f64;
             sum_sq += mean * mean;
@@ -268,6 +329,12 @@ fn long_run_variance_predicts_the_spread_of_averaged_forces() {
     let white = eso.force_std().powi(2);
     println!("long-run variance: measured {measured:.0} N², design {design:.0} N², P⁺ {white:.0} N² ({count} blocks)");
     let ratio = measured / design;
-    assert!(ratio > 0.5 && ratio < 2.0, "measured/design long-run variance {ratio}");
-    assert!(measured > 2.0 * white, "the error is not correlated enough to need the long-run variance");
+    assert!(
+        ratio > 0.5 && ratio < 2.0,
+        "measured/design long-run variance {ratio}"
+    );
+    assert!(
+        measured > 2.0 * white,
+        "the error is not correlated enough to need the long-run variance"
+    );
 }

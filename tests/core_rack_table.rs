@@ -69,7 +69,10 @@ fn inversion_between_curves_beats_the_secant_on_a_nonlinear_table() {
     }
     println!("worst inversion error between grid curves: {worst:.4} (secant {worst_secant:.4})");
     assert!(worst < 0.01, "{worst}");
-    assert!(worst < 0.5 * worst_secant, "cubic {worst} vs secant {worst_secant}");
+    assert!(
+        worst < 0.5 * worst_secant,
+        "cubic {worst} vs secant {worst_secant}"
+    );
 }
 
 #[test]
@@ -88,13 +91,19 @@ fn sensitivity_is_the_local_derivative_and_mu_is_continuous() {
         let f = synthetic_force(mu, v, a);
         let (_, d) = inv(f);
         let numeric = (inv(f + 0.01).0 - inv(f - 0.01).0) / 0.02;
-        assert!((numeric - d).abs() < 1e-5 * d, "μ {mu}: dμ/dF {d} vs numeric {numeric}");
+        assert!(
+            (numeric - d).abs() < 1e-5 * d,
+            "μ {mu}: dμ/dF {d} vs numeric {numeric}"
+        );
     }
     let mut f = [0.0; MAX_CURVES];
     t.curves_at(a, v, &mut f).unwrap();
     for &node in &f[1..t.mu_values().len() - 1] {
         let (below, above) = (inv(node - 1e-3).0, inv(node + 1e-3).0);
-        assert!((above - below).abs() < 1e-5 && above > below, "jump at node {node}: {below} → {above}");
+        assert!(
+            (above - below).abs() < 1e-5 && above > below,
+            "jump at node {node}: {below} → {above}"
+        );
     }
 }
 
@@ -104,14 +113,20 @@ fn small_angles_and_out_of_range_are_not_identifiable() {
     // beyond the table's angle (0.3 rad) or speed (120 km/h) range nothing is claimed.
     let t = synthetic_table();
     let a = 1.0_f64.to_radians();
-    assert_eq!(t.invert(synthetic_force(0.5, 20.0, a), a, 20.0, RES), RackMu::NotIdentifiable);
+    assert_eq!(
+        t.invert(synthetic_force(0.5, 20.0, a), a, 20.0, RES),
+        RackMu::NotIdentifiable
+    );
     assert_eq!(t.invert(1000.0, 0.35, 20.0, RES), RackMu::NotIdentifiable);
     assert_eq!(t.invert(1000.0, 0.1, 40.0, RES), RackMu::NotIdentifiable);
     assert_eq!(t.invert(f64::NAN, 0.1, 20.0, RES), RackMu::NotIdentifiable);
     // A coarser resolution widens the unidentifiable band.
     let a = 0.05;
     let f = synthetic_force(0.5, 20.0, a);
-    assert!(matches!(t.invert(f, a, 20.0, RES), RackMu::Identified { .. }));
+    assert!(matches!(
+        t.invert(f, a, 20.0, RES),
+        RackMu::Identified { .. }
+    ));
     assert_eq!(t.invert(f, a, 20.0, 1.0e4), RackMu::NotIdentifiable);
 }
 
@@ -126,23 +141,72 @@ fn rejects(edit: impl Fn(&mut serde_json::Value), reason: &str) {
 #[test]
 fn malformed_tables_are_rejected_with_the_specific_reason() {
     use serde_json::json;
-    rejects(|v| v["format"] = json!("something-else"), "format is \"something-else\"");
+    rejects(
+        |v| v["format"] = json!("something-else"),
+        "format is \"something-else\"",
+    );
     rejects(|v| v["version"] = json!(2), "version 2 is not supported");
-    rejects(|v| v["mu"] = json!([0.5]), "mu has 1 values, expected 2..=16");
-    rejects(|v| v["mu"] = json!([0.2, 0.6, 0.4, 0.8, 1.0]), "mu must be strictly increasing, but mu[2] = 0.4");
-    rejects(|v| v["mu"] = json!([-0.2, 0.4, 0.6, 0.8, 1.0]), "mu[0] = -0.2 outside (0, 2]");
-    rejects(|v| v["speeds"][3] = v["speeds"][2].clone(), "speeds must be strictly increasing, but speeds[3]");
-    rejects(|v| v["speeds"][0] = json!(-1.0), "speeds[0] = -1 is negative");
-    rejects(|v| v["angles"][7] = json!(0.0), "angles must be strictly increasing, but angles[7] = 0");
-    rejects(|v| v["angles"] = json!([0.0]), "angles has 1 values, expected 2..=4096");
-    rejects(|v| v["force"].as_array_mut().unwrap().pop().map(|_| ()).unwrap(), "force has 24 speed blocks, expected 25");
-    rejects(|v| v["force"][4].as_array_mut().unwrap().truncate(3), "force[4] has 3 curves, expected 5");
-    rejects(|v| v["force"][2][1].as_array_mut().unwrap().truncate(9), "force[2][1] has 9 values, expected 151");
+    rejects(
+        |v| v["mu"] = json!([0.5]),
+        "mu has 1 values, expected 2..=16",
+    );
+    rejects(
+        |v| v["mu"] = json!([0.2, 0.6, 0.4, 0.8, 1.0]),
+        "mu must be strictly increasing, but mu[2] = 0.4",
+    );
+    rejects(
+        |v| v["mu"] = json!([-0.2, 0.4, 0.6, 0.8, 1.0]),
+        "mu[0] = -0.2 outside (0, 2]",
+    );
+    rejects(
+        |v| v["speeds"][3] = v["speeds"][2].clone(),
+        "speeds must be strictly increasing, but speeds[3]",
+    );
+    rejects(
+        |v| v["speeds"][0] = json!(-1.0),
+        "speeds[0] = -1 is negative",
+    );
+    rejects(
+        |v| v["angles"][7] = json!(0.0),
+        "angles must be strictly increasing, but angles[7] = 0",
+    );
+    rejects(
+        |v| v["angles"] = json!([0.0]),
+        "angles has 1 values, expected 2..=4096",
+    );
+    rejects(
+        |v| {
+            v["force"]
+                .as_array_mut()
+                .unwrap()
+                .pop()
+                .map(|_| ())
+                .unwrap()
+        },
+        "force has 24 speed blocks, expected 25",
+    );
+    rejects(
+        |v| v["force"][4].as_array_mut().unwrap().truncate(3),
+        "force[4] has 3 curves, expected 5",
+    );
+    rejects(
+        |v| v["force"][2][1].as_array_mut().unwrap().truncate(9),
+        "force[2][1] has 9 values, expected 151",
+    );
     // JSON cannot spell NaN or Infinity: null is a type error, and an overflowing 1e400 is
     // refused by the parser ("number out of range") before it could become +∞.
     rejects(|v| v["force"][3][2][5] = json!(null), "invalid JSON");
     rejects(|v| v["extra"] = json!(1), "unknown field `extra`");
-    rejects(|v| v.as_object_mut().unwrap().remove("angles").map(|_| ()).unwrap(), "missing field `angles`");
+    rejects(
+        |v| {
+            v.as_object_mut()
+                .unwrap()
+                .remove("angles")
+                .map(|_| ())
+                .unwrap()
+        },
+        "missing field `angles`",
+    );
     let inf = synthetic_table_json().replacen("\"force\":[[[0.0", "\"force\":[[[1e400", 1);
     let err = RackTable::from_json_str(&inf).unwrap_err();
     assert!(err.contains("number out of range"), "{err}");

@@ -39,7 +39,12 @@ fn simulate(p: &Params, x_ref: impl Fn(f64) -> f64, duration: f64) -> Vec<Sample
         // Feed-forward of the measured-position force, as a steering controller would.
         let t_cmd = kp * (ratio * x_ref(t) - theta_m) - kd * x[1] + RACK_STIFFNESS * x_r / ratio;
         let force = eso.step(theta_m, x_r, t_cmd, DT);
-        out.push(Sample { t, true_force, force, quasi_static: eso.quasi_static() });
+        out.push(Sample {
+            t,
+            true_force,
+            force,
+            quasi_static: eso.quasi_static(),
+        });
         let t_applied = t_cmd + p.eso_sigma_tm * n01.sample(&mut rng);
         for _ in 0..(DT / SUB_STEP).round() as usize {
             x[4] = RACK_STIFFNESS * x[2];
@@ -58,17 +63,36 @@ fn fast_steering_step_is_not_quasi_static_and_supported_forces_are_accurate() {
     let run = simulate(&p, x_ref, 2.0);
     let during = run.iter().filter(|s| s.t >= 1.02 && s.t < 1.25);
     // Once the rack moves, nothing during the ramp may count as quasi-static.
-    assert!(during.clone().all(|s| !s.quasi_static), "a sample during the ramp was quasi-static");
+    assert!(
+        during.clone().all(|s| !s.quasi_static),
+        "a sample during the ramp was quasi-static"
+    );
     // Wherever the force counts, its error must be noise only: within 5 of the ESO's design
     // 1-σ (a 5-σ excursion in 1500 samples has probability below 1e-3). This plant is the
     // ESO's own model, so the transient error is small here; the lag that motivated the gate
     // comes from the Python plant (finding 5) and is checked through the FMU.
-    let worst = run.iter().filter(|s| s.t >= 0.5 && s.quasi_static).map(|s| (s.force - s.true_force).abs()).fold(0.0, f64::max);
-    let worst_any = run.iter().filter(|s| s.t >= 0.5).map(|s| (s.force - s.true_force).abs()).fold(0.0, f64::max);
-    let back = run.iter().filter(|s| s.t >= 1.25 && s.quasi_static).map(|s| s.t).next().unwrap_or(f64::NAN);
+    let worst = run
+        .iter()
+        .filter(|s| s.t >= 0.5 && s.quasi_static)
+        .map(|s| (s.force - s.true_force).abs())
+        .fold(0.0, f64::max);
+    let worst_any = run
+        .iter()
+        .filter(|s| s.t >= 0.5)
+        .map(|s| (s.force - s.true_force).abs())
+        .fold(0.0, f64::max);
+    let back = run
+        .iter()
+        .filter(|s| s.t >= 1.25 && s.quasi_static)
+        .map(|s| s.t)
+        .next()
+        .unwrap_or(f64::NAN);
     println!("worst supported force error {worst:.1} N (unsupported {worst_any:.0} N); quasi-static again at {back:.3} s");
     let sigma = RackForceObserver::new(&p, DT).force_std();
-    assert!(worst < 5.0 * sigma, "supported force error {worst} N, 1-σ {sigma} N");
+    assert!(
+        worst < 5.0 * sigma,
+        "supported force error {worst} N, 1-σ {sigma} N"
+    );
     // The gate must not be a permanent hold: quasi-static again within 0.3 s of the stop
     // (the observer's own settling is five 9 ms time constants; the rest is the position
     // loop's overshoot).

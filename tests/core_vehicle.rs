@@ -27,7 +27,12 @@ fn h_times_mu_equals_the_direct_force_and_moment_sum() {
         let h = vehicle::measurement_matrix(&p, delta, &f0);
         let predicted = h * mu;
 
-        let positions = [(p.a, p.track / 2.0), (p.a, -p.track / 2.0), (-p.b, p.track / 2.0), (-p.b, -p.track / 2.0)];
+        let positions = [
+            (p.a, p.track / 2.0),
+            (p.a, -p.track / 2.0),
+            (-p.b, p.track / 2.0),
+            (-p.b, -p.track / 2.0),
+        ];
         let mut force = Vector2::zeros();
         let mut moment = 0.0;
         for i in 0..4 {
@@ -40,7 +45,10 @@ fn h_times_mu_equals_the_direct_force_and_moment_sum() {
         }
         let direct = Vector3::new(force.x / p.mass, force.y / p.mass, moment / p.i_z);
         let scale = direct.norm().max(1e-6);
-        assert!((predicted - direct).norm() < 1e-9 * scale, "H μ = {predicted}, direct = {direct}");
+        assert!(
+            (predicted - direct).norm() < 1e-9 * scale,
+            "H μ = {predicted}, direct = {direct}"
+        );
     }
 }
 
@@ -72,7 +80,8 @@ fn slip_noise_estimate_recovers_the_low_passed_slip_variance() {
     let mut cov = nalgebra::Matrix4::zeros();
     for k in 0..20_000 {
         let common = 0.7_f64.sqrt() * n.sample(&mut rng);
-        let raw: [f64; 4] = std::array::from_fn(|_| sigma * (common + 0.3_f64.sqrt() * n.sample(&mut rng)));
+        let raw: [f64; 4] =
+            std::array::from_fn(|_| sigma * (common + 0.3_f64.sqrt() * n.sample(&mut rng)));
         let y = lp.update(raw, dt, tau);
         let residual: [f64; 4] = std::array::from_fn(|i| raw[i] - y[i]);
         cov = est.update(&residual, dt, 1.0, tau);
@@ -83,7 +92,11 @@ fn slip_noise_estimate_recovers_the_low_passed_slip_variance() {
         }
     }
     let (var, covar) = (sum2 / count, cross / count);
-    println!("low-passed var {var:.3e} vs estimate {:.3e}; cross {covar:.3e} vs {:.3e}", cov[(0, 0)], cov[(0, 1)]);
+    println!(
+        "low-passed var {var:.3e} vs estimate {:.3e}; cross {covar:.3e} vs {:.3e}",
+        cov[(0, 0)],
+        cov[(0, 1)]
+    );
     assert!((cov[(0, 0)] / var - 1.0).abs() < 0.15);
     assert!((cov[(0, 1)] / covar - 1.0).abs() < 0.15);
 }
@@ -105,7 +118,9 @@ fn uncertain_forces_are_the_expectation_over_the_slip_error() {
     let u = vehicle::uncertain_forces(&p, &[fz; 4], &[lambda; 4], &[alpha; 4], &[sigma; 4])[0];
     let mut rng = rand::rngs::StdRng::seed_from_u64(9);
     let n = Normal::new(lambda, sigma).unwrap();
-    let samples: Vec<f64> = (0..200_000).map(|_| tire::normalized(fz, p.c_x, p.c_y, n.sample(&mut rng), alpha).fx).collect();
+    let samples: Vec<f64> = (0..200_000)
+        .map(|_| tire::normalized(fz, p.c_x, p.c_y, n.sample(&mut rng), alpha).fx)
+        .collect();
     let mean = samples.iter().sum::<f64>() / samples.len() as f64;
     let var = samples.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / samples.len() as f64;
     let gh_var = (u.slope.fx * sigma).powi(2) + u.curvature.fx.powi(2);
@@ -150,7 +165,13 @@ fn below_min_speed_the_measurement_is_empty_and_the_slip_noise_estimate_waits() 
     let p = Params::default();
     let u = steady_inputs(0.5 * p.v_min, &p, 1.01);
     let mut noise = vehicle::SlipNoiseEstimator::default();
-    let m = vehicle::Measurement::build(&p, &u, &vehicle::operating_point_signals(&u), &mut noise, 1e-3);
+    let m = vehicle::Measurement::build(
+        &p,
+        &u,
+        &vehicle::operating_point_signals(&u),
+        &mut noise,
+        1e-3,
+    );
     let nominal = nalgebra::Matrix3::from_diagonal(&Vector3::new(p.r_ax, p.r_ay, p.r_rdot));
     assert_eq!(m.h, vehicle::MeasurementMatrix::zeros());
     assert_eq!(m.noise(&nominal, &nalgebra::Vector4::repeat(0.8)), nominal);
@@ -171,7 +192,10 @@ fn measurement_mean_and_r_are_the_moments_of_h_mu_over_the_slip_error() {
     // independent per wheel halves the a_x variance and R at μ = 1 inflates it 40 %, both
     // caught; the curvature part is too small here and is checked per wheel above.
     use rand_distr::{Distribution, Normal};
-    let p = Params { slip_noise: 3e-4, ..Params::default() };
+    let p = Params {
+        slip_noise: 3e-4,
+        ..Params::default()
+    };
     let u = steady_inputs(20.0, &p, 1.004);
     let op = vehicle::operating_point_signals(&u);
     let mut noise = vehicle::SlipNoiseEstimator::default();
@@ -187,7 +211,10 @@ fn measurement_mean_and_r_are_the_moments_of_h_mu_over_the_slip_error() {
     let k2 = vehicle::SLIP_RESOLVED_SIGMAS.powi(2);
     let shrunk: [(f64, f64); 4] = std::array::from_fn(|i| {
         let prior = (lambda[i] * lambda[i] - k2 * var).max(0.0);
-        (lambda[i] * prior / (prior + var), (var * prior / (prior + var)).sqrt())
+        (
+            lambda[i] * prior / (prior + var),
+            (var * prior / (prior + var)).sqrt(),
+        )
     });
     let mut rng = rand::rngs::StdRng::seed_from_u64(3);
     let n = Normal::new(0.0, 1.0).unwrap();
@@ -195,17 +222,37 @@ fn measurement_mean_and_r_are_the_moments_of_h_mu_over_the_slip_error() {
         .map(|_| {
             let e = n.sample(&mut rng);
             let l: [f64; 4] = std::array::from_fn(|i| shrunk[i].0 + shrunk[i].1 * e);
-            vehicle::measurement_matrix(&p, d, &vehicle::normalized_forces(&p, &loads, &l, &alpha)) * mu
+            vehicle::measurement_matrix(&p, d, &vehicle::normalized_forces(&p, &loads, &l, &alpha))
+                * mu
         })
         .collect();
     let mean = draws.iter().sum::<Vector3<f64>>() / draws.len() as f64;
-    let cov = draws.iter().map(|y| (y - mean) * (y - mean).transpose()).sum::<nalgebra::Matrix3<f64>>() / draws.len() as f64;
+    let cov = draws
+        .iter()
+        .map(|y| (y - mean) * (y - mean).transpose())
+        .sum::<nalgebra::Matrix3<f64>>()
+        / draws.len() as f64;
     let y = m.h * mu;
-    println!("H mu {y:?} vs MC {mean:?}; R_slip diag {:?} vs MC {:?}", r_slip.diagonal(), cov.diagonal());
-    assert!(lambda[0] > 10.0 * p.slip_noise && lambda[2] > 10.0 * p.slip_noise, "{lambda:?}");
-    assert!(lambda[1].abs() < 3.0 * p.slip_noise && lambda[3].abs() < 3.0 * p.slip_noise, "{lambda:?}");
+    println!(
+        "H mu {y:?} vs MC {mean:?}; R_slip diag {:?} vs MC {:?}",
+        r_slip.diagonal(),
+        cov.diagonal()
+    );
+    assert!(
+        lambda[0] > 10.0 * p.slip_noise && lambda[2] > 10.0 * p.slip_noise,
+        "{lambda:?}"
+    );
+    assert!(
+        lambda[1].abs() < 3.0 * p.slip_noise && lambda[3].abs() < 3.0 * p.slip_noise,
+        "{lambda:?}"
+    );
     assert!((y - mean).norm() < 1e-3 * mean.norm());
     for i in 0..2 {
-        assert!((r_slip[(i, i)] / cov[(i, i)] - 1.0).abs() < 0.02, "row {i}: {} vs {}", r_slip[(i, i)], cov[(i, i)]);
+        assert!(
+            (r_slip[(i, i)] / cov[(i, i)] - 1.0).abs() < 0.02,
+            "row {i}: {} vs {}",
+            r_slip[(i, i)],
+            cov[(i, i)]
+        );
     }
 }

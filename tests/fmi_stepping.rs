@@ -17,7 +17,11 @@ fn outputs_on_50ms_grid(h: f64) -> Vec<Vec<f64>> {
     let per_50ms = (0.05 / h).round() as usize;
     let steps = (DURATION / h).round() as usize;
     let (trace, _) = run(&f, 0.0, steps, |_| h);
-    trace.into_iter().skip(per_50ms - 1).step_by(per_50ms).collect()
+    trace
+        .into_iter()
+        .skip(per_50ms - 1)
+        .step_by(per_50ms)
+        .collect()
 }
 
 #[test]
@@ -25,7 +29,12 @@ fn communication_steps_from_0_1_to_50_ms_give_the_same_estimate() {
     let reference = outputs_on_50ms_grid(0.001);
     assert_eq!(reference.len(), 40);
     // The estimate must move, or the comparison says nothing.
-    assert!(reference.iter().any(|o| (o[0] - reference[0][0]).abs() > 1e-6), "mu never moved");
+    assert!(
+        reference
+            .iter()
+            .any(|o| (o[0] - reference[0][0]).abs() > 1e-6),
+        "mu never moved"
+    );
     for h in [0.0001, 0.0005, 0.002, 0.005, 0.01, 0.025, 0.05] {
         let other = outputs_on_50ms_grid(h);
         // Tolerance 0: every step size runs the same ticks with the same held inputs
@@ -90,7 +99,11 @@ fn step_size_and_time_checks() {
     let f = Fmu::initialized();
     for h in [0.0, -0.001, f64::NAN, f64::INFINITY] {
         assert_eq!(f.do_step(0.0, h), fmi2Error, "h = {h}");
-        assert!(f.last_message().contains("must be finite and > 0"), "{}", f.last_message());
+        assert!(
+            f.last_message().contains("must be finite and > 0"),
+            "{}",
+            f.last_message()
+        );
     }
     assert_eq!(f.do_step(f64::NAN, 0.001), fmi2Error);
     assert_eq!(f.do_step(0.0, 0.01), fmi2OK);
@@ -98,7 +111,12 @@ fn step_size_and_time_checks() {
     f.clear_log();
     assert_eq!(f.do_step(0.01 + 2e-7, 0.01), fmi2Warning);
     let m = f.messages();
-    assert!(m.iter().any(|l| l.category == "logStatusWarning" && l.message.contains("differs from the FMU time")), "{m:?}");
+    assert!(
+        m.iter()
+            .any(|l| l.category == "logStatusWarning"
+                && l.message.contains("differs from the FMU time")),
+        "{m:?}"
+    );
     let mut st = fmi2OK;
     unsafe { assert_eq!(fmi2GetStatus(f.c, fmi2DoStepStatus, &mut st), fmi2OK) };
     assert_eq!(st, fmi2Warning);
@@ -113,7 +131,10 @@ fn step_size_and_time_checks() {
 fn a_start_time_other_than_zero_shifts_the_tick_grid() {
     let f = new_fmu();
     unsafe {
-        assert_eq!(fmi2SetupExperiment(f.c, fmi2False, 0.0, 100.0, fmi2True, 101.0), fmi2OK);
+        assert_eq!(
+            fmi2SetupExperiment(f.c, fmi2False, 0.0, 100.0, fmi2True, 101.0),
+            fmi2OK
+        );
         assert_eq!(fmi2EnterInitializationMode(f.c), fmi2OK);
         assert_eq!(fmi2ExitInitializationMode(f.c), fmi2OK);
     }
@@ -133,17 +154,33 @@ fn non_finite_and_absurd_inputs_never_reach_an_output() {
     run(&f, 0.0, 50, |_| 0.01);
     let t = 0.5;
     let held_mu = f.real("mu");
-    for (k, bad) in [f64::NAN, f64::INFINITY, -f64::INFINITY, 1e300].into_iter().enumerate() {
+    for (k, bad) in [f64::NAN, f64::INFINITY, -f64::INFINITY, 1e300]
+        .into_iter()
+        .enumerate()
+    {
         for name in INPUT_NAMES {
             let mut inputs = manoeuvre(t);
             inputs[INPUT_NAMES.iter().position(|n| n == name).unwrap()] = bad;
             assert_eq!(f.set_reals(INPUT_NAMES, &inputs), fmi2OK);
-            let start = t + (k * INPUT_NAMES.len() + INPUT_NAMES.iter().position(|n| n == name).unwrap()) as f64 * 0.01;
+            let start = t
+                + (k * INPUT_NAMES.len() + INPUT_NAMES.iter().position(|n| n == name).unwrap())
+                    as f64
+                    * 0.01;
             assert_eq!(f.do_step(start, 0.01), fmi2OK);
             let out = f.outputs();
-            assert!(out.iter().all(|x| x.is_finite()), "{name} = {bad}: outputs {out:?}");
-            assert!(!f.boolean("valid"), "{name} = {bad}: a garbage input must make the estimate invalid");
-            assert_eq!(f.real("mu"), held_mu, "{name} = {bad}: mu is held at its last value");
+            assert!(
+                out.iter().all(|x| x.is_finite()),
+                "{name} = {bad}: outputs {out:?}"
+            );
+            assert!(
+                !f.boolean("valid"),
+                "{name} = {bad}: a garbage input must make the estimate invalid"
+            );
+            assert_eq!(
+                f.real("mu"),
+                held_mu,
+                "{name} = {bad}: mu is held at its last value"
+            );
         }
     }
 }
@@ -151,7 +188,11 @@ fn non_finite_and_absurd_inputs_never_reach_an_output() {
 #[test]
 fn state_round_trip_continues_bit_for_bit_in_a_fresh_instance() {
     let a = Fmu::initialized();
-    assert_eq!(a.set_real("processNoiseMu", 2e-6), fmi2OK, "a non-default tunable travels in the state");
+    assert_eq!(
+        a.set_real("processNoiseMu", 2e-6),
+        fmi2OK,
+        "a non-default tunable travels in the state"
+    );
     let (_, t) = run(&a, 0.0, 50, |_| 0.01);
     let bytes = a.serialize();
     let (expected, _) = run(&a, t, 50, |_| 0.01);
@@ -178,7 +219,11 @@ fn state_round_trip_continues_bit_for_bit_in_a_fresh_instance() {
         assert_eq!(state, before);
         assert_eq!(fmi2FreeFMUstate(b.c, &mut state), fmi2OK);
         assert!(state.is_null());
-        assert_eq!(fmi2FreeFMUstate(b.c, &mut state), fmi2OK, "freeing NULL is a no-op");
+        assert_eq!(
+            fmi2FreeFMUstate(b.c, &mut state),
+            fmi2OK,
+            "freeing NULL is a no-op"
+        );
     }
 }
 
@@ -192,32 +237,50 @@ fn serialized_state_is_checked_before_use() {
 
     let truncated = &bytes[..bytes.len() - 1];
     assert_eq!(b.restore(truncated), fmi2Error);
-    assert!(b.last_message().contains("truncated"), "{}", b.last_message());
+    assert!(
+        b.last_message().contains("truncated"),
+        "{}",
+        b.last_message()
+    );
 
     let mut flipped = bytes.clone();
     let mid = flipped.len() / 2;
     flipped[mid] ^= 0x10;
     assert_eq!(b.restore(&flipped), fmi2Error);
-    assert!(b.last_message().contains("checksum"), "{}", b.last_message());
+    assert!(
+        b.last_message().contains("checksum"),
+        "{}",
+        b.last_message()
+    );
 
     let mut other_version = bytes.clone();
     other_version[8..12].copy_from_slice(&0u32.to_le_bytes());
     assert_eq!(b.restore(&other_version), fmi2Error);
-    assert!(b.last_message().contains("format version 0"), "{}", b.last_message());
+    assert!(
+        b.last_message().contains("format version 0"),
+        "{}",
+        b.last_message()
+    );
 
     assert_eq!(b.restore(b"not a state"), fmi2Error);
     assert_eq!(b.outputs(), before, "a refused restore changes nothing");
 
     unsafe {
         let mut size = 0;
-        assert_eq!(fmi2SerializedFMUstateSize(b.c, std::ptr::null_mut(), &mut size), fmi2Error);
+        assert_eq!(
+            fmi2SerializedFMUstateSize(b.c, std::ptr::null_mut(), &mut size),
+            fmi2Error
+        );
         assert_eq!(fmi2SetFMUstate(b.c, std::ptr::null_mut()), fmi2Error);
         assert_eq!(fmi2GetFMUstate(b.c, std::ptr::null_mut()), fmi2Error);
         // A buffer smaller than the state is refused.
         let mut state: fmi2FMUstate = std::ptr::null_mut();
         assert_eq!(fmi2GetFMUstate(b.c, &mut state), fmi2OK);
         let mut small = vec![0 as fmi2Byte; 8];
-        assert_eq!(fmi2SerializeFMUstate(b.c, state, small.as_mut_ptr(), small.len()), fmi2Error);
+        assert_eq!(
+            fmi2SerializeFMUstate(b.c, state, small.as_mut_ptr(), small.len()),
+            fmi2Error
+        );
         fmi2FreeFMUstate(b.c, &mut state);
     }
 }
@@ -228,7 +291,10 @@ fn a_state_saved_with_a_user_table_is_refused_when_the_table_changed() {
     let table = dir.join("my_table.json");
     std::fs::copy(fixtures().join("rack_table.json"), &table).unwrap();
     let a = new_fmu();
-    assert_eq!(a.set_string("rackTableFile", &table.display().to_string()), fmi2OK);
+    assert_eq!(
+        a.set_string("rackTableFile", &table.display().to_string()),
+        fmi2OK
+    );
     assert_eq!(a.init(), fmi2OK);
     run(&a, 0.0, 10, |_| 0.01);
     let bytes = a.serialize();
@@ -239,7 +305,12 @@ fn a_state_saved_with_a_user_table_is_refused_when_the_table_changed() {
     std::fs::write(&table, text.replace("SYNTHETIC", "EDITED")).unwrap();
     let c = new_fmu();
     assert_eq!(c.restore(&bytes), fmi2Error);
-    assert!(c.last_message().contains("differs from the one the state was saved with"), "{}", c.last_message());
+    assert!(
+        c.last_message()
+            .contains("differs from the one the state was saved with"),
+        "{}",
+        c.last_message()
+    );
 }
 
 #[test]
@@ -252,7 +323,10 @@ fn two_instances_on_two_threads_equal_one_after_the_other() {
         run(&f, 0.0, 200, |_| 0.005).0
     };
     let sequential = (scenario(0), scenario(1));
-    assert_ne!(sequential.0, sequential.1, "the two scenarios must differ for the test to mean anything");
+    assert_ne!(
+        sequential.0, sequential.1,
+        "the two scenarios must differ for the test to mean anything"
+    );
     let ukf = std::thread::spawn(move || scenario(0));
     let aukf = std::thread::spawn(move || scenario(1));
     let parallel = (ukf.join().unwrap(), aukf.join().unwrap());
@@ -265,7 +339,10 @@ fn internal_step_size_sets_the_tick_rate() {
         let f = new_fmu();
         assert_eq!(f.set_real("internalStepSize", ts), fmi2OK);
         assert_eq!(f.init(), fmi2OK);
-        run(&f, 0.0, (0.5 / h).round() as usize, |_| h).0.pop().unwrap()
+        run(&f, 0.0, (0.5 / h).round() as usize, |_| h)
+            .0
+            .pop()
+            .unwrap()
     };
     let half_ms = at_rate(0.0005, 0.0005);
     // Same rate, other communication step: the same ticks, bit-identical.
@@ -280,8 +357,19 @@ fn a_tunable_change_takes_effect_at_the_next_tick() {
     let inputs = cornering(20.0, 0.05); // between angleLow (2.78 deg) and angleHigh (3.2 deg)
     assert_eq!(f.set_reals(INPUT_NAMES, &inputs), fmi2OK);
     assert_eq!(f.do_step(0.0, 0.01), fmi2OK);
-    assert_eq!(f.integer("segment"), 1, "blend between the default thresholds");
-    assert_eq!(f.set_reals(&["angleLow", "angleHigh"], &[0.01, 0.02]), fmi2OK);
+    assert_eq!(
+        f.integer("segment"),
+        1,
+        "blend between the default thresholds"
+    );
+    assert_eq!(
+        f.set_reals(&["angleLow", "angleHigh"], &[0.01, 0.02]),
+        fmi2OK
+    );
     assert_eq!(f.do_step(0.01, 0.01), fmi2OK);
-    assert_eq!(f.integer("segment"), 2, "0.05 rad is above the new angleHigh");
+    assert_eq!(
+        f.integer("segment"),
+        2,
+        "0.05 rad is above the new angleHigh"
+    );
 }

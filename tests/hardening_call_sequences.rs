@@ -58,7 +58,10 @@ enum Op {
     Terminate,
     Reset,
     /// Communication point: the FMU's own time plus `dt_offset`, step size `h`.
-    DoStep { dt_offset: f64, h: f64 },
+    DoStep {
+        dt_offset: f64,
+        h: f64,
+    },
     SetReal(Arr, f64),
     SetInteger(Arr, i32),
     SetBoolean(Arr, i32),
@@ -71,7 +74,11 @@ enum Op {
     SetState(Option<usize>),
     FreeState(usize),
     /// Serialize state slot `from` and deserialize into slot `to`; `cut` bytes dropped.
-    Roundtrip { from: usize, to: usize, cut: usize },
+    Roundtrip {
+        from: usize,
+        to: usize,
+        cut: usize,
+    },
     Status(i32),
     DebugLogging(usize),
     ModelExchange(usize),
@@ -79,8 +86,22 @@ enum Op {
 }
 
 const SLOTS: usize = 3;
-const STRINGS: &[&str] = &["", "rack_table.json", "/nonexistent/t.json", "file://remote/x.json", "bad%zz.json", "\u{1F600}.json"];
-const CATEGORIES: &[&str] = &["logEvents", "logStatusWarning", "logStatusError", "logStatusFatal", "logAll", "logBogus"];
+const STRINGS: &[&str] = &[
+    "",
+    "rack_table.json",
+    "/nonexistent/t.json",
+    "file://remote/x.json",
+    "bad%zz.json",
+    "\u{1F600}.json",
+];
+const CATEGORIES: &[&str] = &[
+    "logEvents",
+    "logStatusWarning",
+    "logStatusError",
+    "logStatusFatal",
+    "logAll",
+    "logBogus",
+];
 
 /// Reals a host might send: special values and the interesting ranges.
 fn real() -> impl Strategy<Value = f64> {
@@ -118,7 +139,15 @@ fn step_size() -> impl Strategy<Value = f64> {
 /// Value references: the real ones (0..13 inputs, 100..111 outputs, 1000..1050 params,
 /// 2000 string) and unknown ones.
 fn any_vr() -> impl Strategy<Value = u32> {
-    prop_oneof![0u32..13, 100u32..111, 1000u32..1050, Just(2000u32), 13u32..100, Just(u32::MAX), any::<u32>()]
+    prop_oneof![
+        0u32..13,
+        100u32..111,
+        1000u32..1050,
+        Just(2000u32),
+        13u32..100,
+        Just(u32::MAX),
+        any::<u32>()
+    ]
 }
 
 fn arr() -> impl Strategy<Value = Arr> {
@@ -164,8 +193,12 @@ fn allowed(op: &Op, s: St) -> bool {
         Op::Setup(_) | Op::Enter => s == Instantiated,
         Op::Exit => s == Init,
         Op::DoStep { .. } | Op::Terminate => s == Step,
-        Op::SetReal(..) | Op::SetInteger(..) | Op::SetBoolean(..) | Op::SetString(..) => s != Terminated,
-        Op::GetReal(_) | Op::GetInteger(_) | Op::GetBoolean(_) | Op::GetString(_) => s != Instantiated,
+        Op::SetReal(..) | Op::SetInteger(..) | Op::SetBoolean(..) | Op::SetString(..) => {
+            s != Terminated
+        }
+        Op::GetReal(_) | Op::GetInteger(_) | Op::GetBoolean(_) | Op::GetString(_) => {
+            s != Instantiated
+        }
         Op::Status(_) => matches!(s, Step | Terminated),
         // Reset, the FMU-state functions and logging are allowed in every (non-fatal) state.
         _ => true,
@@ -191,10 +224,30 @@ struct Arrays {
 
 fn arrays(a: &Arr) -> Arrays {
     match a {
-        Arr::Exact(v) => Arrays { vrs: v.clone(), nvr: v.len(), vr_null: false, value_null: false },
-        Arr::NullVr(n) => Arrays { vrs: vec![0; *n], nvr: *n, vr_null: true, value_null: false },
-        Arr::NullValue(v) => Arrays { vrs: v.clone(), nvr: v.len(), vr_null: false, value_null: true },
-        Arr::Empty => Arrays { vrs: vec![], nvr: 0, vr_null: true, value_null: true },
+        Arr::Exact(v) => Arrays {
+            vrs: v.clone(),
+            nvr: v.len(),
+            vr_null: false,
+            value_null: false,
+        },
+        Arr::NullVr(n) => Arrays {
+            vrs: vec![0; *n],
+            nvr: *n,
+            vr_null: true,
+            value_null: false,
+        },
+        Arr::NullValue(v) => Arrays {
+            vrs: v.clone(),
+            nvr: v.len(),
+            vr_null: false,
+            value_null: true,
+        },
+        Arr::Empty => Arrays {
+            vrs: vec![],
+            nvr: 0,
+            vr_null: true,
+            value_null: true,
+        },
     }
 }
 
@@ -237,43 +290,83 @@ impl World {
             Op::SetReal(a, v) => {
                 let a = arrays(a);
                 let values = vec![*v; a.nvr];
-                fmi2SetReal(c, ptr_or_null(a.vrs.as_ptr(), a.vr_null), a.nvr, ptr_or_null(values.as_ptr(), a.value_null))
+                fmi2SetReal(
+                    c,
+                    ptr_or_null(a.vrs.as_ptr(), a.vr_null),
+                    a.nvr,
+                    ptr_or_null(values.as_ptr(), a.value_null),
+                )
             }
             Op::SetInteger(a, v) => {
                 let a = arrays(a);
                 let values = vec![*v; a.nvr];
-                fmi2SetInteger(c, ptr_or_null(a.vrs.as_ptr(), a.vr_null), a.nvr, ptr_or_null(values.as_ptr(), a.value_null))
+                fmi2SetInteger(
+                    c,
+                    ptr_or_null(a.vrs.as_ptr(), a.vr_null),
+                    a.nvr,
+                    ptr_or_null(values.as_ptr(), a.value_null),
+                )
             }
             Op::SetBoolean(a, v) => {
                 let a = arrays(a);
                 let values = vec![*v; a.nvr];
-                fmi2SetBoolean(c, ptr_or_null(a.vrs.as_ptr(), a.vr_null), a.nvr, ptr_or_null(values.as_ptr(), a.value_null))
+                fmi2SetBoolean(
+                    c,
+                    ptr_or_null(a.vrs.as_ptr(), a.vr_null),
+                    a.nvr,
+                    ptr_or_null(values.as_ptr(), a.value_null),
+                )
             }
             Op::SetString(a, k) => {
                 let a = arrays(a);
                 let s = CString::new(STRINGS[*k]).unwrap();
                 let values: Vec<*const c_char> = vec![s.as_ptr(); a.nvr];
-                fmi2SetString(c, ptr_or_null(a.vrs.as_ptr(), a.vr_null), a.nvr, ptr_or_null(values.as_ptr(), a.value_null))
+                fmi2SetString(
+                    c,
+                    ptr_or_null(a.vrs.as_ptr(), a.vr_null),
+                    a.nvr,
+                    ptr_or_null(values.as_ptr(), a.value_null),
+                )
             }
             Op::GetReal(a) => {
                 let a = arrays(a);
                 let mut values = vec![0.0; a.nvr];
-                fmi2GetReal(c, ptr_or_null(a.vrs.as_ptr(), a.vr_null), a.nvr, mut_or_null(values.as_mut_ptr(), a.value_null))
+                fmi2GetReal(
+                    c,
+                    ptr_or_null(a.vrs.as_ptr(), a.vr_null),
+                    a.nvr,
+                    mut_or_null(values.as_mut_ptr(), a.value_null),
+                )
             }
             Op::GetInteger(a) => {
                 let a = arrays(a);
                 let mut values = vec![0; a.nvr];
-                fmi2GetInteger(c, ptr_or_null(a.vrs.as_ptr(), a.vr_null), a.nvr, mut_or_null(values.as_mut_ptr(), a.value_null))
+                fmi2GetInteger(
+                    c,
+                    ptr_or_null(a.vrs.as_ptr(), a.vr_null),
+                    a.nvr,
+                    mut_or_null(values.as_mut_ptr(), a.value_null),
+                )
             }
             Op::GetBoolean(a) => {
                 let a = arrays(a);
                 let mut values = vec![0; a.nvr];
-                fmi2GetBoolean(c, ptr_or_null(a.vrs.as_ptr(), a.vr_null), a.nvr, mut_or_null(values.as_mut_ptr(), a.value_null))
+                fmi2GetBoolean(
+                    c,
+                    ptr_or_null(a.vrs.as_ptr(), a.vr_null),
+                    a.nvr,
+                    mut_or_null(values.as_mut_ptr(), a.value_null),
+                )
             }
             Op::GetString(a) => {
                 let a = arrays(a);
                 let mut values: Vec<fmi2String> = vec![std::ptr::null(); a.nvr];
-                let s = fmi2GetString(c, ptr_or_null(a.vrs.as_ptr(), a.vr_null), a.nvr, mut_or_null(values.as_mut_ptr(), a.value_null));
+                let s = fmi2GetString(
+                    c,
+                    ptr_or_null(a.vrs.as_ptr(), a.vr_null),
+                    a.nvr,
+                    mut_or_null(values.as_mut_ptr(), a.value_null),
+                );
                 if s == fmi2OK && !a.value_null {
                     // The returned strings must be readable C strings.
                     for p in values {
@@ -284,7 +377,9 @@ impl World {
                 s
             }
             Op::GetState(k) => fmi2GetFMUstate(c, &mut self.slots[*k].0),
-            Op::SetState(k) => fmi2SetFMUstate(c, k.map_or(std::ptr::null_mut(), |k| self.slots[k].0)),
+            Op::SetState(k) => {
+                fmi2SetFMUstate(c, k.map_or(std::ptr::null_mut(), |k| self.slots[k].0))
+            }
             Op::FreeState(k) => fmi2FreeFMUstate(c, &mut self.slots[*k].0),
             Op::Roundtrip { from, to, cut } => {
                 let mut size = 0usize;
@@ -324,7 +419,15 @@ impl World {
                     2 => fmi2GetDerivatives(c, x.as_mut_ptr(), 2),
                     3 => fmi2CompletedIntegratorStep(c, fmi2True, &mut b, &mut b),
                     4 => fmi2CancelStep(c),
-                    _ => fmi2GetDirectionalDerivative(c, std::ptr::null(), 0, std::ptr::null(), 0, std::ptr::null(), std::ptr::null_mut()),
+                    _ => fmi2GetDirectionalDerivative(
+                        c,
+                        std::ptr::null(),
+                        0,
+                        std::ptr::null(),
+                        0,
+                        std::ptr::null(),
+                        std::ptr::null_mut(),
+                    ),
                 }
             }
             Op::NullInstance(k) => {
@@ -352,7 +455,9 @@ impl World {
             Op::Terminate if ok => self.state = St::Terminated,
             Op::Reset if ok => self.state = St::Instantiated,
             Op::GetState(k) if ok => self.slots[*k].1 = Some(self.state),
-            Op::SetState(Some(k)) if ok => self.state = self.slots[*k].1.expect("a restored state was recorded"),
+            Op::SetState(Some(k)) if ok => {
+                self.state = self.slots[*k].1.expect("a restored state was recorded")
+            }
             Op::FreeState(k) if ok => self.slots[*k].1 = None,
             Op::Roundtrip { from, to, .. } if ok => self.slots[*to].1 = self.slots[*from].1,
             _ => {}
@@ -368,13 +473,21 @@ impl World {
         if self.state == St::Instantiated {
             return Ok(());
         }
-        let names: Vec<u32> = REAL_OUTPUTS.iter().chain(["muMin", "muMax"].iter()).map(|n| vr(n)).collect();
+        let names: Vec<u32> = REAL_OUTPUTS
+            .iter()
+            .chain(["muMin", "muMax"].iter())
+            .map(|n| vr(n))
+            .collect();
         let mut v = vec![0.0; names.len()];
         let s = unsafe { fmi2GetReal(self.f.c, names.as_ptr(), names.len(), v.as_mut_ptr()) };
         if s != fmi2OK {
             // Legal only with a logged reason (e.g. a bad rackTableFile in init mode).
             prop_assert_eq!(s, fmi2Error);
-            prop_assert!(self.f.messages().last().is_some_and(|l| l.status == fmi2Error));
+            prop_assert!(self
+                .f
+                .messages()
+                .last()
+                .is_some_and(|l| l.status == fmi2Error));
             return Ok(());
         }
         prop_assert!(v.iter().all(|x| x.is_finite()), "non-finite output {:?}", v);
@@ -416,18 +529,42 @@ fn run_sequence(initialized: bool, ops: &[Op]) -> Result<(), TestCaseError> {
                 STEPS_OK.fetch_add(1, Relaxed);
             }
         }
-        prop_assert!(matches!(s, fmi2OK | fmi2Warning | fmi2Error), "call {} {:?}: status {:?}, log {:?}", i, op, s, new_lines);
+        prop_assert!(
+            matches!(s, fmi2OK | fmi2Warning | fmi2Error),
+            "call {} {:?}: status {:?}, log {:?}",
+            i,
+            op,
+            s,
+            new_lines
+        );
         if let Op::NullInstance(_) = op {
             prop_assert_eq!(s, fmi2Error);
             continue;
         }
         if !expect_allowed {
-            prop_assert_eq!(s, fmi2Error, "call {} {:?} in {:?} must be refused", i, op, w.state);
-            prop_assert!(new_lines.iter().any(|l| l.message.contains("not allowed in state")), "call {} {:?}: {:?}", i, op, new_lines);
+            prop_assert_eq!(
+                s,
+                fmi2Error,
+                "call {} {:?} in {:?} must be refused",
+                i,
+                op,
+                w.state
+            );
+            prop_assert!(
+                new_lines
+                    .iter()
+                    .any(|l| l.message.contains("not allowed in state")),
+                "call {} {:?}: {:?}",
+                i,
+                op,
+                new_lines
+            );
         }
         if s == fmi2Error {
             prop_assert!(
-                new_lines.iter().any(|l| l.status == fmi2Error && l.category == "logStatusError" && !l.message.is_empty()),
+                new_lines.iter().any(|l| l.status == fmi2Error
+                    && l.category == "logStatusError"
+                    && !l.message.is_empty()),
                 "call {} {:?} returned fmi2Error without an error log line: {:?}",
                 i,
                 op,
@@ -460,14 +597,31 @@ fn run_sequence(initialized: bool, ops: &[Op]) -> Result<(), TestCaseError> {
 
 #[test]
 fn random_call_sequences_never_crash_and_every_error_is_logged() {
-    let cases = std::env::var("RAE_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or_else(|| size(3000, 100_000) as u32);
-    let seed: u64 = std::env::var("RAE_FUZZ_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(5);
+    let cases = std::env::var("RAE_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| size(3000, 100_000) as u32);
+    let seed: u64 = std::env::var("RAE_FUZZ_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(5);
     let mut seed_bytes = [0u8; 32];
     seed_bytes[..8].copy_from_slice(&seed.to_le_bytes());
-    let config = Config { cases, failure_persistence: None, max_shrink_iters: 2000, ..Config::default() };
-    let mut runner = TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &seed_bytes));
+    let config = Config {
+        cases,
+        failure_persistence: None,
+        max_shrink_iters: 2000,
+        ..Config::default()
+    };
+    let mut runner = TestRunner::new_with_rng(
+        config,
+        TestRng::from_seed(RngAlgorithm::ChaCha, &seed_bytes),
+    );
     let start = Instant::now();
-    let result = runner.run(&(any::<bool>(), prop::collection::vec(op(), 1..60)), |(init, ops)| run_sequence(init, &ops));
+    let result = runner.run(
+        &(any::<bool>(), prop::collection::vec(op(), 1..60)),
+        |(init, ops)| run_sequence(init, &ops),
+    );
     report(
         start,
         &format!(
@@ -489,14 +643,18 @@ fn a_huge_step_is_refused_instead_of_hanging() {
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         let f = Fmu::initialized();
-        let statuses: Vec<fmi2Status> = [1e6, 1e300, f64::MAX].iter().map(|&h| f.do_step(0.0, h)).collect();
+        let statuses: Vec<fmi2Status> = [1e6, 1e300, f64::MAX]
+            .iter()
+            .map(|&h| f.do_step(0.0, h))
+            .collect();
         let logged = f.last_message();
         let still_steps = f.do_step(0.0, 0.001);
         tx.send((statuses, logged, still_steps)).unwrap();
     });
     // 10 s: the refusal is immediate; the bug it guards against runs for hours.
-    let (statuses, logged, still_steps) =
-        rx.recv_timeout(std::time::Duration::from_secs(10)).expect("fmi2DoStep with a huge step size did not return within 10 s");
+    let (statuses, logged, still_steps) = rx
+        .recv_timeout(std::time::Duration::from_secs(10))
+        .expect("fmi2DoStep with a huge step size did not return within 10 s");
     assert_eq!(statuses, vec![fmi2Error; 3]);
     assert!(logged.contains("ticks"), "the refusal says why: {logged}");
     assert_eq!(still_steps, fmi2OK, "the refused step changed nothing");

@@ -47,7 +47,12 @@ fn scenario(i: usize, ticks: usize) -> (u64, Vec<f64>) {
             *x += 1e-4 * noise.sample(&mut rng);
         }
         assert_eq!(f.set_reals(INPUT_NAMES, &u), fmi2OK);
-        assert_eq!(f.do_step(t, h), fmi2OK, "instance {i}: {}", f.last_message());
+        assert_eq!(
+            f.do_step(t, h),
+            fmi2OK,
+            "instance {i}: {}",
+            f.last_message()
+        );
         t += h;
         for x in f.outputs() {
             hash = (hash ^ x.to_bits()).wrapping_mul(0x100_0000_01b3);
@@ -63,14 +68,26 @@ fn eight_instances_on_eight_threads_are_bit_identical_to_each_alone() {
     let alone: Vec<_> = (0..THREADS).map(|i| scenario(i, ticks)).collect();
     let sequential = start.elapsed();
     let distinct: std::collections::HashSet<u64> = alone.iter().map(|(h, _)| *h).collect();
-    assert_eq!(distinct.len(), THREADS, "the scenarios must differ for the comparison to mean anything");
+    assert_eq!(
+        distinct.len(),
+        THREADS,
+        "the scenarios must differ for the comparison to mean anything"
+    );
     let start_parallel = Instant::now();
-    let handles: Vec<_> = (0..THREADS).map(|i| std::thread::spawn(move || scenario(i, ticks))).collect();
-    let parallel: Vec<_> = handles.into_iter().map(|h| h.join().expect("no thread panicked")).collect();
+    let handles: Vec<_> = (0..THREADS)
+        .map(|i| std::thread::spawn(move || scenario(i, ticks)))
+        .collect();
+    let parallel: Vec<_> = handles
+        .into_iter()
+        .map(|h| h.join().expect("no thread panicked"))
+        .collect();
     let parallel_time = start_parallel.elapsed();
     for (i, (a, p)) in alone.iter().zip(&parallel).enumerate() {
         // Tolerance 0: the same instructions on the same inputs give the same bits.
-        assert_eq!(a.0, p.0, "instance {i}: output trace differs between alone and threaded");
+        assert_eq!(
+            a.0, p.0,
+            "instance {i}: output trace differs between alone and threaded"
+        );
         assert_eq!(a.1, p.1, "instance {i}: final outputs differ");
     }
     report(

@@ -35,9 +35,15 @@ fn drive(k: usize) -> (Vec<f64>, Option<f64>) {
         // Straight at 20 m/s: AUKF segment, the gate holds μ.
         0 => (cornering(20.0, 0.0), None),
         // Weaving at 0.5 Hz through the AUKF and blend segments.
-        1 => (cornering(20.0, 0.05 * (std::f64::consts::TAU * 0.5 * t).sin()), None),
+        1 => (
+            cornering(20.0, 0.05 * (std::f64::consts::TAU * 0.5 * t).sin()),
+            None,
+        ),
         // Rack cornering, μ 0.6, 15 m/s, δ 0.1 rad: known force.
-        2 => (rack_cornering(15.0, 0.1, 0.6), Some(table_force(0.6, 15.0, 0.1))),
+        2 => (
+            rack_cornering(15.0, 0.1, 0.6),
+            Some(table_force(0.6, 15.0, 0.1)),
+        ),
         // Braking from 25 to 5 m/s at 2 m/s², slight steer.
         3 => {
             let v = (25.0 - 2.0 * t).max(5.0);
@@ -46,7 +52,10 @@ fn drive(k: usize) -> (Vec<f64>, Option<f64>) {
             (u, None)
         }
         // Rack cornering to the right, μ 0.4, 12 m/s, δ −0.12 rad: known force.
-        4 => (rack_cornering(12.0, -0.12, 0.4), Some(-table_force(0.4, 12.0, 0.12))),
+        4 => (
+            rack_cornering(12.0, -0.12, 0.4),
+            Some(-table_force(0.4, 12.0, 0.12)),
+        ),
         // Parking speed (below minSpeed), full lock inside the table.
         _ => (cornering(2.0, 0.19), None),
     }
@@ -60,7 +69,9 @@ fn an_hour_of_mixed_driving_stays_finite_flat_and_bounded() {
     let mut rng = StdRng::seed_from_u64(11);
     // Design noise levels of the ESO (esoMotorAngleNoise, esoRackPositionNoise,
     // esoMotorTorqueNoise) on its three signals; small noise on the vehicle signals.
-    let noise_std = [1e-4, 0.02, 0.05, 0.05, 0.002, 1e-4, 0.05, 0.05, 0.05, 0.05, 2e-4, 2e-6, 0.02];
+    let noise_std = [
+        1e-4, 0.02, 0.05, 0.05, 0.002, 1e-4, 0.05, 0.05, 0.05, 0.05, 2e-4, 2e-6, 0.02,
+    ];
     let normal = Normal::new(0.0, 1.0).unwrap();
     let (mut p_min, mut p_max) = (f64::INFINITY, 0.0_f64);
     let mut eso_errors: Vec<f64> = Vec::new();
@@ -72,7 +83,12 @@ fn an_hour_of_mixed_driving_stays_finite_flat_and_bounded() {
             *x += s * normal.sample(&mut rng);
         }
         assert_eq!(f.set_reals(INPUT_NAMES, &u), fmi2OK);
-        assert_eq!(f.do_step(k as f64 * TS, TS), fmi2OK, "tick {k}: {}", f.last_message());
+        assert_eq!(
+            f.do_step(k as f64 * TS, TS),
+            fmi2OK,
+            "tick {k}: {}",
+            f.last_message()
+        );
         let out = f.outputs();
         assert!(out.iter().all(|x| x.is_finite()), "tick {k}: {out:?}");
         assert!((0.05..=1.2).contains(&out[0]), "tick {k}: mu {}", out[0]);
@@ -93,7 +109,10 @@ fn an_hour_of_mixed_driving_stays_finite_flat_and_bounded() {
     let rss_end = rss_kib();
     // trace(P) of 4 wheels: each variance stays positive and is capped at
     // max(muInitialVariance, 1) = 1 by the filter's bound, so trace ∈ (0, 4].
-    assert!(p_min > 0.0 && p_max <= 4.0 + 1e-9, "trace(P) in [{p_min}, {p_max}]");
+    assert!(
+        p_min > 0.0 && p_max <= 4.0 + 1e-9,
+        "trace(P) in [{p_min}, {p_max}]"
+    );
     // RSS flat: the core allocates nothing per step and the FMI layer only on errors;
     // 2 MiB covers allocator and page-cache noise, far below any per-step leak
     // (8 bytes per tick would be 4.6 MiB in CI size, 27 MiB in the full hour).
@@ -108,8 +127,14 @@ fn an_hour_of_mixed_driving_stays_finite_flat_and_bounded() {
     let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len() as f64;
     let (first, last) = (mean(&eso_errors[..tenth]), mean(&eso_errors[n - tenth..]));
     let worst = eso_errors.iter().cloned().fold(0.0, f64::max);
-    assert!(last <= first + sigma, "ESO error grew from {first:.1} N to {last:.1} N (sigma {sigma:.1} N)");
-    assert!(worst <= 5.0 * sigma, "ESO error {worst:.1} N beyond 5 sigma ({sigma:.1} N)");
+    assert!(
+        last <= first + sigma,
+        "ESO error grew from {first:.1} N to {last:.1} N (sigma {sigma:.1} N)"
+    );
+    assert!(
+        worst <= 5.0 * sigma,
+        "ESO error {worst:.1} N beyond 5 sigma ({sigma:.1} N)"
+    );
     report(
         start,
         &format!(

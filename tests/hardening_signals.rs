@@ -39,7 +39,14 @@ enum Garbage {
     OverSteer,
 }
 
-const KINDS: [Garbage; 6] = [Garbage::NanBurst, Garbage::Infinite, Garbage::Dropout, Garbage::Spike, Garbage::SpeedFlip, Garbage::OverSteer];
+const KINDS: [Garbage; 6] = [
+    Garbage::NanBurst,
+    Garbage::Infinite,
+    Garbage::Dropout,
+    Garbage::Spike,
+    Garbage::SpeedFlip,
+    Garbage::OverSteer,
+];
 
 /// A sane rack-segment operating point: road μ on a table curve, |δ| above angleHigh
 /// (3.2°) and inside the table (≤ 0.2 rad), speed inside the table (≤ 40 m/s).
@@ -58,7 +65,11 @@ impl Sane {
         // absurd (> 50 m/s² is refused as garbage): 8..17 m/s with |δ| in 0.07..0.15.
         let speed: f64 = rng.gen_range(8.0..17.0);
         let max_delta = (9.0 * 2.6 / (speed * speed)).min(0.15);
-        Sane { mu, speed, delta: sign * rng.gen_range(0.07..max_delta) }
+        Sane {
+            mu,
+            speed,
+            delta: sign * rng.gen_range(0.07..max_delta),
+        }
     }
     fn inputs(&self) -> Vec<f64> {
         rack_cornering(self.speed, self.delta, self.mu)
@@ -78,7 +89,11 @@ fn garbage(kind: Garbage, k: usize, last: &[f64], rng: &mut StdRng) -> (Vec<f64>
             (u, true)
         }
         Garbage::Infinite => {
-            u[channel] = if rng.gen_bool(0.5) { f64::INFINITY } else { f64::NEG_INFINITY };
+            u[channel] = if rng.gen_bool(0.5) {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            };
             (u, true)
         }
         Garbage::Dropout => {
@@ -95,7 +110,11 @@ fn garbage(kind: Garbage, k: usize, last: &[f64], rng: &mut StdRng) -> (Vec<f64>
         Garbage::SpeedFlip => {
             // Every other tick reversing; the forward ticks look sane on their own.
             let reversing = k % 2 == 0;
-            u[SPEED] = if reversing { -last[SPEED].abs() } else { last[SPEED].abs() };
+            u[SPEED] = if reversing {
+                -last[SPEED].abs()
+            } else {
+                last[SPEED].abs()
+            };
             (u, reversing)
         }
         Garbage::OverSteer => {
@@ -115,11 +134,26 @@ impl Stepper {
     /// One 1 ms tick with inputs `u`; returns the outputs after it.
     fn tick(&mut self, u: &[f64]) -> Vec<f64> {
         assert_eq!(self.f.set_reals(INPUT_NAMES, u), fmi2OK);
-        assert_eq!(self.f.do_step(self.k as f64 * TS, TS), fmi2OK, "tick {}: {}", self.k, self.f.last_message());
+        assert_eq!(
+            self.f.do_step(self.k as f64 * TS, TS),
+            fmi2OK,
+            "tick {}: {}",
+            self.k,
+            self.f.last_message()
+        );
         self.k += 1;
         let out = self.f.outputs();
-        assert!(out.iter().all(|x| x.is_finite()), "tick {}: non-finite output {out:?} for inputs {u:?}", self.k);
-        assert!((MU_MIN..=MU_MAX).contains(&out[0]), "tick {}: mu {} outside its clamp", self.k, out[0]);
+        assert!(
+            out.iter().all(|x| x.is_finite()),
+            "tick {}: non-finite output {out:?} for inputs {u:?}",
+            self.k
+        );
+        assert!(
+            (MU_MIN..=MU_MAX).contains(&out[0]),
+            "tick {}: mu {} outside its clamp",
+            self.k,
+            out[0]
+        );
         out
     }
 }
@@ -132,15 +166,25 @@ const VALID: usize = 10;
 #[test]
 fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
     let total = size(1_000_000, 10_000_000);
-    let seed: u64 = std::env::var("RAE_SIGNAL_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(7);
+    let seed: u64 = std::env::var("RAE_SIGNAL_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(7);
     let mut rng = StdRng::seed_from_u64(seed);
     let start = Instant::now();
-    let mut s = Stepper { f: Fmu::initialized(), k: 0 };
+    let mut s = Stepper {
+        f: Fmu::initialized(),
+        k: 0,
+    };
 
     // The stated recovery time: recoveryTime (0.2 s) of sane input for validity, and the
     // ESO's settling (5 error time constants) before the rack force is trusted, whichever
     // is longer, plus one tick for the zero-order hold of the outputs.
-    let eso_settle = 5.0 * core_of(&s.f.serialize()).observer().design().time_constant();
+    let eso_settle = 5.0
+        * core_of(&s.f.serialize())
+            .observer()
+            .design()
+            .time_constant();
     let recovery = s.f.real("recoveryTime").max(eso_settle) + TS;
     let recovery_ticks = (recovery / TS).ceil() as usize;
 
@@ -153,7 +197,11 @@ fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
     let mut prev_kind = None;
     while s.k < total {
         // A sane phase of 0.5..2 s: valid and on the true values within `recovery`.
-        sane = if rng.gen_bool(0.3) { Sane::random(&mut rng) } else { sane };
+        sane = if rng.gen_bool(0.3) {
+            Sane::random(&mut rng)
+        } else {
+            sane
+        };
         let len = rng.gen_range(500..2000);
         let u = sane.inputs();
         let mut first_good = None;
@@ -161,7 +209,9 @@ fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
             let out = s.tick(&u);
             // μ within 0.02: the ESO's static error on consistent input is far below it
             // (1e-7 relative); this checks recovery, not accuracy.
-            let good = out[VALID] == 1.0 && (out[MU] - sane.mu).abs() < 0.02 && (out[MU_RACK] - sane.mu).abs() < 0.02;
+            let good = out[VALID] == 1.0
+                && (out[MU] - sane.mu).abs() < 0.02
+                && (out[MU_RACK] - sane.mu).abs() < 0.02;
             if good && first_good.is_none() {
                 first_good = Some(i + 1);
             }
@@ -179,11 +229,20 @@ fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
             );
         }
         let got = first_good.unwrap_or_else(|| panic!("tick {}: no recovery in a {len}-tick sane phase {sane:?} after {prev_kind:?}: {:?}", s.k, s.f.outputs()));
-        assert!(got <= recovery_ticks, "tick {}: recovery took {got} ticks, stated {recovery_ticks} ({sane:?})", s.k);
+        assert!(
+            got <= recovery_ticks,
+            "tick {}: recovery took {got} ticks, stated {recovery_ticks} ({sane:?})",
+            s.k
+        );
         // The ESO is back on the true rack force by the phase's end (≥ 0.5 s, many of its
         // time constants): 1 % is far above its static error on consistent input.
         let force = s.f.real("rackForce");
-        assert!((force - sane.force()).abs() < 0.01 * sane.force().abs(), "tick {}: F_e {force} N, true {} N", s.k, sane.force());
+        assert!(
+            (force - sane.force()).abs() < 0.01 * sane.force().abs(),
+            "tick {}: F_e {force} N, true {} N",
+            s.k,
+            sane.force()
+        );
         worst_recovery = worst_recovery.max(got);
         phases += 1;
 
@@ -191,14 +250,22 @@ fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
         let kind = KINDS[rng.gen_range(0..KINDS.len())];
         episodes[kind as usize] += 1;
         prev_kind = Some(kind);
-        let len = if rng.gen_bool(0.3) { 1 } else { rng.gen_range(2..500) };
+        let len = if rng.gen_bool(0.3) {
+            1
+        } else {
+            rng.gen_range(2..500)
+        };
         for i in 0..len {
             let (g, detectable) = garbage(kind, i, &u, &mut rng);
             let out = s.tick(&g);
             garbage_ticks += 1;
             if detectable {
                 recognised += 1;
-                assert_eq!(out[VALID], 0.0, "tick {}: {kind:?} input {g:?} flagged valid", s.k);
+                assert_eq!(
+                    out[VALID], 0.0,
+                    "tick {}: {kind:?} input {g:?} flagged valid",
+                    s.k
+                );
             }
         }
     }
@@ -207,21 +274,40 @@ fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
     // max(muInitialVariance, 1) = 1 by the filter's own bound.
     let core = core_of(&s.f.serialize());
     let p = &core.filter().p;
-    assert!(p.iter().all(|x| x.is_finite()) && p.trace() <= 4.0 + 1e-9, "P = {p}");
-    assert!(core.filter().x.iter().all(|x| (MU_MIN..=MU_MAX).contains(x)));
+    assert!(
+        p.iter().all(|x| x.is_finite()) && p.trace() <= 4.0 + 1e-9,
+        "P = {p}"
+    );
+    assert!(core
+        .filter()
+        .x
+        .iter()
+        .all(|x| (MU_MIN..=MU_MAX).contains(x)));
 
     // Without re-instantiation, the instance converges to what a fresh one computes on the
     // same sane input: 2 s is many ESO time constants; 1e-6 relative is round-off of the
     // contracting error dynamics, far below any physical effect.
-    let mut fresh = Stepper { f: Fmu::initialized(), k: 0 };
-    let check = Sane { mu: 0.6, speed: 20.0, delta: 0.1 };
+    let mut fresh = Stepper {
+        f: Fmu::initialized(),
+        k: 0,
+    };
+    let check = Sane {
+        mu: 0.6,
+        speed: 20.0,
+        delta: 0.1,
+    };
     let (mut a, mut b) = (vec![], vec![]);
     for _ in 0..2000 {
         a = s.tick(&check.inputs());
         b = fresh.tick(&check.inputs());
     }
     for i in [MU, MU_RACK, RACK_FORCE, VALID] {
-        assert!((a[i] - b[i]).abs() <= 1e-6 * b[i].abs().max(1.0), "output {i}: hostile-run {} vs fresh {}", a[i], b[i]);
+        assert!(
+            (a[i] - b[i]).abs() <= 1e-6 * b[i].abs().max(1.0),
+            "output {i}: hostile-run {} vs fresh {}",
+            a[i],
+            b[i]
+        );
     }
     report(
         start,

@@ -37,7 +37,8 @@ fn refused(f: &Fmu, bytes: &[u8], case: &str, reason: &str) {
     assert_eq!(f.restore(bytes), fmi2Error, "{case}: accepted");
     let log = f.messages();
     assert!(
-        log.iter().any(|l| l.status == fmi2Error && l.message.contains(reason)),
+        log.iter()
+            .any(|l| l.status == fmi2Error && l.message.contains(reason)),
         "{case}: expected a log line containing {reason:?}, got {log:?}"
     );
 }
@@ -60,13 +61,26 @@ fn every_truncation_and_every_byte_flip_is_refused_and_changes_nothing() {
     for i in 0..bytes.len() {
         let mut b = bytes.clone();
         b[i] ^= 1 << (i % 8);
-        refused(&f, &b, &format!("bit {} of byte {i} flipped", i % 8), "FMU state");
+        refused(
+            &f,
+            &b,
+            &format!("bit {} of byte {i} flipped", i % 8),
+            "FMU state",
+        );
     }
     let mut padded = bytes.clone();
     padded.push(0);
     refused(&f, &padded, "one byte appended", "truncated or padded");
     still_usable(&f, &twin);
-    report(start, &format!("{} truncations + {} bit flips + 1 padding of a {}-byte state refused", bytes.len(), bytes.len(), bytes.len()));
+    report(
+        start,
+        &format!(
+            "{} truncations + {} bit flips + 1 padding of a {}-byte state refused",
+            bytes.len(),
+            bytes.len(),
+            bytes.len()
+        ),
+    );
 }
 
 #[test]
@@ -78,7 +92,12 @@ fn other_guid_and_other_versions_are_refused_by_name() {
     for version in [0u32, 2, u32::MAX] {
         let mut b = bytes.clone();
         b[8..12].copy_from_slice(&version.to_le_bytes());
-        refused(&f, &b, &format!("format version {version}"), &format!("format version {version}"));
+        refused(
+            &f,
+            &b,
+            &format!("format version {version}"),
+            &format!("format version {version}"),
+        );
     }
     refused(&f, b"RAEFMUST", "magic only", "truncated");
     refused(&f, &[0u8; 4096], "zeros", "bad magic number");
@@ -98,9 +117,19 @@ fn crafted_states_with_a_valid_checksum_are_refused_or_harmless() {
 
     let mut s = snap.clone();
     s.machine = 5; // Fatal is never saved
-    refused(&f, &crafted(&s), "machine state 5", "invalid machine state 5");
+    refused(
+        &f,
+        &crafted(&s),
+        "machine state 5",
+        "invalid machine state 5",
+    );
     s.machine = 200;
-    refused(&f, &crafted(&s), "machine state 200", "invalid machine state 200");
+    refused(
+        &f,
+        &crafted(&s),
+        "machine state 200",
+        "invalid machine state 200",
+    );
 
     let mut s = snap.clone();
     s.params.pop();
@@ -111,29 +140,52 @@ fn crafted_states_with_a_valid_checksum_are_refused_or_harmless() {
 
     let mut s = snap.clone();
     s.table_digest[0] ^= 1;
-    refused(&f, &crafted(&s), "other table digest", "differs from the one the state was saved with");
+    refused(
+        &f,
+        &crafted(&s),
+        "other table digest",
+        "differs from the one the state was saved with",
+    );
 
     let mut s = snap.clone();
     s.core.truncate(s.core.len() - 8);
-    refused(&f, &crafted(&s), "core state short by a word", "estimator state");
+    refused(
+        &f,
+        &crafted(&s),
+        "core state short by a word",
+        "estimator state",
+    );
 
     // Parameters outside their range or non-finite (internalStepSize = 0 would divide by
     // zero in the tick count).
-    let step_index = PARAMS.iter().position(|p| p.name == "internalStepSize").unwrap();
+    let step_index = PARAMS
+        .iter()
+        .position(|p| p.name == "internalStepSize")
+        .unwrap();
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e9] {
         let mut s = snap.clone();
         s.params[step_index] = bad;
-        refused(&f, &crafted(&s), &format!("internalStepSize = {bad}"), "internalStepSize");
+        refused(
+            &f,
+            &crafted(&s),
+            &format!("internalStepSize = {bad}"),
+            "internalStepSize",
+        );
     }
     still_usable(&f, &twin);
 
     // Hostile clocks: non-finite or absurd times and tick counts. Refused, or accepted and
     // then every step is either answered with a logged error or keeps the outputs finite.
     for (what, edit) in [
-        ("time NaN", (|s: &mut Snapshot| s.time = f64::NAN) as fn(&mut Snapshot)),
+        (
+            "time NaN",
+            (|s: &mut Snapshot| s.time = f64::NAN) as fn(&mut Snapshot),
+        ),
         ("start time +Inf", |s| s.start_time = f64::INFINITY),
         ("start time -1e300", |s| s.start_time = -1e300),
-        ("last successful time NaN", |s| s.last_successful_time = f64::NAN),
+        ("last successful time NaN", |s| {
+            s.last_successful_time = f64::NAN
+        }),
         ("ticks u64::MAX", |s| s.ticks = u64::MAX),
     ] {
         let mut s = snap.clone();
@@ -146,7 +198,10 @@ fn crafted_states_with_a_valid_checksum_are_refused_or_harmless() {
         for k in 0..20 {
             g.clear_log();
             let st = g.do_step(s.time + k as f64 * 0.001, 0.001);
-            assert!(st == fmi2OK || (st == fmi2Error && !g.messages().is_empty()), "{what}: step {k} gave {st:?} silently");
+            assert!(
+                st == fmi2OK || (st == fmi2Error && !g.messages().is_empty()),
+                "{what}: step {k} gave {st:?} silently"
+            );
             let out = g.outputs();
             assert!(out.iter().all(|x| x.is_finite()), "{what}: outputs {out:?}");
         }
@@ -167,9 +222,17 @@ fn crafted_states_with_a_valid_checksum_are_refused_or_harmless() {
                 let t = s.time;
                 for k in 0..20 {
                     assert_eq!(g.set_reals(INPUT_NAMES, &manoeuvre(t)), fmi2OK);
-                    assert_eq!(g.do_step(t + k as f64 * 0.001, 0.001), fmi2OK, "word {w} = {bad}: {}", g.last_message());
+                    assert_eq!(
+                        g.do_step(t + k as f64 * 0.001, 0.001),
+                        fmi2OK,
+                        "word {w} = {bad}: {}",
+                        g.last_message()
+                    );
                     let out = g.outputs();
-                    assert!(out.iter().all(|x| x.is_finite()), "core word {w} = {bad} accepted and gave outputs {out:?}");
+                    assert!(
+                        out.iter().all(|x| x.is_finite()),
+                        "core word {w} = {bad} accepted and gave outputs {out:?}"
+                    );
                 }
             } else {
                 refusals += 1;

@@ -14,15 +14,23 @@ use RoadAdhesionEstimator::fmi2::types::*;
 use RoadAdhesionEstimator::fmi2::variables::{by_name, VarType, INPUTS, OUTPUTS};
 
 /// Discards every message (the benches run with logging off; FMI requires a logger).
-unsafe extern "C" fn quiet(_env: *mut c_void, _name: fmi2String, _status: fmi2Status, _category: fmi2String, _message: fmi2String) {}
+unsafe extern "C" fn quiet(
+    _env: *mut c_void,
+    _name: fmi2String,
+    _status: fmi2Status,
+    _category: fmi2String,
+    _message: fmi2String,
+) {
+}
 
 fn quiet_logger() -> fmi2CallbackLogger {
     // SAFETY: on x86-64 System V and AArch64 a variadic call with no variadic arguments
     // passes the five fixed ones exactly as a non-variadic call (same as tests/fmi_support).
     unsafe {
-        std::mem::transmute::<unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String), fmi2CallbackLogger>(
-            quiet,
-        )
+        std::mem::transmute::<
+            unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String),
+            fmi2CallbackLogger,
+        >(quiet)
     }
 }
 
@@ -72,27 +80,58 @@ impl Fmu {
         let resources = CString::new(resources_uri()).unwrap();
         let vr = |n: &str| by_name(n).unwrap_or_else(|| panic!("no variable {n}")).vr;
         let input_vrs: Vec<u32> = INPUTS.iter().map(|s| vr(s.name)).collect();
-        let output_vrs: Vec<u32> = OUTPUTS.iter().filter(|o| o.ty == VarType::Real).map(|o| vr(o.name)).collect();
+        let output_vrs: Vec<u32> = OUTPUTS
+            .iter()
+            .filter(|o| o.ty == VarType::Real)
+            .map(|o| vr(o.name))
+            .collect();
         unsafe {
-            let c = fmi2Instantiate(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), resources.as_ptr(), &*functions, fmi2False, fmi2False);
+            let c = fmi2Instantiate(
+                name.as_ptr(),
+                fmi2CoSimulation,
+                guid.as_ptr(),
+                resources.as_ptr(),
+                &*functions,
+                fmi2False,
+                fmi2False,
+            );
             assert!(!c.is_null(), "fmi2Instantiate failed");
-            assert_eq!(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), fmi2Status::fmi2OK);
+            assert_eq!(
+                fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0),
+                fmi2Status::fmi2OK
+            );
             for (n, v) in params {
                 assert_eq!(fmi2SetReal(c, &vr(n), 1, v), fmi2Status::fmi2OK, "set {n}");
             }
             assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
             assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
-            Fmu { c, _functions: functions, input_vrs, output_vrs, time: 0.0 }
+            Fmu {
+                c,
+                _functions: functions,
+                input_vrs,
+                output_vrs,
+                time: 0.0,
+            }
         }
     }
 
     /// setReal(all inputs) → fmi2DoStep(time, h) → getReal(all Real outputs).
     pub fn step(&mut self, inputs: &[f64; 13], h: f64, outputs: &mut [f64]) -> fmi2Status {
         unsafe {
-            let s = fmi2SetReal(self.c, self.input_vrs.as_ptr(), self.input_vrs.len(), inputs.as_ptr());
+            let s = fmi2SetReal(
+                self.c,
+                self.input_vrs.as_ptr(),
+                self.input_vrs.len(),
+                inputs.as_ptr(),
+            );
             let s = s.max(fmi2DoStep(self.c, self.time, h, fmi2True));
             self.time += h;
-            s.max(fmi2GetReal(self.c, self.output_vrs.as_ptr(), self.output_vrs.len(), outputs.as_mut_ptr()))
+            s.max(fmi2GetReal(
+                self.c,
+                self.output_vrs.as_ptr(),
+                self.output_vrs.len(),
+                outputs.as_mut_ptr(),
+            ))
         }
     }
 

@@ -11,10 +11,10 @@
 
 pub mod fmu;
 
+use nalgebra::Vector4;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
-use nalgebra::Vector4;
 use RoadAdhesionEstimator::estimator::{vehicle, Estimator, Inputs, Params, RackTable};
 
 /// Sample time of one estimator step [s] (the FMU's default internalStepSize).
@@ -33,7 +33,11 @@ pub fn rack_table() -> RackTable {
     let angles: Vec<f64> = (0..=200).map(|i| i as f64 * 1.0e-3).collect();
     let force: Vec<Vec<Vec<f64>>> = speeds
         .iter()
-        .map(|v| mu.iter().map(|m| angles.iter().map(|a| table_force(*v, *m, *a)).collect()).collect())
+        .map(|v| {
+            mu.iter()
+                .map(|m| angles.iter().map(|a| table_force(*v, *m, *a)).collect())
+                .collect()
+        })
         .collect();
     let json = serde_json::json!({
         "format": "road-adhesion-rack-table",
@@ -50,7 +54,10 @@ fn table_force(speed: f64, mu: f64, angle: f64) -> f64 {
 
 /// Estimator with default parameters (AUKF, filterType 1) or the plain UKF (filter_type 0).
 pub fn estimator(filter_type: i32) -> Estimator {
-    let params = Params { filter_type, ..Params::default() };
+    let params = Params {
+        filter_type,
+        ..Params::default()
+    };
     Estimator::new(params, rack_table()).expect("default parameters are valid")
 }
 
@@ -126,7 +133,8 @@ pub fn drive(delta: f64, noise: f64, n: usize, seed: u64) -> Vec<Inputs> {
     let motor_angle = gear * rack + torque / p.k_m;
     let mut rng = StdRng::seed_from_u64(seed);
     let scale = noise;
-    let mut noise = |sigma: f64| Normal::new(0.0, scale * sigma).map_or(0.0, |d| d.sample(&mut rng));
+    let mut noise =
+        |sigma: f64| Normal::new(0.0, scale * sigma).map_or(0.0, |d| d.sample(&mut rng));
     (0..n)
         .map(|_| Inputs {
             front_wheel_angle: delta + noise(3e-4),

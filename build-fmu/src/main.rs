@@ -19,11 +19,11 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, DateTime, ZipWriter};
 use RoadAdhesionEstimator::estimator::RackTable;
 use RoadAdhesionEstimator::fmi2::interface_doc;
 use RoadAdhesionEstimator::fmi2::model_description::{model_description_xml, MODEL_IDENTIFIER};
-use zip::write::SimpleFileOptions;
-use zip::{CompressionMethod, DateTime, ZipWriter};
 
 struct Args {
     out: PathBuf,
@@ -52,11 +52,18 @@ fn parse_args() -> Result<Args, String> {
         }
     }
     let out = out.unwrap_or_else(|| PathBuf::from(format!("dist/{MODEL_IDENTIFIER}.fmu")));
-    Ok(Args { out, rack_table, sync_only })
+    Ok(Args {
+        out,
+        rack_table,
+        sync_only,
+    })
 }
 
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("build-fmu lives in the workspace").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("build-fmu lives in the workspace")
+        .to_path_buf()
 }
 
 fn read(path: &Path) -> Result<Vec<u8>, String> {
@@ -73,7 +80,9 @@ fn write_if_changed(path: &Path, content: &str) -> Result<(), String> {
 
 /// The table to ship, checked with the same parser the FMU uses at instantiate.
 fn rack_table(root: &Path, arg: Option<&Path>) -> Result<Vec<u8>, String> {
-    let path = arg.map(Path::to_path_buf).unwrap_or_else(|| root.join("resources/rack_table.json"));
+    let path = arg
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| root.join("resources/rack_table.json"));
     if !path.is_file() {
         return Err(format!(
             "{} is missing. Produce it with `make calibrate`, or package another table with \
@@ -82,7 +91,8 @@ fn rack_table(root: &Path, arg: Option<&Path>) -> Result<Vec<u8>, String> {
         ));
     }
     let bytes = read(&path)?;
-    let text = String::from_utf8(bytes.clone()).map_err(|_| format!("{} is not UTF-8", path.display()))?;
+    let text =
+        String::from_utf8(bytes.clone()).map_err(|_| format!("{} is not UTF-8", path.display()))?;
     RackTable::from_json_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(bytes)
 }
@@ -90,15 +100,25 @@ fn rack_table(root: &Path, arg: Option<&Path>) -> Result<Vec<u8>, String> {
 fn build_library(root: &Path) -> Result<PathBuf, String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let status = Command::new(cargo)
-        .args(["build", "--release", "--lib", "-p", "road_adhesion_estimator"])
+        .args([
+            "build",
+            "--release",
+            "--lib",
+            "-p",
+            "road_adhesion_estimator",
+        ])
         .current_dir(root)
         .status()
         .map_err(|e| format!("cannot run cargo: {e}"))?;
     if !status.success() {
         return Err(format!("cargo build of the library failed ({status})"));
     }
-    let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root.join("target"));
-    let lib = target.join("release").join(format!("lib{MODEL_IDENTIFIER}.so"));
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join("target"));
+    let lib = target
+        .join("release")
+        .join(format!("lib{MODEL_IDENTIFIER}.so"));
     if !lib.is_file() {
         return Err(format!("{} not found after the build", lib.display()));
     }
@@ -125,10 +145,12 @@ fn resource_files(root: &Path, table: Vec<u8>) -> Result<Vec<(String, Vec<u8>)>,
 
 fn write_fmu(out: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), String> {
     if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        fs::create_dir_all(parent).map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
+        fs::create_dir_all(parent)
+            .map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
     }
     let tmp = out.with_extension("fmu.partial");
-    let file = fs::File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
+    let file =
+        fs::File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
     let mut zip = ZipWriter::new(file);
     // Fixed timestamps: the same sources give the same archive.
     let options = SimpleFileOptions::default()
@@ -138,10 +160,12 @@ fn write_fmu(out: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), String> {
     let zerr = |e: zip::result::ZipError| format!("writing {}: {e}", tmp.display());
     for (name, bytes) in entries {
         zip.start_file(name.as_str(), options).map_err(zerr)?;
-        zip.write_all(bytes).map_err(|e| format!("writing {}: {e}", tmp.display()))?;
+        zip.write_all(bytes)
+            .map_err(|e| format!("writing {}: {e}", tmp.display()))?;
     }
     zip.finish().map_err(zerr)?;
-    fs::rename(&tmp, out).map_err(|e| format!("cannot move {} to {}: {e}", tmp.display(), out.display()))?;
+    fs::rename(&tmp, out)
+        .map_err(|e| format!("cannot move {} to {}: {e}", tmp.display(), out.display()))?;
     Ok(())
 }
 
@@ -153,8 +177,10 @@ fn run() -> Result<(), String> {
     let mut doc = String::new();
     for page in INTERFACE_PAGES {
         let path = root.join(page);
-        let text = fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let text = interface_doc::splice(&text).ok_or_else(|| format!("{} lacks the generated-table markers", path.display()))?;
+        let text = fs::read_to_string(&path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let text = interface_doc::splice(&text)
+            .ok_or_else(|| format!("{} lacks the generated-table markers", path.display()))?;
         write_if_changed(&path, &text)?;
         if doc.is_empty() {
             doc = text;
@@ -168,12 +194,22 @@ fn run() -> Result<(), String> {
     let lib = build_library(&root)?;
     let mut entries = vec![
         ("modelDescription.xml".to_string(), xml.into_bytes()),
-        (format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), read(&lib)?),
+        (
+            format!("binaries/linux64/{MODEL_IDENTIFIER}.so"),
+            read(&lib)?,
+        ),
     ];
     entries.extend(resource_files(&root, table)?);
-    entries.push(("documentation/index.html".into(), markdown::to_html(MODEL_IDENTIFIER, &doc).into_bytes()));
+    entries.push((
+        "documentation/index.html".into(),
+        markdown::to_html(MODEL_IDENTIFIER, &doc).into_bytes(),
+    ));
     write_fmu(&args.out, &entries)?;
-    println!("build-fmu: wrote {} ({} entries)", args.out.display(), entries.len());
+    println!(
+        "build-fmu: wrote {} ({} entries)",
+        args.out.display(),
+        entries.len()
+    );
     Ok(())
 }
 
@@ -194,14 +230,25 @@ mod tests {
     #[test]
     fn a_missing_table_fails_with_what_to_do() {
         let e = rack_table(Path::new("/nonexistent-root"), None).unwrap_err();
-        assert!(e.contains("/nonexistent-root/resources/rack_table.json is missing"), "{e}");
-        assert!(e.contains("make calibrate") && e.contains("--rack-table"), "{e}");
+        assert!(
+            e.contains("/nonexistent-root/resources/rack_table.json is missing"),
+            "{e}"
+        );
+        assert!(
+            e.contains("make calibrate") && e.contains("--rack-table"),
+            "{e}"
+        );
     }
 
     #[test]
     fn an_invalid_table_fails_with_the_parser_reason() {
-        let path = std::env::temp_dir().join(format!("build-fmu-bad-table-{}.json", std::process::id()));
-        fs::write(&path, r#"{"format": "road-adhesion-rack-table", "version": 2}"#).unwrap();
+        let path =
+            std::env::temp_dir().join(format!("build-fmu-bad-table-{}.json", std::process::id()));
+        fs::write(
+            &path,
+            r#"{"format": "road-adhesion-rack-table", "version": 2}"#,
+        )
+        .unwrap();
         let e = rack_table(Path::new("/"), Some(&path)).unwrap_err();
         fs::remove_file(&path).unwrap();
         assert!(e.starts_with(&path.display().to_string()), "{e}");
@@ -209,6 +256,10 @@ mod tests {
 
     #[test]
     fn the_fixture_table_is_accepted() {
-        assert!(rack_table(&root(), Some(&root().join("tests/fixtures/fmi/rack_table.json"))).is_ok());
+        assert!(rack_table(
+            &root(),
+            Some(&root().join("tests/fixtures/fmi/rack_table.json"))
+        )
+        .is_ok());
     }
 }

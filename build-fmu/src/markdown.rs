@@ -4,7 +4,9 @@
 //! never disagree.
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// Inline markup: `code`, **bold**, [text](url); everything else escaped.
@@ -29,7 +31,11 @@ fn inline(s: &str) -> String {
         if let Some(after) = rest.strip_prefix('[') {
             if let Some((text, tail)) = after.split_once("](") {
                 if let Some(end) = tail.find(')') {
-                    out.push_str(&format!("<a href=\"{}\">{}</a>", escape(&tail[..end]), inline(text)));
+                    out.push_str(&format!(
+                        "<a href=\"{}\">{}</a>",
+                        escape(&tail[..end]),
+                        inline(text)
+                    ));
                     rest = &tail[end + 1..];
                     continue;
                 }
@@ -50,7 +56,10 @@ fn cells(line: &str) -> Vec<String> {
     let mut chars = inner.chars().peekable();
     while let Some(c) = chars.next() {
         match c {
-            '\\' if chars.peek() == Some(&'|') => cells.last_mut().expect("one cell").push(chars.next().expect("peeked")),
+            '\\' if chars.peek() == Some(&'|') => cells
+                .last_mut()
+                .expect("one cell")
+                .push(chars.next().expect("peeked")),
             '|' => cells.push(String::new()),
             _ => cells.last_mut().expect("one cell").push(c),
         }
@@ -83,11 +92,17 @@ fn list(lines: &[&str], mut i: usize, body: &mut String) -> usize {
     let level = indent(lines[i]);
     body.push_str(&format!("<{kind}>\n"));
     while i < lines.len() {
-        let Some((_, first)) = list_item(lines[i]).filter(|_| indent(lines[i]) == level) else { break };
+        let Some((_, first)) = list_item(lines[i]).filter(|_| indent(lines[i]) == level) else {
+            break;
+        };
         let mut text = vec![first.trim()];
         i += 1;
         // Deeper-indented plain lines continue the item's text.
-        while i < lines.len() && indent(lines[i]) > level && list_item(lines[i]).is_none() && !lines[i].trim().is_empty() {
+        while i < lines.len()
+            && indent(lines[i]) > level
+            && list_item(lines[i]).is_none()
+            && !lines[i].trim().is_empty()
+        {
             text.push(lines[i].trim());
             i += 1;
         }
@@ -120,21 +135,35 @@ pub fn to_html(title: &str, md: &str) -> String {
                 i += 1;
             }
             i += 1;
-            let class = if lang.is_empty() { String::new() } else { format!(" class=\"language-{}\"", escape(lang)) };
-            body.push_str(&format!("<pre><code{class}>{}</code></pre>\n", escape(&code.join("\n"))));
+            let class = if lang.is_empty() {
+                String::new()
+            } else {
+                format!(" class=\"language-{}\"", escape(lang))
+            };
+            body.push_str(&format!(
+                "<pre><code{class}>{}</code></pre>\n",
+                escape(&code.join("\n"))
+            ));
         } else if t.starts_with('#') {
             let level = t.chars().take_while(|&c| c == '#').count().min(6);
-            body.push_str(&format!("<h{level}>{}</h{level}>\n", inline(t[level..].trim())));
+            body.push_str(&format!(
+                "<h{level}>{}</h{level}>\n",
+                inline(t[level..].trim())
+            ));
             i += 1;
         } else if t.starts_with('|') {
             let header = cells(t);
             i += 2; // header and the |---| separator
             body.push_str("<table>\n<thead><tr>");
-            header.iter().for_each(|h| body.push_str(&format!("<th>{}</th>", inline(h))));
+            header
+                .iter()
+                .for_each(|h| body.push_str(&format!("<th>{}</th>", inline(h))));
             body.push_str("</tr></thead>\n<tbody>\n");
             while i < lines.len() && lines[i].trim().starts_with('|') {
                 body.push_str("<tr>");
-                cells(lines[i]).iter().for_each(|c| body.push_str(&format!("<td>{}</td>", inline(c))));
+                cells(lines[i])
+                    .iter()
+                    .for_each(|c| body.push_str(&format!("<td>{}</td>", inline(c))));
                 body.push_str("</tr>\n");
                 i += 1;
             }
@@ -145,7 +174,12 @@ pub fn to_html(title: &str, md: &str) -> String {
             let mut para = Vec::new();
             while i < lines.len() {
                 let t = lines[i].trim();
-                if t.is_empty() || t.starts_with('#') || t.starts_with('|') || t.starts_with("```") || list_item(lines[i]).is_some() {
+                if t.is_empty()
+                    || t.starts_with('#')
+                    || t.starts_with('|')
+                    || t.starts_with("```")
+                    || list_item(lines[i]).is_some()
+                {
                     break;
                 }
                 para.push(t);
@@ -179,7 +213,10 @@ mod tests {
         assert!(html.contains("<th>b | c</th>"));
         assert!(html.contains("<td>2</td>"));
         assert!(html.contains("<li>one more</li>"));
-        assert!(html.contains("<li>two\n<ul>\n<li>nested</li>\n</ul>\n</li>\n<li>three</li>"), "{html}");
+        assert!(
+            html.contains("<li>two\n<ul>\n<li>nested</li>\n</ul>\n</li>\n<li>three</li>"),
+            "{html}"
+        );
         assert!(html.contains("<pre><code>x &lt; y</code></pre>"));
     }
 }

@@ -11,9 +11,19 @@ use RoadAdhesionEstimator::estimator::Inputs;
 
 /// The FMU's input names in `Inputs` order.
 pub const INPUT_NAMES: [&str; 13] = [
-    "frontWheelAngle", "vehicleSpeed", "longitudinalAcceleration", "lateralAcceleration", "yawRate",
-    "sideslipAngle", "wheelSpeedFL", "wheelSpeedFR", "wheelSpeedRL", "wheelSpeedRR", "motorAngle",
-    "rackPosition", "motorTorque",
+    "frontWheelAngle",
+    "vehicleSpeed",
+    "longitudinalAcceleration",
+    "lateralAcceleration",
+    "yawRate",
+    "sideslipAngle",
+    "wheelSpeedFL",
+    "wheelSpeedFR",
+    "wheelSpeedRL",
+    "wheelSpeedRR",
+    "motorAngle",
+    "rackPosition",
+    "motorTorque",
 ];
 
 /// One CSV row: the estimator inputs and the `extra` columns asked for, in that order.
@@ -26,8 +36,16 @@ pub fn read(path: &str, prefix: &str, extra: &[&str]) -> Result<Vec<Row>, Box<dy
     let text = std::fs::read_to_string(path)?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().ok_or("empty CSV")?.split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).ok_or(format!("CSV has no column {name}"));
-    let idx: Vec<usize> = INPUT_NAMES.iter().map(|n| col(&format!("{prefix}{n}"))).collect::<Result<_, _>>()?;
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or(format!("CSV has no column {name}"))
+    };
+    let idx: Vec<usize> = INPUT_NAMES
+        .iter()
+        .map(|n| col(&format!("{prefix}{n}")))
+        .collect::<Result<_, _>>()?;
     let extra_idx: Vec<usize> = extra.iter().map(|n| col(n)).collect::<Result<_, _>>()?;
     lines
         .map(|line| {

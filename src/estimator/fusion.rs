@@ -73,7 +73,14 @@ pub enum Hold {
 /// it is exactly what a μ-scaled plant ("force" mode, set minTireUtilisation = 0) does not
 /// need. Using μ̂ means a μ over-estimate under-reads utilisation, so the gate errs on the
 /// side of holding.
-pub fn aukf_excitation(p: &Params, v_x: f64, sensitivity: f64, a_x: f64, a_y: f64, mu_hat: f64) -> Result<(), Hold> {
+pub fn aukf_excitation(
+    p: &Params,
+    v_x: f64,
+    sensitivity: f64,
+    a_x: f64,
+    a_y: f64,
+    mu_hat: f64,
+) -> Result<(), Hold> {
     if v_x.is_nan() || v_x < p.v_min || v_x <= 0.0 {
         return Err(Hold::Speed);
     }
@@ -121,7 +128,11 @@ pub struct SegmentSelector {
 impl SegmentSelector {
     pub fn weigh(&mut self, abs_delta: f64, p: &Params) -> Weighting {
         let half = 0.5 * p.hysteresis;
-        self.play = if self.primed { self.play.clamp(abs_delta - half, abs_delta + half) } else { abs_delta };
+        self.play = if self.primed {
+            self.play.clamp(abs_delta - half, abs_delta + half)
+        } else {
+            abs_delta
+        };
         self.primed = true;
         // The play's upper edge: equals |δ| while rising, so a threshold is crossed upwards
         // at exactly θ (the paper's inequalities) and downwards at θ − h.
@@ -152,11 +163,20 @@ impl SegmentSelector {
 /// θ_high, the average between.
 fn hard_switch(abs_delta: f64, p: &Params) -> Weighting {
     if abs_delta < p.theta_low {
-        Weighting { w_rack: 0.0, segment: Segment::Aukf }
+        Weighting {
+            w_rack: 0.0,
+            segment: Segment::Aukf,
+        }
     } else if abs_delta > p.theta_high {
-        Weighting { w_rack: 1.0, segment: Segment::Rack }
+        Weighting {
+            w_rack: 1.0,
+            segment: Segment::Rack,
+        }
     } else {
-        Weighting { w_rack: 0.5, segment: Segment::Blend }
+        Weighting {
+            w_rack: 0.5,
+            segment: Segment::Blend,
+        }
     }
 }
 
@@ -183,8 +203,15 @@ pub fn variance_weighted(w: Weighting, aukf: &Source, rack: &Source, p: &Params)
     }
     let (va, vr) = (aukf.std * aukf.std, rack.std * rack.std);
     // Both σ zero or not finite: nothing to weigh them by; the paper's average.
-    let w_rack = if (va + vr).is_finite() && va + vr > 0.0 { va / (va + vr) } else { 0.5 };
-    Weighting { w_rack, segment: Segment::Blend }
+    let w_rack = if (va + vr).is_finite() && va + vr > 0.0 {
+        va / (va + vr)
+    } else {
+        0.5
+    };
+    Weighting {
+        w_rack,
+        segment: Segment::Blend,
+    }
 }
 
 /// Fused μ, its 1-σ and validity.

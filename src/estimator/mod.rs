@@ -117,7 +117,9 @@ const NIS_CEILING: f64 = 100.0;
 
 /// σ²·(c·11ᵀ + (1 − c)·I): equal variances σ² per wheel, correlation c between wheels.
 fn wheel_covariance(variance: f64, correlation: f64) -> SMatrix<f64, 4, 4> {
-    (SMatrix::<f64, 4, 4>::repeat(correlation) + SMatrix::<f64, 4, 4>::identity() * (1.0 - correlation)) * variance
+    (SMatrix::<f64, 4, 4>::repeat(correlation)
+        + SMatrix::<f64, 4, 4>::identity() * (1.0 - correlation))
+        * variance
 }
 
 fn nominal_measurement_noise(p: &Params) -> SMatrix<f64, 3, 3> {
@@ -129,10 +131,22 @@ fn divergence_window(p: &Params, dt: f64) -> f64 {
     DIVERGENCE_WINDOW_TIME_CONSTANTS * p.yaw_acc_tau.max(p.load_tau) / dt
 }
 
-fn filter_settings(p: &Params) -> (SMatrix<f64, 4, 4>, SMatrix<f64, 3, 3>, SigmaSpread, Adaptive, Bounds) {
+fn filter_settings(
+    p: &Params,
+) -> (
+    SMatrix<f64, 4, 4>,
+    SMatrix<f64, 3, 3>,
+    SigmaSpread,
+    Adaptive,
+    Bounds,
+) {
     let q = wheel_covariance(p.q_mu, p.wheel_corr);
     let r = nominal_measurement_noise(p);
-    let spread = SigmaSpread { alpha: p.ut_alpha, beta: p.ut_beta, kappa: p.ut_kappa };
+    let spread = SigmaSpread {
+        alpha: p.ut_alpha,
+        beta: p.ut_beta,
+        kappa: p.ut_kappa,
+    };
     let adaptive = Adaptive {
         enabled: p.filter_type == 1,
         zeta: p.zeta,
@@ -143,7 +157,11 @@ fn filter_settings(p: &Params) -> (SMatrix<f64, 4, 4>, SMatrix<f64, 3, 3>, Sigma
         q_max: Q_HAT_CEILING,
         detect_window: divergence_window(p, p.internal_step),
     };
-    let bounds = Bounds { x_min: p.mu_min, x_max: p.mu_max, p_max: p.p0.max(1.0) };
+    let bounds = Bounds {
+        x_min: p.mu_min,
+        x_max: p.mu_max,
+        p_max: p.p0.max(1.0),
+    };
     (q, r, spread, adaptive, bounds)
 }
 
@@ -196,13 +214,23 @@ impl Estimator {
             selector: SegmentSelector::default(),
             recovery: RecoveryTimer::default(),
             aukf_support: RecoveryTimer::default(),
-            rack_mu: RackMuAverage::new(params.mu_init.clamp(params.mu_min, params.mu_max), params.p0.sqrt()),
+            rack_mu: RackMuAverage::new(
+                params.mu_init.clamp(params.mu_min, params.mu_max),
+                params.p0.sqrt(),
+            ),
             outputs: Outputs::default(),
             steps: 0,
             params,
             table,
         };
-        e.outputs = e.publish(Weighting { w_rack: 0.0, segment: Segment::Aukf }, false, false);
+        e.outputs = e.publish(
+            Weighting {
+                w_rack: 0.0,
+                segment: Segment::Aukf,
+            },
+            false,
+            false,
+        );
         Ok(e)
     }
 
@@ -257,10 +285,15 @@ impl Estimator {
             self.outputs.valid = false;
             return self.outputs;
         }
-        let force = self.observer.step(u.motor_angle, u.rack_position, u.motor_torque, dt);
+        let force = self
+            .observer
+            .step(u.motor_angle, u.rack_position, u.motor_torque, dt);
         let yaw_acc = self.yaw_acc.update(u.yaw_rate, dt, self.params.yaw_acc_tau);
-        let operating_point =
-            self.operating_point.update(vehicle::operating_point_signals(u), dt, self.params.load_tau);
+        let operating_point = self.operating_point.update(
+            vehicle::operating_point_signals(u),
+            dt,
+            self.params.load_tau,
+        );
         let aukf_updated = self.step_aukf(u, yaw_acc, operating_point, dt);
         self.aukf_support.observe(aukf_updated, dt);
         let aukf_valid = aukf_updated && self.aukf_support.recovered(&self.params);
@@ -279,16 +312,24 @@ impl Estimator {
         let (a_x, a_y) = (u.longitudinal_acceleration, u.lateral_acceleration);
         let v_x = u.vehicle_speed;
         let mu_hat = self.filter.x.mean();
-        self.utilisation = (operating_point[0].hypot(operating_point[1]) / (mu_hat.max(p.mu_min) * p.gravity)).clamp(0.0, 1.0);
+        self.utilisation = (operating_point[0].hypot(operating_point[1])
+            / (mu_hat.max(p.mu_min) * p.gravity))
+            .clamp(0.0, 1.0);
         let model = vehicle::Measurement::build(p, u, &operating_point, &mut self.slip_noise, dt);
-        let (h, r) = (model.h, model.noise(&nominal_measurement_noise(p), &self.filter.x));
+        let (h, r) = (
+            model.h,
+            model.noise(&nominal_measurement_noise(p), &self.filter.x),
+        );
         let mut sensitivity = 0.0;
         // Sensitivity: how many measurement-noise σ a unit change of the common μ moves y,
         // ‖R^{-1/2} H 1‖. Forces that are mostly slip noise (or unmodelled drag balanced by
         // a tiny drive slip) do not count.
         if let Some(chol) = r.cholesky() {
             let h1 = h * SVector::<f64, 4>::repeat(1.0);
-            sensitivity = chol.l().solve_lower_triangular(&h1).map_or(0.0, |z| z.norm());
+            sensitivity = chol
+                .l()
+                .solve_lower_triangular(&h1)
+                .map_or(0.0, |z| z.norm());
         }
         let gate = fusion::aukf_excitation(p, v_x, sensitivity, a_x, a_y, mu_hat);
         if gate.is_err() || !yaw_settled {
@@ -325,7 +366,12 @@ impl Estimator {
         // Tables hold F_e at +|δ|; fold the sign so a left and a right turn read alike.
         let folded = if d < 0.0 { -force } else { force };
         let usable = u.vehicle_speed >= 0.0 && self.observer.quasi_static();
-        let inverted = if usable { self.table.invert(folded, d.abs(), u.vehicle_speed, p.force_resolution) } else { RackMu::NotIdentifiable };
+        let inverted = if usable {
+            self.table
+                .invert(folded, d.abs(), u.vehicle_speed, p.force_resolution)
+        } else {
+            RackMu::NotIdentifiable
+        };
         match inverted {
             RackMu::Identified { mu, dmu_dforce } => {
                 // Force uncertainty: the ESO's noise as it survives the mean, plus the table's
@@ -333,7 +379,14 @@ impl Estimator {
                 // and interpolation between the curves), which no averaging removes.
                 let o = &self.observer;
                 let (var, long_run) = (o.force_std().powi(2), o.force_long_run_variance());
-                self.rack_mu.update(mu.clamp(p.mu_min, p.mu_max), dmu_dforce, var, long_run, p.table_force_error, dt);
+                self.rack_mu.update(
+                    mu.clamp(p.mu_min, p.mu_max),
+                    dmu_dforce,
+                    var,
+                    long_run,
+                    p.table_force_error,
+                    dt,
+                );
                 true
             }
             RackMu::NotIdentifiable => {
@@ -354,11 +407,17 @@ impl Estimator {
             // Plus the tire-model bias bound μ̂·tireModelError·utilisation: a Dugoff curve
             // fitted to another tire's forces is off by a share of μ that grows with how far
             // into the curve the tire works, and no number of samples averages that away.
-            std: (self.filter.p.sum() / 16.0 * self.consistency.max(1.0)).max(0.0).sqrt()
+            std: (self.filter.p.sum() / 16.0 * self.consistency.max(1.0))
+                .max(0.0)
+                .sqrt()
                 .hypot(x.mean() * self.params.tire_model_error * self.utilisation),
             valid: aukf_valid,
         };
-        let rack = Source { mu: self.rack_mu.mu, std: self.rack_mu.std, valid: rack_valid };
+        let rack = Source {
+            mu: self.rack_mu.mu,
+            std: self.rack_mu.std,
+            valid: rack_valid,
+        };
         let w = fusion::variance_weighted(w, &aukf, &rack, &self.params);
         let fused = fusion::fuse(aukf, rack, &w);
         Outputs {
@@ -424,7 +483,10 @@ impl Estimator {
         }
         let payload = r.u64()? as usize;
         if payload != r.remaining() {
-            return Err(format!("estimator state declares {payload} payload bytes but holds {}", r.remaining()));
+            return Err(format!(
+                "estimator state declares {payload} payload bytes but holds {}",
+                r.remaining()
+            ));
         }
         let mut next = self.clone();
         next.steps = r.u64()?;
@@ -441,7 +503,8 @@ impl Estimator {
         next.utilisation = r.f64()?;
         next.selector.play = r.f64()?;
         next.selector.primed = r.bool()?;
-        next.rack_mu.load(&mut r, next.params.mu_min, next.params.mu_max)?;
+        next.rack_mu
+            .load(&mut r, next.params.mu_min, next.params.mu_max)?;
         let o = &mut next.outputs;
         o.mu = r.f64()?;
         o.mu_aukf = r.f64()?;

@@ -169,7 +169,10 @@ impl Params {
             }
         }
         if self.mu_min >= self.mu_max {
-            return Err(format!("muMin {} must be below muMax {}", self.mu_min, self.mu_max));
+            return Err(format!(
+                "muMin {} must be below muMax {}",
+                self.mu_min, self.mu_max
+            ));
         }
         if self.theta_low > self.theta_high {
             return Err(format!(

@@ -31,7 +31,12 @@ pub struct RackMuAverage {
 
 impl RackMuAverage {
     pub fn new(mu: f64, std: f64) -> Self {
-        Self { mu, std, weight_sq: 1.0, since: 0.0 }
+        Self {
+            mu,
+            std,
+            weight_sq: 1.0,
+            since: 0.0,
+        }
     }
 
     /// The evidence paused (transient, not identifiable): `mu` and `std` are held, the next
@@ -43,7 +48,15 @@ impl RackMuAverage {
     /// Adds one inversion `mu` with sensitivity `dmu_dforce` [1/N]. `force_var` is the ESO's
     /// one-sample error variance P⁺ [N²], `force_long_run_var` its long-run variance (Σ of
     /// the error's autocovariance, [N²]), `table_error` the table's own 1-σ force error [N].
-    pub fn update(&mut self, mu: f64, dmu_dforce: f64, force_var: f64, force_long_run_var: f64, table_error: f64, dt: f64) {
+    pub fn update(
+        &mut self,
+        mu: f64,
+        dmu_dforce: f64,
+        force_var: f64,
+        force_long_run_var: f64,
+        table_error: f64,
+        dt: f64,
+    ) {
         let w = dt / (self.since + dt).min(AVERAGING_TIME);
         self.mu += w * (mu - self.mu);
         self.weight_sq = (1.0 - w).powi(2) * self.weight_sq + w * w;
@@ -67,12 +80,25 @@ impl RackMuAverage {
         r.f64s(&mut v)?;
         let [mu, std, weight_sq, since] = v;
         if !(mu >= mu_min && mu <= mu_max) {
-            return Err(format!("estimator state: rack mu {mu} outside [{mu_min}, {mu_max}]"));
+            return Err(format!(
+                "estimator state: rack mu {mu} outside [{mu_min}, {mu_max}]"
+            ));
         }
-        if !(std >= 0.0 && std.is_finite() && weight_sq > 0.0 && weight_sq <= 1.0 && since >= 0.0 && since.is_finite()) {
+        if !(std >= 0.0
+            && std.is_finite()
+            && weight_sq > 0.0
+            && weight_sq <= 1.0
+            && since >= 0.0
+            && since.is_finite())
+        {
             return Err(format!("estimator state: rack mean (sigma {std}, weights {weight_sq}, age {since}) is unreachable"));
         }
-        *self = Self { mu, std, weight_sq, since };
+        *self = Self {
+            mu,
+            std,
+            weight_sq,
+            since,
+        };
         Ok(())
     }
 }

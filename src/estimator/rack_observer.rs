@@ -100,7 +100,10 @@ impl ActuatorModel {
         m.fixed_view_mut::<NX, NX>(0, 0).copy_from(&(self.a * dt));
         m.fixed_view_mut::<NX, 1>(0, NX).copy_from(&(self.b * dt));
         let e = expm_balanced(&m);
-        (e.fixed_view::<NX, NX>(0, 0).into_owned(), e.fixed_view::<NX, 1>(0, NX).into_owned())
+        (
+            e.fixed_view::<NX, NX>(0, 0).into_owned(),
+            e.fixed_view::<NX, 1>(0, NX).into_owned(),
+        )
     }
 }
 
@@ -181,15 +184,32 @@ impl ObserverDesign {
             p_post = ikc * p * ikc.transpose() + gain * r * gain.transpose();
             let next = phi * p_post * phi.transpose() + q;
             let next = (next + next.transpose()) * 0.5;
-            let change = (0..NX).map(|i| ((next[(i, i)] - p[(i, i)]) / next[(i, i)]).abs()).fold(0.0, f64::max);
+            let change = (0..NX)
+                .map(|i| ((next[(i, i)] - p[(i, i)]) / next[(i, i)]).abs())
+                .fold(0.0, f64::max);
             p = next;
             if change < 1e-13 {
                 break;
             }
         }
         let closed = phi * (StateMatrix::identity() - gain * c);
-        let spectral_radius = closed.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
-        let mut design = Self { dt, phi, gamma, gain, p_prior: p, p_post, q, r, spectral_radius, force_long_run_variance: 0.0 };
+        let spectral_radius = closed
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max);
+        let mut design = Self {
+            dt,
+            phi,
+            gamma,
+            gain,
+            p_prior: p,
+            p_post,
+            q,
+            r,
+            spectral_radius,
+            force_long_run_variance: 0.0,
+        };
         design.force_long_run_variance = design.sensor_long_run_variance(noise);
         design
     }
@@ -206,14 +226,16 @@ impl ObserverDesign {
         let ikc = StateMatrix::identity() - self.gain * c;
         let a = ikc * self.phi;
         let g = ikc * self.gamma;
-        let mut n = g * g.transpose() * noise.sigma_torque.powi(2) + self.gain * self.r * self.gain.transpose();
+        let mut n = g * g.transpose() * noise.sigma_torque.powi(2)
+            + self.gain * self.r * self.gain.transpose();
         // Smith doubling: P_s = Σ_k A^k N A^kᵀ, 2^j terms after j rounds.
         let mut ak = a;
         let mut p_s = n;
         for _ in 0..64 {
             let next = p_s + ak * p_s * ak.transpose();
             ak *= ak;
-            let done = (next[(FORCE, FORCE)] - p_s[(FORCE, FORCE)]).abs() <= 1e-15 * next[(FORCE, FORCE)];
+            let done =
+                (next[(FORCE, FORCE)] - p_s[(FORCE, FORCE)]).abs() <= 1e-15 * next[(FORCE, FORCE)];
             p_s = next;
             if done {
                 break;
@@ -269,7 +291,10 @@ pub struct QuasiStaticLimits {
 
 impl QuasiStaticLimits {
     pub fn from_params(p: &Params) -> Self {
-        Self { rack_speed: p.rack_static_rate / p.rack_to_wheel, innovation: p.rack_static_innovation }
+        Self {
+            rack_speed: p.rack_static_rate / p.rack_to_wheel,
+            innovation: p.rack_static_innovation,
+        }
     }
 }
 
@@ -329,14 +354,27 @@ impl RackForceObserver {
 
     /// One sample: corrects with (θ_m, X_r), then predicts to the next sample with T_m held.
     /// Returns the filtered rack force F̂_e [N].
-    pub fn step(&mut self, motor_angle: f64, rack_position: f64, motor_torque: f64, dt: f64) -> f64 {
+    pub fn step(
+        &mut self,
+        motor_angle: f64,
+        rack_position: f64,
+        motor_torque: f64,
+        dt: f64,
+    ) -> f64 {
         if dt != self.design.dt {
             self.design = ObserverDesign::new(&self.model, &self.noise, dt);
         }
         if !self.synced {
             // Start (or restart after held input) from the measured positions, at rest,
             // keeping the last force so the output does not jump.
-            self.x_prior = StateVector::from([motor_angle, 0.0, rack_position, 0.0, self.x_post[FORCE], 0.0]);
+            self.x_prior = StateVector::from([
+                motor_angle,
+                0.0,
+                rack_position,
+                0.0,
+                self.x_post[FORCE],
+                0.0,
+            ]);
             self.synced = true;
             self.since_sync = 0.0;
             self.static_for = 0.0;
@@ -365,10 +403,13 @@ impl RackForceObserver {
     /// stays far below the limit, short enough to follow the actuator transient.
     fn track_quasi_static(&mut self, innovation: &nalgebra::Vector2<f64>, dt: f64) {
         let s = self.innovation_covariance();
-        let nis = s.try_inverse().map_or(0.0, |s_inv| (innovation.transpose() * s_inv * innovation)[0] / 2.0);
+        let nis = s.try_inverse().map_or(0.0, |s_inv| {
+            (innovation.transpose() * s_inv * innovation)[0] / 2.0
+        });
         let w = dt / (self.design.time_constant() + dt);
         self.innovation_mean += w * (nis - self.innovation_mean);
-        let still = self.rack_speed().abs() <= self.limits.rack_speed && self.innovation_mean <= self.limits.innovation;
+        let still = self.rack_speed().abs() <= self.limits.rack_speed
+            && self.innovation_mean <= self.limits.innovation;
         self.static_for = if still { self.static_for + dt } else { 0.0 };
     }
 

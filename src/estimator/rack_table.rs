@@ -49,7 +49,10 @@ pub struct RackTable {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum RackMu {
     /// Continuous μ and its sensitivity dμ/dF [1/N] (the local curve spacing).
-    Identified { mu: f64, dmu_dforce: f64 },
+    Identified {
+        mu: f64,
+        dmu_dforce: f64,
+    },
     NotIdentifiable,
 }
 
@@ -71,7 +74,9 @@ fn strictly_increasing(name: &str, v: &[f64]) -> Result<(), String> {
 
 fn count_in(name: &str, n: usize, lo: usize, hi: usize) -> Result<(), String> {
     if n < lo || n > hi {
-        return Err(format!("rack table: {name} has {n} values, expected {lo}..={hi}"));
+        return Err(format!(
+            "rack table: {name} has {n} values, expected {lo}..={hi}"
+        ));
     }
     Ok(())
 }
@@ -93,7 +98,8 @@ fn bracket(v: &[f64], x: f64) -> Option<(usize, f64)> {
 impl RackTable {
     /// Parses and validates a table; the error names the field and index at fault.
     pub fn from_json_str(s: &str) -> Result<RackTable, String> {
-        let file: TableFile = serde_json::from_str(s).map_err(|e| format!("rack table: invalid JSON: {e}"))?;
+        let file: TableFile =
+            serde_json::from_str(s).map_err(|e| format!("rack table: invalid JSON: {e}"))?;
         Self::validate(&file)?;
         Ok(RackTable { file })
     }
@@ -105,10 +111,16 @@ impl RackTable {
 
     fn validate(f: &TableFile) -> Result<(), String> {
         if f.format != FORMAT {
-            return Err(format!("rack table: format is {:?}, expected {FORMAT:?}", f.format));
+            return Err(format!(
+                "rack table: format is {:?}, expected {FORMAT:?}",
+                f.format
+            ));
         }
         if f.version != 1 {
-            return Err(format!("rack table: version {} is not supported (expected 1)", f.version));
+            return Err(format!(
+                "rack table: version {} is not supported (expected 1)",
+                f.version
+            ));
         }
         count_in("mu", f.mu.len(), 2, MAX_CURVES)?;
         count_in("speeds", f.speeds.len(), 1, MAX_SPEEDS)?;
@@ -116,14 +128,24 @@ impl RackTable {
         strictly_increasing("mu", &f.mu)?;
         strictly_increasing("speeds", &f.speeds)?;
         strictly_increasing("angles", &f.angles)?;
-        if let Some((i, m)) = f.mu.iter().enumerate().find(|(_, m)| !(**m > 0.0 && **m <= 2.0)) {
+        if let Some((i, m)) =
+            f.mu.iter()
+                .enumerate()
+                .find(|(_, m)| !(**m > 0.0 && **m <= 2.0))
+        {
             return Err(format!("rack table: mu[{i}] = {m} outside (0, 2]"));
         }
         if f.speeds[0] < 0.0 {
-            return Err(format!("rack table: speeds[0] = {} is negative", f.speeds[0]));
+            return Err(format!(
+                "rack table: speeds[0] = {} is negative",
+                f.speeds[0]
+            ));
         }
         if f.angles[0] < 0.0 {
-            return Err(format!("rack table: angles[0] = {} is negative (angles are |delta|)", f.angles[0]));
+            return Err(format!(
+                "rack table: angles[0] = {} is negative (angles are |delta|)",
+                f.angles[0]
+            ));
         }
         if f.force.len() != f.speeds.len() {
             return Err(format!(
@@ -149,7 +171,9 @@ impl RackTable {
                     ));
                 }
                 if let Some((a, v)) = curve.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-                    return Err(format!("rack table: force[{s}][{m}][{a}] = {v} is not finite"));
+                    return Err(format!(
+                        "rack table: force[{s}][{m}][{a}] = {v} is not finite"
+                    ));
                 }
             }
         }
@@ -183,7 +207,11 @@ impl RackTable {
         };
         for (m, o) in out.iter_mut().enumerate().take(self.file.mu.len()) {
             let lo = at(is, m);
-            *o = if ts == 0.0 { lo } else { lo + ts * (at(is + 1, m) - lo) };
+            *o = if ts == 0.0 {
+                lo
+            } else {
+                lo + ts * (at(is + 1, m) - lo)
+            };
         }
         Some(())
     }
@@ -210,17 +238,28 @@ impl RackTable {
             // Beyond the calibrated μ range: the outermost bracket's secant (a cubic's end
             // slope can be zero and would throw μ to infinity).
             let dmu_dforce = h / gap;
-            return RackMu::Identified { mu: mu[j] + (force - f[j]) * dmu_dforce, dmu_dforce };
+            return RackMu::Identified {
+                mu: mu[j] + (force - f[j]) * dmu_dforce,
+                dmu_dforce,
+            };
         }
         let (d0, d1) = (pchip_slope(mu, &f[..n], j), pchip_slope(mu, &f[..n], j + 1));
-        let cubic = Hermite { f0: f[j], f1: f[j + 1], m0: d0 * h, m1: d1 * h };
+        let cubic = Hermite {
+            f0: f[j],
+            f1: f[j + 1],
+            m0: d0 * h,
+            m1: d1 * h,
+        };
         let t = cubic.solve(force);
         let slope = cubic.derivative(t) / h;
         if !(slope > 0.0) {
             // Only at a node where the curves stop increasing (the data's own extremum).
             return RackMu::NotIdentifiable;
         }
-        RackMu::Identified { mu: mu[j] + t * h, dmu_dforce: 1.0 / slope }
+        RackMu::Identified {
+            mu: mu[j] + t * h,
+            dmu_dforce: 1.0 / slope,
+        }
     }
 }
 
@@ -286,7 +325,9 @@ impl Hermite {
 
     fn derivative(&self, t: f64) -> f64 {
         let t2 = t * t;
-        (6.0 * t2 - 6.0 * t) * (self.f0 - self.f1) + (3.0 * t2 - 4.0 * t + 1.0) * self.m0 + (3.0 * t2 - 2.0 * t) * self.m1
+        (6.0 * t2 - 6.0 * t) * (self.f0 - self.f1)
+            + (3.0 * t2 - 4.0 * t + 1.0) * self.m0
+            + (3.0 * t2 - 2.0 * t) * self.m1
     }
 
     /// The t with value(t) = y for an increasing piece with f0 <= y <= f1: Newton steps kept
@@ -307,7 +348,11 @@ impl Hermite {
             }
             let d = self.derivative(t);
             let newton = t - r / d;
-            t = if d > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+            t = if d > 0.0 && newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
             if hi - lo < 1e-15 || (r / d).abs() < 1e-15 {
                 break;
             }
@@ -340,19 +385,31 @@ mod tests {
                 &[333.6, 744.2, 1209.0, 1569.3, 1759.9],
                 &[1917.5, 2180.11057802, 2029.66234396, 1246.56344164, 528.75],
             ),
-            (&[0.0, 1.0, 3.0, 4.0], &[0.0, 2.0, 2.5, 0.0], &[2.58333333, 0.48648649, 0.0, -3.41666667]),
+            (
+                &[0.0, 1.0, 3.0, 4.0],
+                &[0.0, 2.0, 2.5, 0.0],
+                &[2.58333333, 0.48648649, 0.0, -3.41666667],
+            ),
         ];
         for (x, y, want) in cases {
             for (k, w) in want.iter().enumerate() {
                 let d = pchip_slope(x, y, k);
-                assert!((d - w).abs() < 1e-7 * w.abs().max(1.0), "node {k}: {d} vs {w}");
+                assert!(
+                    (d - w).abs() < 1e-7 * w.abs().max(1.0),
+                    "node {k}: {d} vs {w}"
+                );
             }
         }
     }
 
     #[test]
     fn hermite_solve_inverts_value() {
-        let c = Hermite { f0: 100.0, f1: 400.0, m0: 900.0, m1: 0.0 };
+        let c = Hermite {
+            f0: 100.0,
+            f1: 400.0,
+            m0: 900.0,
+            m1: 0.0,
+        };
         for i in 0..=100 {
             let t = i as f64 / 100.0;
             let y = c.value(t);

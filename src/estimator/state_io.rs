@@ -44,7 +44,11 @@ impl<'a> StateReader<'a> {
     fn word(&mut self) -> Result<[u8; 8], String> {
         let end = self.pos + 8;
         let bytes = self.data.get(self.pos..end).ok_or_else(|| {
-            format!("estimator state truncated at byte {} of {}", self.pos, self.data.len())
+            format!(
+                "estimator state truncated at byte {} of {}",
+                self.pos,
+                self.data.len()
+            )
         })?;
         self.pos = end;
         Ok(bytes.try_into().expect("slice of 8 bytes"))
@@ -56,7 +60,10 @@ impl<'a> StateReader<'a> {
     pub fn f64(&mut self) -> Result<f64, String> {
         let v = f64::from_le_bytes(self.word()?);
         if !v.is_finite() {
-            return Err(format!("estimator state: non-finite value {v} at byte {}", self.pos - 8));
+            return Err(format!(
+                "estimator state: non-finite value {v} at byte {}",
+                self.pos - 8
+            ));
         }
         Ok(v)
     }
@@ -69,7 +76,10 @@ impl<'a> StateReader<'a> {
         match self.u64()? {
             0 => Ok(false),
             1 => Ok(true),
-            v => Err(format!("estimator state: flag word {v} at byte {} is not 0 or 1", self.pos - 8)),
+            v => Err(format!(
+                "estimator state: flag word {v} at byte {} is not 0 or 1",
+                self.pos - 8
+            )),
         }
     }
 

@@ -80,11 +80,16 @@ pub struct Bounds {
 /// with A = V diag(λ) Vᵀ. Written here because nalgebra's `symmetric_eigen` needs
 /// type-level dimension bounds that const-generic code cannot state; for the 4×4 and 5×5
 /// matrices of this crate a few sweeps reach machine precision.
-pub fn symmetric_eigen<const N: usize>(a: &SMatrix<f64, N, N>) -> (SMatrix<f64, N, N>, SVector<f64, N>) {
+pub fn symmetric_eigen<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+) -> (SMatrix<f64, N, N>, SVector<f64, N>) {
     let mut a = (a + a.transpose()) * 0.5;
     let mut v = SMatrix::<f64, N, N>::identity();
     for _sweep in 0..50 {
-        let off: f64 = (0..N).flat_map(|i| (0..N).filter(move |&j| j != i).map(move |j| (i, j))).map(|(i, j)| a[(i, j)].powi(2)).sum();
+        let off: f64 = (0..N)
+            .flat_map(|i| (0..N).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| a[(i, j)].powi(2))
+            .sum();
         let scale: f64 = a.diagonal().map(|d| d * d).sum();
         if off <= 1e-30 * scale || off == 0.0 {
             break;
@@ -140,7 +145,9 @@ fn pythag(a: f64, b: f64) -> f64 {
 /// [`symmetric_eigen`]'s Jacobi sweeps for the 4×4 covariances projected at every step
 /// (profiled, issue 6); None if QL has not converged in 30 iterations per eigenvalue, where
 /// the caller falls back to Jacobi.
-fn symmetric_eigen_ql<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<(SMatrix<f64, N, N>, SVector<f64, N>)> {
+fn symmetric_eigen_ql<const N: usize>(
+    m: &SMatrix<f64, N, N>,
+) -> Option<(SMatrix<f64, N, N>, SVector<f64, N>)> {
     let mut z = [[0.0_f64; N]; N];
     for (i, row) in z.iter_mut().enumerate() {
         for (j, v) in row.iter_mut().enumerate() {
@@ -152,7 +159,11 @@ fn symmetric_eigen_ql<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<(SMatrix
     for i in (1..N).rev() {
         let l = i - 1;
         let mut h = 0.0;
-        let scale: f64 = if l > 0 { z[i][..i].iter().map(|v| v.abs()).sum() } else { 0.0 };
+        let scale: f64 = if l > 0 {
+            z[i][..i].iter().map(|v| v.abs()).sum()
+        } else {
+            0.0
+        };
         if l == 0 || scale == 0.0 {
             e[i] = z[i][l];
         } else {
@@ -264,7 +275,10 @@ fn symmetric_eigen_ql<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<(SMatrix
             e[m] = 0.0;
         }
     }
-    Some((SMatrix::<f64, N, N>::from_fn(|i, j| z[i][j]), SVector::<f64, N>::from_fn(|i, _| d[i])))
+    Some((
+        SMatrix::<f64, N, N>::from_fn(|i, j| z[i][j]),
+        SVector::<f64, N>::from_fn(|i, _| d[i]),
+    ))
 }
 
 /// Symmetric eigenvalue clipping: the nearest (Frobenius) symmetric matrix with
@@ -468,7 +482,11 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
     /// is coloured: a burst of measurement-model error a few tens of samples long (a slip-
     /// noise excursion) passes the single-sample test as often as a real μ change does,
     /// whereas a real μ change keeps the ratio up and crosses ζ within a few samples.
-    pub fn detect_divergence(&mut self, innovation: &SVector<f64, M>, p_yy: &SMatrix<f64, M, M>) -> bool {
+    pub fn detect_divergence(
+        &mut self,
+        innovation: &SVector<f64, M>,
+        p_yy: &SMatrix<f64, M, M>,
+    ) -> bool {
         let ratio = innovation.norm_squared() / p_yy.trace();
         if ratio.is_finite() {
             let w = 1.0 / self.adaptive.detect_window.max(1.0);
@@ -480,7 +498,8 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
     /// N_k = (b N_{k−1} + ỹỹᵀ)/(1 + b).
     fn update_innovation_covariance(&mut self, innovation: &SVector<f64, M>) {
         let b = self.adaptive.decay_b;
-        self.innovation_cov = (self.innovation_cov * b + innovation * innovation.transpose()) / (1.0 + b);
+        self.innovation_cov =
+            (self.innovation_cov * b + innovation * innovation.transpose()) / (1.0 + b);
     }
 
     /// ρ_k = max(1, ρ_0), ρ_0 = tr(N_k − R)/tr(P_yy − R), capped at `rho_max`. A vanishing
@@ -511,13 +530,21 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         let scale = self.q_hat.dot(&self.q) / qq;
         let raw = scale * (1.0 - d) + term.dot(&self.q) / qq * d;
         // A non-finite scale (Q = 0, overflow) restarts from the nominal Q.
-        let scale = if raw.is_finite() { raw.clamp(self.adaptive.q_min, self.adaptive.q_max) } else { 1.0 };
+        let scale = if raw.is_finite() {
+            raw.clamp(self.adaptive.q_min, self.adaptive.q_max)
+        } else {
+            1.0
+        };
         self.q_hat = self.q * scale;
     }
 
     /// Measurement update with measurement `y` and model `hx`; returns false (and leaves the
     /// state at the prior) when P_yy is not invertible.
-    pub fn update(&mut self, y: &SVector<f64, M>, hx: impl Fn(&SVector<f64, N>) -> SVector<f64, M>) -> bool {
+    pub fn update(
+        &mut self,
+        y: &SVector<f64, M>,
+        hx: impl Fn(&SVector<f64, N>) -> SVector<f64, M>,
+    ) -> bool {
         let mut inn = self.innovation_statistics(&hx);
         self.innovation = y - inn.y_hat;
         self.k += 1;
@@ -565,7 +592,13 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
 
     fn clamp_state(&mut self) {
         let (lo, hi) = (self.bounds.x_min, self.bounds.x_max);
-        self.x = self.x.map(|v| if v.is_finite() { v.clamp(lo, hi) } else { 0.5 * (lo + hi) });
+        self.x = self.x.map(|v| {
+            if v.is_finite() {
+                v.clamp(lo, hi)
+            } else {
+                0.5 * (lo + hi)
+            }
+        });
     }
 
     /// Dynamic state in a fixed order (x, P, q̂, Q̂, N_k, k, ρ, diverged, ỹ, NIS, divergence statistic).
@@ -596,17 +629,27 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
         self.nis = r.f64()?;
         self.divergence_stat = r.f64()?;
         if !(self.divergence_stat.is_finite() && self.divergence_stat >= 0.0) {
-            return Err(format!("divergence statistic {} is not a finite mean of squares", self.divergence_stat));
+            return Err(format!(
+                "divergence statistic {} is not a finite mean of squares",
+                self.divergence_stat
+            ));
         }
         // Finite words are not enough: a state the filter itself can never reach (μ outside
         // its clamp, a covariance that is not SPD or above its cap) is refused, not run.
         let (lo, hi) = (self.bounds.x_min, self.bounds.x_max);
         if self.x.iter().any(|&v| !(lo..=hi).contains(&v)) {
-            return Err(format!("filter state {:?} lies outside the clamp [{lo}, {hi}]", self.x.as_slice()));
+            return Err(format!(
+                "filter state {:?} lies outside the clamp [{lo}, {hi}]",
+                self.x.as_slice()
+            ));
         }
-        let symmetric = (self.p - self.p.transpose()).abs().max() <= 1e-9 * self.p.abs().max().max(1.0);
-        if !symmetric || self.p.diagonal().max() > self.bounds.p_max || self.p.cholesky().is_none() {
-            return Err("filter covariance is not symmetric positive-definite within its cap".into());
+        let symmetric =
+            (self.p - self.p.transpose()).abs().max() <= 1e-9 * self.p.abs().max().max(1.0);
+        if !symmetric || self.p.diagonal().max() > self.bounds.p_max || self.p.cholesky().is_none()
+        {
+            return Err(
+                "filter covariance is not symmetric positive-definite within its cap".into(),
+            );
         }
         Ok(())
     }
@@ -620,7 +663,9 @@ mod tests {
     /// Deterministic uniform numbers in [−0.5, 0.5) (an LCG: no test dependency on a seeded RNG).
     fn uniform_from(mut seed: u64) -> impl FnMut() -> f64 {
         move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         }
     }
@@ -642,11 +687,18 @@ mod tests {
         let mut cases: Vec<Matrix4<f64>> = (0..200)
             .map(|i| {
                 let a = Matrix4::from_fn(|_, _| uniform());
-                let d = Matrix4::from_diagonal(&nalgebra::Vector4::new(1.0, 1e-3, -1e-5, 1e-9 * i as f64));
+                let d = Matrix4::from_diagonal(&nalgebra::Vector4::new(
+                    1.0,
+                    1e-3,
+                    -1e-5,
+                    1e-9 * i as f64,
+                ));
                 a * d * a.transpose()
             })
             .collect();
-        cases.push(Matrix4::from_diagonal(&nalgebra::Vector4::new(3.0, -1.0, 2.0, 0.5)));
+        cases.push(Matrix4::from_diagonal(&nalgebra::Vector4::new(
+            3.0, -1.0, 2.0, 0.5,
+        )));
         cases.push(Matrix4::repeat(0.99) + Matrix4::identity() * 0.01);
         cases.push(Matrix4::zeros());
         for m in &cases {
@@ -654,7 +706,12 @@ mod tests {
             let (vq, lq) = symmetric_eigen_ql(m).expect("QL converges");
             let (vj, lj) = symmetric_eigen(m);
             for (v, l) in [(vq, lq), (vj, lj)] {
-                assert!((v * Matrix4::from_diagonal(&l) * v.transpose() - m).abs().max() <= 1e-13 * norm);
+                assert!(
+                    (v * Matrix4::from_diagonal(&l) * v.transpose() - m)
+                        .abs()
+                        .max()
+                        <= 1e-13 * norm
+                );
                 assert!((v.transpose() * v - Matrix4::identity()).abs().max() <= 1e-13);
             }
             let (mut a, mut b) = (lq.as_slice().to_vec(), lj.as_slice().to_vec());
@@ -680,7 +737,10 @@ mod tests {
                     let fast = project_spd(&m, lo, hi);
                     let slow = project_by_eigen(&m, lo, hi);
                     let err = (fast - slow).abs().max();
-                    assert!(err <= 1e-13 * hi.max(m.abs().max()), "scale {scale} [{lo}, {hi}]: {err:e}");
+                    assert!(
+                        err <= 1e-13 * hi.max(m.abs().max()),
+                        "scale {scale} [{lo}, {hi}]: {err:e}"
+                    );
                 }
             }
         }

@@ -132,19 +132,40 @@ pub fn uncertain_forces(
 ) -> [UncertainForce; 4] {
     let root3 = 3.0_f64.sqrt();
     std::array::from_fn(|i| {
-        let at = |l: f64| tire::normalized(loads[i], p.c_x, p.c_y, l.clamp(-MAX_SLIP_RATIO, MAX_SLIP_RATIO), slip_angle[i]);
+        let at = |l: f64| {
+            tire::normalized(
+                loads[i],
+                p.c_x,
+                p.c_y,
+                l.clamp(-MAX_SLIP_RATIO, MAX_SLIP_RATIO),
+                slip_angle[i],
+            )
+        };
         let h = root3 * sigma[i].max(0.0);
-        let (c, hi, lo) = (at(slip_ratio[i]), at(slip_ratio[i] + h), at(slip_ratio[i] - h));
+        let (c, hi, lo) = (
+            at(slip_ratio[i]),
+            at(slip_ratio[i] + h),
+            at(slip_ratio[i] - h),
+        );
         let (qx, qy) = (hi.fx + lo.fx - 2.0 * c.fx, hi.fy + lo.fy - 2.0 * c.fy);
         let slope = if h > 0.0 {
-            TireForce { fx: (hi.fx - lo.fx) / (2.0 * h), fy: (hi.fy - lo.fy) / (2.0 * h) }
+            TireForce {
+                fx: (hi.fx - lo.fx) / (2.0 * h),
+                fy: (hi.fy - lo.fy) / (2.0 * h),
+            }
         } else {
             TireForce { fx: 0.0, fy: 0.0 }
         };
         UncertainForce {
-            mean: TireForce { fx: c.fx + qx / 6.0, fy: c.fy + qy / 6.0 },
+            mean: TireForce {
+                fx: c.fx + qx / 6.0,
+                fy: c.fy + qy / 6.0,
+            },
             slope,
-            curvature: TireForce { fx: qx / 18.0_f64.sqrt(), fy: qy / 18.0_f64.sqrt() },
+            curvature: TireForce {
+                fx: qx / 18.0_f64.sqrt(),
+                fy: qy / 18.0_f64.sqrt(),
+            },
         }
     })
 }
@@ -161,11 +182,15 @@ pub const SLIP_RESOLVED_SIGMAS: f64 = 3.0;
 /// prior, E[F0] over λ̂ ± σ averages the noise twice and, through Dugoff's combined slip,
 /// lowers F0_y and raises μ (+0.10 at μ = 0.85, hil preset). A resolved slip (|λ̂| ≫ σ)
 /// passes unchanged.
-pub fn shrink_slip_ratios(lambda: &[f64; 4], cov: &SMatrix<f64, 4, 4>) -> ([f64; 4], SMatrix<f64, 4, 4>) {
+pub fn shrink_slip_ratios(
+    lambda: &[f64; 4],
+    cov: &SMatrix<f64, 4, 4>,
+) -> ([f64; 4], SMatrix<f64, 4, 4>) {
     let mut scale = [0.0; 4];
     let shrunk = std::array::from_fn(|i| {
         let var = cov[(i, i)].max(0.0);
-        let prior = (lambda[i] * lambda[i] - SLIP_RESOLVED_SIGMAS * SLIP_RESOLVED_SIGMAS * var).max(0.0);
+        let prior =
+            (lambda[i] * lambda[i] - SLIP_RESOLVED_SIGMAS * SLIP_RESOLVED_SIGMAS * var).max(0.0);
         if prior + var <= 0.0 {
             scale[i] = 1.0;
             return lambda[i];
@@ -173,7 +198,10 @@ pub fn shrink_slip_ratios(lambda: &[f64; 4], cov: &SMatrix<f64, 4, 4>) -> ([f64;
         scale[i] = (prior / (prior + var)).sqrt();
         lambda[i] * prior / (prior + var)
     });
-    (shrunk, SMatrix::<f64, 4, 4>::from_fn(|i, j| cov[(i, j)] * scale[i] * scale[j]))
+    (
+        shrunk,
+        SMatrix::<f64, 4, 4>::from_fn(|i, j| cov[(i, j)] * scale[i] * scale[j]),
+    )
 }
 
 /// Measurement matrix H of eq. 33, derived from the force and moment sums (the printed
@@ -201,7 +229,16 @@ pub fn measurement_matrix(p: &Params, delta: f64, f0: &[TireForce; 4]) -> Measur
 /// reads them: a_x, a_y, r, v_x, ω_FL, ω_FR, ω_RL, ω_RR.
 pub fn operating_point_signals(u: &Inputs) -> [f64; 8] {
     let w = u.wheel_speed;
-    [u.longitudinal_acceleration, u.lateral_acceleration, u.yaw_rate, u.vehicle_speed, w[0], w[1], w[2], w[3]]
+    [
+        u.longitudinal_acceleration,
+        u.lateral_acceleration,
+        u.yaw_rate,
+        u.vehicle_speed,
+        w[0],
+        w[1],
+        w[2],
+        w[3],
+    ]
 }
 
 /// One sample's measurement model y = [a_x, a_y, ṙ] = H μ + v, v ~ N(0, R(μ)).
@@ -230,10 +267,19 @@ impl Measurement {
     /// R (see [`Measurement::noise`]), so a slip that is mostly noise cannot steer the wheel
     /// μ's. Updates `slip_noise` from the raw-minus-low-passed slips. Below `minSpeed`, or
     /// at a non-positive low-passed speed, H = 0 and `slip_noise` is left alone.
-    pub fn build(p: &Params, u: &Inputs, op: &[f64; 8], slip_noise: &mut SlipNoiseEstimator, dt: f64) -> Self {
+    pub fn build(
+        p: &Params,
+        u: &Inputs,
+        op: &[f64; 8],
+        slip_noise: &mut SlipNoiseEstimator,
+        dt: f64,
+    ) -> Self {
         let [ax_op, ay_op, r_op, vx_op, w_fl, w_fr, w_rl, w_rr] = *op;
         if !(u.vehicle_speed >= p.v_min && vx_op > 0.0) {
-            return Self { h: MeasurementMatrix::zeros(), slip: None };
+            return Self {
+                h: MeasurementMatrix::zeros(),
+                slip: None,
+            };
         }
         let (d, beta) = (u.front_wheel_angle, u.sideslip_angle);
         let loads = wheel_loads(p, ax_op, ay_op);
@@ -305,11 +351,19 @@ impl YawAccelerationFilter {
     }
 
     pub(crate) fn words(&self) -> [f64; 3] {
-        [self.last_rate, self.output, if self.primed { 1.0 } else { 0.0 }]
+        [
+            self.last_rate,
+            self.output,
+            if self.primed { 1.0 } else { 0.0 },
+        ]
     }
 
     pub(crate) fn from_words(w: [f64; 3]) -> Self {
-        Self { last_rate: w[0], output: w[1], primed: w[2] != 0.0 }
+        Self {
+            last_rate: w[0],
+            output: w[1],
+            primed: w[2] != 0.0,
+        }
     }
 }
 
@@ -323,7 +377,10 @@ pub struct LowPass<const N: usize> {
 
 impl<const N: usize> Default for LowPass<N> {
     fn default() -> Self {
-        Self { state: [0.0; N], primed: false }
+        Self {
+            state: [0.0; N],
+            primed: false,
+        }
     }
 }
 
@@ -373,14 +430,23 @@ pub struct SlipNoiseEstimator {
 
 impl Default for SlipNoiseEstimator {
     fn default() -> Self {
-        Self { cov: SMatrix::zeros(), weight: 0.0 }
+        Self {
+            cov: SMatrix::zeros(),
+            weight: 0.0,
+        }
     }
 }
 
 impl SlipNoiseEstimator {
     /// Adds one residual; `window` is the averaging time [s], `lp_tau` the low-pass' time
     /// constant. Returns the covariance of the low-passed slip ratios.
-    pub fn update(&mut self, residual: &[f64; 4], dt: f64, window: f64, lp_tau: f64) -> SMatrix<f64, 4, 4> {
+    pub fn update(
+        &mut self,
+        residual: &[f64; 4],
+        dt: f64,
+        window: f64,
+        lp_tau: f64,
+    ) -> SMatrix<f64, 4, 4> {
         let r = SVector::<f64, 4>::from_column_slice(residual);
         let w = dt / (window + dt);
         self.cov = self.cov * (1.0 - w) + r * r.transpose() * w;

@@ -16,7 +16,12 @@ use super::types::*;
 use super::variables::VarType;
 
 /// BEGIN → CALL → END for every function that takes an instance.
-fn dispatch(c: fmi2Component, function: &str, mask: Mask, call: impl FnOnce(&mut Instance) -> CallResult) -> fmi2Status {
+fn dispatch(
+    c: fmi2Component,
+    function: &str,
+    mask: Mask,
+    call: impl FnOnce(&mut Instance) -> CallResult,
+) -> fmi2Status {
     if c.is_null() {
         return fmi2Status::fmi2Error; // no instance, so no logger to say why
     }
@@ -30,7 +35,9 @@ fn dispatch(c: fmi2Component, function: &str, mask: Mask, call: impl FnOnce(&mut
     match result {
         Ok(Ok(status)) => status,
         Ok(Err(msg)) => {
-            instance.logger.log(Category::Error, &format!("{function}: {msg}"));
+            instance
+                .logger
+                .log(Category::Error, &format!("{function}: {msg}"));
             fmi2Status::fmi2Error
         }
         Err(panic) => {
@@ -40,7 +47,10 @@ fn dispatch(c: fmi2Component, function: &str, mask: Mask, call: impl FnOnce(&mut
                 .or_else(|| panic.downcast_ref::<&str>().copied())
                 .unwrap_or("unknown panic");
             instance.set_fatal();
-            instance.logger.log(Category::Fatal, &format!("{function}: internal error: {what}"));
+            instance.logger.log(
+                Category::Fatal,
+                &format!("{function}: internal error: {what}"),
+            );
             fmi2Status::fmi2Fatal
         }
     }
@@ -71,7 +81,9 @@ unsafe fn c_str<'a>(ptr: fmi2String, what: &str) -> Result<&'a str, String> {
     if ptr.is_null() {
         return Err(format!("{what} is NULL"));
     }
-    CStr::from_ptr(ptr).to_str().map_err(|_| format!("{what} is not UTF-8"))
+    CStr::from_ptr(ptr)
+        .to_str()
+        .map_err(|_| format!("{what} is not UTF-8"))
 }
 
 fn unsupported(why: &'static str) -> impl FnOnce(&mut Instance) -> CallResult {
@@ -122,9 +134,15 @@ pub unsafe extern "C" fn fmi2Instantiate(
     let created = catch_unwind(|| {
         // FMI requires the callbacks; without them there is not even a logger to say why.
         let functions = functions.as_ref()?;
-        let name = if instanceName.is_null() { c"" } else { CStr::from_ptr(instanceName) };
+        let name = if instanceName.is_null() {
+            c""
+        } else {
+            CStr::from_ptr(instanceName)
+        };
         let logger = Logger::new(functions, name, loggingOn != fmi2False);
-        let text = |p: fmi2String| (!p.is_null()).then(|| CStr::from_ptr(p).to_string_lossy().into_owned());
+        let text = |p: fmi2String| {
+            (!p.is_null()).then(|| CStr::from_ptr(p).to_string_lossy().into_owned())
+        };
         let guid = text(fmuGUID);
         let location = text(fmuResourceLocation);
         Instance::new(logger, fmuType, guid.as_deref(), location.as_deref())
@@ -154,17 +172,23 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     _stopTimeDefined: fmi2Boolean,
     _stopTime: fmi2Real,
 ) -> fmi2Status {
-    dispatch(c, "fmi2SetupExperiment", inst::M_SETUP_EXPERIMENT, |i| i.setup_experiment(startTime))
+    dispatch(c, "fmi2SetupExperiment", inst::M_SETUP_EXPERIMENT, |i| {
+        i.setup_experiment(startTime)
+    })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-    dispatch(c, "fmi2EnterInitializationMode", inst::M_ENTER_INIT, |i| i.enter_initialization_mode())
+    dispatch(c, "fmi2EnterInitializationMode", inst::M_ENTER_INIT, |i| {
+        i.enter_initialization_mode()
+    })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-    dispatch(c, "fmi2ExitInitializationMode", inst::M_EXIT_INIT, |i| i.exit_initialization_mode())
+    dispatch(c, "fmi2ExitInitializationMode", inst::M_EXIT_INIT, |i| {
+        i.exit_initialization_mode()
+    })
 }
 
 #[no_mangle]
@@ -209,7 +233,10 @@ unsafe fn set_numbers<T: Copy>(
 ) -> fmi2Status {
     dispatch(c, function, inst::M_SET, |i| {
         let vrs = array(vr, nvr, "vr")?;
-        let values: Vec<f64> = array(value, nvr, "value")?.iter().map(|&v| convert(v)).collect();
+        let values: Vec<f64> = array(value, nvr, "value")?
+            .iter()
+            .map(|&v| convert(v))
+            .collect();
         i.set_numbers(vrs, &values, ty)
     })
 }
@@ -218,12 +245,22 @@ unsafe fn set_numbers<T: Copy>(
 macro_rules! numeric_access {
     ($get:ident, $set:ident, $c:ty, $ty:ident, to_c: $to_c:expr, from_c: $from_c:expr) => {
         #[no_mangle]
-        pub unsafe extern "C" fn $get(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut $c) -> fmi2Status {
+        pub unsafe extern "C" fn $get(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *mut $c,
+        ) -> fmi2Status {
             get_numbers(c, stringify!($get), vr, nvr, value, VarType::$ty, $to_c)
         }
 
         #[no_mangle]
-        pub unsafe extern "C" fn $set(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const $c) -> fmi2Status {
+        pub unsafe extern "C" fn $set(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *const $c,
+        ) -> fmi2Status {
             set_numbers(c, stringify!($set), vr, nvr, value, VarType::$ty, $from_c)
         }
     };
@@ -237,7 +274,12 @@ numeric_access!(fmi2GetBoolean, fmi2SetBoolean, fmi2Boolean, Boolean,
 
 /// The returned pointers stay valid until the next call on this instance.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
     dispatch(c, "fmi2GetString", inst::M_GET, |i| {
         let vrs = array(vr, nvr, "vr")?;
         let out = array_mut(value, nvr, "value")?;
@@ -249,7 +291,12 @@ pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueRef
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
     dispatch(c, "fmi2SetString", inst::M_SET, |i| {
         let vrs = array(vr, nvr, "vr")?;
         let strings = array(value, nvr, "value")?
@@ -263,7 +310,9 @@ pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueRef
 // ---- FMU state: an fmi2FMUstate is a Box<Vec<u8>> holding the serialized form -------
 
 unsafe fn state_bytes<'a>(state: fmi2FMUstate) -> Result<&'a Vec<u8>, String> {
-    (state as *const Vec<u8>).as_ref().ok_or_else(|| "FMUstate is NULL".to_string())
+    (state as *const Vec<u8>)
+        .as_ref()
+        .ok_or_else(|| "FMUstate is NULL".to_string())
 }
 
 /// Stores `bytes` in `*state`, reusing the host's existing state object if given.
@@ -287,11 +336,16 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, state: *mut fmi2FMUst
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    dispatch(c, "fmi2SetFMUstate", inst::NOT_FATAL, |i| i.restore_state(state_bytes(state)?))
+    dispatch(c, "fmi2SetFMUstate", inst::NOT_FATAL, |i| {
+        i.restore_state(state_bytes(state)?)
+    })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2FreeFMUstate(
+    c: fmi2Component,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
     dispatch(c, "fmi2FreeFMUstate", inst::ANY, |_| {
         if !state.is_null() && !(*state).is_null() {
             drop(Box::from_raw(*state as *mut Vec<u8>));
@@ -302,7 +356,11 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, state: *mut fmi2FMUs
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
     dispatch(c, "fmi2SerializedFMUstateSize", inst::NOT_FATAL, |_| {
         let bytes = state_bytes(state)?;
         *size.as_mut().ok_or("size is NULL")? = bytes.len();
@@ -311,11 +369,19 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, state: fmi
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, state: fmi2FMUstate, serializedState: *mut fmi2Byte, size: usize) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    serializedState: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
     dispatch(c, "fmi2SerializeFMUstate", inst::NOT_FATAL, |_| {
         let bytes = state_bytes(state)?;
         if size < bytes.len() {
-            return Err(format!("buffer of {size} bytes is smaller than the state ({} bytes)", bytes.len()));
+            return Err(format!(
+                "buffer of {size} bytes is smaller than the state ({} bytes)",
+                bytes.len()
+            ));
         }
         let out = array_mut(serializedState as *mut u8, bytes.len(), "serializedState")?;
         out.copy_from_slice(bytes);
@@ -324,7 +390,12 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, state: fmi2FMUs
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, serializedState: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+    c: fmi2Component,
+    serializedState: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
     dispatch(c, "fmi2DeSerializeFMUstate", inst::NOT_FATAL, |_| {
         if state.is_null() {
             return Err("FMUstate pointer is NULL".into());
@@ -345,7 +416,9 @@ pub unsafe extern "C" fn fmi2DoStep(
     communicationStepSize: fmi2Real,
     _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
-    dispatch(c, "fmi2DoStep", inst::M_DO_STEP, |i| i.do_step(currentCommunicationPoint, communicationStepSize))
+    dispatch(c, "fmi2DoStep", inst::M_DO_STEP, |i| {
+        i.do_step(currentCommunicationPoint, communicationStepSize)
+    })
 }
 
 /// A status query: `answer` gives the value for the kinds it knows, `None` otherwise.
@@ -359,36 +432,63 @@ unsafe fn status_query<T>(
 ) -> fmi2Status {
     dispatch(c, function, inst::M_STATUS, |i| {
         let out = value.as_mut().ok_or("value is NULL")?;
-        *out = answer(i, kind).ok_or_else(|| format!("status kind {kind} has no {type_name} value"))?;
+        *out = answer(i, kind)
+            .ok_or_else(|| format!("status kind {kind} has no {type_name} value"))?;
         Ok(fmi2Status::fmi2OK)
     })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
-    status_query(c, "fmi2GetStatus", s, value, "fmi2Status", |i, k| (k == fmi2DoStepStatus).then(|| i.do_step_status()))
+pub unsafe extern "C" fn fmi2GetStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Status,
+) -> fmi2Status {
+    status_query(c, "fmi2GetStatus", s, value, "fmi2Status", |i, k| {
+        (k == fmi2DoStepStatus).then(|| i.do_step_status())
+    })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
-    status_query(c, "fmi2GetRealStatus", s, value, "Real", |i, k| (k == fmi2LastSuccessfulTime).then(|| i.last_successful_time()))
+pub unsafe extern "C" fn fmi2GetRealStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    status_query(c, "fmi2GetRealStatus", s, value, "Real", |i, k| {
+        (k == fmi2LastSuccessfulTime).then(|| i.last_successful_time())
+    })
 }
 
 /// FMI 2.0 defines no Integer status.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetIntegerStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
     status_query(c, "fmi2GetIntegerStatus", s, value, "Integer", |_, _| None)
 }
 
 /// `fmi2Terminated` is always false: the estimator never asks to end the simulation.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
-    status_query(c, "fmi2GetBooleanStatus", s, value, "Boolean", |_, k| (k == fmi2Terminated).then_some(fmi2False))
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    status_query(c, "fmi2GetBooleanStatus", s, value, "Boolean", |_, k| {
+        (k == fmi2Terminated).then_some(fmi2False)
+    })
 }
 
 /// `fmi2PendingStatus` exists only for asynchronous steps, which this FMU never runs.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetStringStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2String,
+) -> fmi2Status {
     status_query(c, "fmi2GetStringStatus", s, value, "String", |_, _| None)
 }
 
@@ -431,9 +531,18 @@ mod tests {
 
     static FATAL_LINES: Mutex<Vec<String>> = Mutex::new(Vec::new());
 
-    unsafe extern "C" fn record(_: fmi2ComponentEnvironment, _: fmi2String, status: fmi2Status, _: fmi2String, msg: fmi2String) {
+    unsafe extern "C" fn record(
+        _: fmi2ComponentEnvironment,
+        _: fmi2String,
+        status: fmi2Status,
+        _: fmi2String,
+        msg: fmi2String,
+    ) {
         if status == fmi2Status::fmi2Fatal {
-            FATAL_LINES.lock().unwrap().push(CStr::from_ptr(msg).to_string_lossy().into_owned());
+            FATAL_LINES
+                .lock()
+                .unwrap()
+                .push(CStr::from_ptr(msg).to_string_lossy().into_owned());
         }
     }
 
@@ -443,7 +552,11 @@ mod tests {
     fn a_panic_is_caught_and_becomes_fatal() {
         let functions = fmi2CallbackFunctions {
             // SAFETY: x86-64 SysV passes fixed arguments of a variadic call like a plain call.
-            logger: Some(unsafe { std::mem::transmute::<unsafe extern "C" fn(_, _, _, _, _), fmi2CallbackLogger>(record) }),
+            logger: Some(unsafe {
+                std::mem::transmute::<unsafe extern "C" fn(_, _, _, _, _), fmi2CallbackLogger>(
+                    record,
+                )
+            }),
             allocateMemory: None,
             freeMemory: None,
             stepFinished: None,
@@ -453,11 +566,23 @@ mod tests {
         let uri = std::ffi::CString::new(uri).unwrap();
         let guid = std::ffi::CString::new(super::super::model_description::guid()).unwrap();
         unsafe {
-            let c = fmi2Instantiate(c"p".as_ptr(), fmi2CoSimulation, guid.as_ptr(), uri.as_ptr(), &functions, 0, 0);
+            let c = fmi2Instantiate(
+                c"p".as_ptr(),
+                fmi2CoSimulation,
+                guid.as_ptr(),
+                uri.as_ptr(),
+                &functions,
+                0,
+                0,
+            );
             assert!(!c.is_null());
             let status = dispatch(c, "fmi2Test", inst::ANY, |_| panic!("deliberate"));
             assert_eq!(status, fmi2Status::fmi2Fatal);
-            assert!(FATAL_LINES.lock().unwrap().iter().any(|m| m.contains("fmi2Test: internal error: deliberate")));
+            assert!(FATAL_LINES
+                .lock()
+                .unwrap()
+                .iter()
+                .any(|m| m.contains("fmi2Test: internal error: deliberate")));
             assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2Error);
             let mut state: fmi2FMUstate = std::ptr::null_mut();
             assert_eq!(fmi2GetFMUstate(c, &mut state), fmi2Status::fmi2Error);

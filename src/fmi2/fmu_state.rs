@@ -87,10 +87,14 @@ impl<'a> Reader<'a> {
         Ok(self.take(1, what)?[0])
     }
     fn u32(&mut self, what: &str) -> Result<u32, String> {
-        Ok(u32::from_le_bytes(self.take(4, what)?.try_into().expect("4 bytes")))
+        Ok(u32::from_le_bytes(
+            self.take(4, what)?.try_into().expect("4 bytes"),
+        ))
     }
     fn u64(&mut self, what: &str) -> Result<u64, String> {
-        Ok(u64::from_le_bytes(self.take(8, what)?.try_into().expect("8 bytes")))
+        Ok(u64::from_le_bytes(
+            self.take(8, what)?.try_into().expect("8 bytes"),
+        ))
     }
     fn f64(&mut self, what: &str) -> Result<f64, String> {
         Ok(f64::from_bits(self.u64(what)?))
@@ -101,27 +105,38 @@ impl<'a> Reader<'a> {
     fn f64s(&mut self, expected: usize, what: &str) -> Result<Vec<f64>, String> {
         let n = self.u32(what)? as usize;
         if n != expected {
-            return Err(format!("FMU state holds {n} {what}, this FMU has {expected}"));
+            return Err(format!(
+                "FMU state holds {n} {what}, this FMU has {expected}"
+            ));
         }
         (0..n).map(|_| self.f64(what)).collect()
     }
 }
 
 /// Checks and decodes a serialized state written by [`encode`] for `guid`.
-pub fn decode(guid: &str, bytes: &[u8], n_params: usize, n_inputs: usize) -> Result<Snapshot, String> {
+pub fn decode(
+    guid: &str,
+    bytes: &[u8],
+    n_params: usize,
+    n_inputs: usize,
+) -> Result<Snapshot, String> {
     let mut r = Reader { bytes, pos: 0 };
     if r.take(MAGIC.len(), "the magic number")? != MAGIC {
         return Err("not a RoadAdhesionEstimator FMU state (bad magic number)".into());
     }
     let version = r.u32("the format version")?;
     if version != FORMAT_VERSION {
-        return Err(format!("FMU state format version {version}, this FMU reads version {FORMAT_VERSION} only"));
+        return Err(format!(
+            "FMU state format version {version}, this FMU reads version {FORMAT_VERSION} only"
+        ));
     }
     let guid_len = r.u32("the GUID length")? as usize;
     let state_guid = r.take(guid_len, "the GUID")?;
     let payload_len = r.len("the payload")?;
     let header_len = r.pos;
-    let expected = header_len.checked_add(payload_len).and_then(|n| n.checked_add(CHECKSUM_LEN));
+    let expected = header_len
+        .checked_add(payload_len)
+        .and_then(|n| n.checked_add(CHECKSUM_LEN));
     if expected != Some(bytes.len()) {
         return Err(format!(
             "FMU state truncated or padded: {} bytes, the header announces {}",
@@ -139,7 +154,10 @@ pub fn decode(guid: &str, bytes: &[u8], n_params: usize, n_inputs: usize) -> Res
             String::from_utf8_lossy(state_guid)
         ));
     }
-    let mut p = Reader { bytes: &body[header_len..], pos: 0 };
+    let mut p = Reader {
+        bytes: &body[header_len..],
+        pos: 0,
+    };
     let machine = p.u8("the state machine")?;
     let start_time = p.f64("the start time")?;
     let ticks = p.u64("the tick count")?;
@@ -149,14 +167,31 @@ pub fn decode(guid: &str, bytes: &[u8], n_params: usize, n_inputs: usize) -> Res
     let file_len = p.u32("the table file name")? as usize;
     let rack_table_file = String::from_utf8(p.take(file_len, "the table file name")?.to_vec())
         .map_err(|_| "FMU state: table file name is not UTF-8".to_string())?;
-    let table_digest = p.take(32, "the table digest")?.try_into().expect("32 bytes");
+    let table_digest = p
+        .take(32, "the table digest")?
+        .try_into()
+        .expect("32 bytes");
     let inputs = p.f64s(n_inputs, "inputs")?;
     let core_len = p.len("the estimator state")?;
     let core = p.take(core_len, "the estimator state")?.to_vec();
     if p.pos != p.bytes.len() {
-        return Err(format!("FMU state has {} unexpected trailing payload bytes", p.bytes.len() - p.pos));
+        return Err(format!(
+            "FMU state has {} unexpected trailing payload bytes",
+            p.bytes.len() - p.pos
+        ));
     }
-    Ok(Snapshot { machine, start_time, ticks, time, last_successful_time, params, rack_table_file, table_digest, inputs, core })
+    Ok(Snapshot {
+        machine,
+        start_time,
+        ticks,
+        time,
+        last_successful_time,
+        params,
+        rack_table_file,
+        table_digest,
+        inputs,
+        core,
+    })
 }
 
 #[cfg(test)]
@@ -188,13 +223,19 @@ mod tests {
     fn every_truncation_and_every_single_bit_flip_is_rejected() {
         let bytes = encode("{g}", &sample());
         for n in 0..bytes.len() {
-            assert!(decode("{g}", &bytes[..n], 3, 2).is_err(), "truncated to {n} accepted");
+            assert!(
+                decode("{g}", &bytes[..n], 3, 2).is_err(),
+                "truncated to {n} accepted"
+            );
         }
         for i in 0..bytes.len() {
             for bit in 0..8 {
                 let mut b = bytes.clone();
                 b[i] ^= 1 << bit;
-                assert!(decode("{g}", &b, 3, 2).is_err(), "flip of byte {i} bit {bit} accepted");
+                assert!(
+                    decode("{g}", &b, 3, 2).is_err(),
+                    "flip of byte {i} bit {bit} accepted"
+                );
             }
         }
     }
@@ -202,10 +243,14 @@ mod tests {
     #[test]
     fn other_guid_and_other_version_name_the_reason() {
         let bytes = encode("{g}", &sample());
-        assert!(decode("{h}", &bytes, 3, 2).unwrap_err().contains("different FMU"));
+        assert!(decode("{h}", &bytes, 3, 2)
+            .unwrap_err()
+            .contains("different FMU"));
         let mut old = bytes.clone();
         old[8..12].copy_from_slice(&0u32.to_le_bytes());
         assert!(decode("{g}", &old, 3, 2).unwrap_err().contains("version 0"));
-        assert!(decode("{g}", &bytes, 4, 2).unwrap_err().contains("parameters"));
+        assert!(decode("{g}", &bytes, 4, 2)
+            .unwrap_err()
+            .contains("parameters"));
     }
 }

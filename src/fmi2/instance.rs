@@ -27,9 +27,15 @@ pub enum Machine {
 
 impl Machine {
     fn from_u8(v: u8) -> Option<Machine> {
-        [Machine::Instantiated, Machine::InitializationMode, Machine::StepComplete, Machine::Terminated, Machine::Error]
-            .into_iter()
-            .find(|m| *m as u8 == v)
+        [
+            Machine::Instantiated,
+            Machine::InitializationMode,
+            Machine::StepComplete,
+            Machine::Terminated,
+            Machine::Error,
+        ]
+        .into_iter()
+        .find(|m| *m as u8 == v)
     }
     fn bit(self) -> u8 {
         1 << self as u8
@@ -123,11 +129,25 @@ fn start_inputs() -> Inputs {
 
 impl Instance {
     /// `fmi2Instantiate` after the C strings are read. Every refusal is logged.
-    pub fn new(logger: Logger, fmu_type: fmi2Type, fmu_guid: Option<&str>, resource_location: Option<&str>) -> Option<Instance> {
+    pub fn new(
+        logger: Logger,
+        fmu_type: fmi2Type,
+        fmu_guid: Option<&str>,
+        resource_location: Option<&str>,
+    ) -> Option<Instance> {
         match Self::try_new(&logger, fmu_type, fmu_guid, resource_location) {
             Ok((resources, shipped, run)) => {
-                let inst = Instance { logger, machine: Machine::Instantiated, resources, shipped, run };
-                inst.logger.log(Category::Events, &format!("instantiated, resources in {}", inst.resources.display()));
+                let inst = Instance {
+                    logger,
+                    machine: Machine::Instantiated,
+                    resources,
+                    shipped,
+                    run,
+                };
+                inst.logger.log(
+                    Category::Events,
+                    &format!("instantiated, resources in {}", inst.resources.display()),
+                );
                 Some(inst)
             }
             Err(msg) => {
@@ -147,11 +167,18 @@ impl Instance {
             return Err("instanceName is NULL or empty".into());
         }
         if fmu_type != fmi2CoSimulation {
-            return Err(format!("fmuType {fmu_type} not supported: this FMU is Co-Simulation only"));
+            return Err(format!(
+                "fmuType {fmu_type} not supported: this FMU is Co-Simulation only"
+            ));
         }
         match fmu_guid {
             Some(g) if g == guid() => {}
-            Some(g) => return Err(format!("GUID mismatch: host passed {g}, this binary is {}", guid())),
+            Some(g) => {
+                return Err(format!(
+                    "GUID mismatch: host passed {g}, this binary is {}",
+                    guid()
+                ))
+            }
             None => return Err("fmuGUID is NULL".into()),
         }
         let mut warn = |w: String| logger.log(Category::Warning, &format!("fmi2Instantiate: {w}"));
@@ -174,7 +201,10 @@ impl Instance {
         if mask & self.machine.bit() != 0 {
             Ok(())
         } else {
-            Err(format!("{function} is not allowed in state {:?}", self.machine))
+            Err(format!(
+                "{function} is not allowed in state {:?}",
+                self.machine
+            ))
         }
     }
 
@@ -214,7 +244,9 @@ impl Instance {
         self.event(&format!(
             "initialized: internalStepSize {} s, rack table {}",
             self.run.params.internal_step,
-            self.table_path(&self.run.rack_table_file).map(|p| p.display().to_string()).unwrap_or_default()
+            self.table_path(&self.run.rack_table_file)
+                .map(|p| p.display().to_string())
+                .unwrap_or_default()
         ));
         Ok(fmi2Status::fmi2OK)
     }
@@ -242,14 +274,19 @@ impl Instance {
     /// ECU-like rate makes the estimate independent of the host's communication step.
     pub fn do_step(&mut self, t: f64, h: f64) -> CallResult {
         if !t.is_finite() || !h.is_finite() || h <= 0.0 {
-            return Err(format!("step from t = {t} with h = {h}: h must be finite and > 0, t finite"));
+            return Err(format!(
+                "step from t = {t} with h = {h}: h must be finite and > 0, t finite"
+            ));
         }
         let ts = self.run.params.internal_step;
         let deviation = t - self.run.time;
         let mut status = fmi2Status::fmi2OK;
         if deviation.abs() > TIME_ROUND_OFF * t.abs().max(1.0) {
             if deviation.abs() > 0.5 * ts {
-                return Err(format!("currentCommunicationPoint {t} does not continue from the FMU time {}", self.run.time));
+                return Err(format!(
+                    "currentCommunicationPoint {t} does not continue from the FMU time {}",
+                    self.run.time
+                ));
             }
             self.logger.log(
                 Category::Warning,
@@ -258,7 +295,9 @@ impl Instance {
             status = fmi2Status::fmi2Warning;
         }
         let end = t + h;
-        let ticks = ((end - self.run.start_time) / ts + TICK_ROUND_OFF).floor().max(0.0);
+        let ticks = ((end - self.run.start_time) / ts + TICK_ROUND_OFF)
+            .floor()
+            .max(0.0);
         if ticks - self.run.ticks as f64 > MAX_TICKS_PER_STEP {
             return Err(format!("step from t = {t} with h = {h} would run more than {MAX_TICKS_PER_STEP:e} internal ticks; use smaller steps"));
         }
@@ -286,7 +325,12 @@ impl Instance {
     fn variable(vr: u32, ty: VarType) -> Result<&'static Variable, String> {
         let v = by_vr(vr).ok_or_else(|| format!("unknown value reference {vr}"))?;
         if v.ty != ty {
-            return Err(format!("value reference {vr} ({}) is {}, not {}", v.name, v.ty.xml_name(), ty.xml_name()));
+            return Err(format!(
+                "value reference {vr} ({}) is {}, not {}",
+                v.name,
+                v.ty.xml_name(),
+                ty.xml_name()
+            ));
         }
         Ok(v)
     }
@@ -340,12 +384,17 @@ impl Instance {
                 Binding::Param(i) => {
                     let spec = &PARAMS[i];
                     if !(x >= spec.min && x <= spec.max) {
-                        return Err(format!("{} = {x} outside [{}, {}]", spec.name, spec.min, spec.max));
+                        return Err(format!(
+                            "{} = {x} outside [{}, {}]",
+                            spec.name, spec.min, spec.max
+                        ));
                     }
                     (spec.set)(&mut params, x);
                     params_changed = true;
                 }
-                Binding::Output(_) | Binding::RackTableFile => unreachable!("refused above or not a number"),
+                Binding::Output(_) | Binding::RackTableFile => {
+                    unreachable!("refused above or not a number")
+                }
             }
         }
         if params_changed && params != self.run.params {
@@ -368,7 +417,10 @@ impl Instance {
         for (&vr, &s) in vrs.iter().zip(values) {
             let v = Self::variable(vr, VarType::String)?;
             if self.machine == Machine::StepComplete {
-                return Err(format!("{} is a fixed parameter: set it before fmi2ExitInitializationMode", v.name));
+                return Err(format!(
+                    "{} is a fixed parameter: set it before fmi2ExitInitializationMode",
+                    v.name
+                ));
             }
             file = Some(CString::new(s).map_err(|_| "rackTableFile contains NUL".to_string())?);
         }
@@ -384,7 +436,9 @@ impl Instance {
     // ---- the core and its table --------------------------------------------------
 
     fn table_path(&self, setting: &CStr) -> Result<PathBuf, String> {
-        let setting = setting.to_str().map_err(|_| "rackTableFile is not UTF-8".to_string())?;
+        let setting = setting
+            .to_str()
+            .map_err(|_| "rackTableFile is not UTF-8".to_string())?;
         resources::table_path(&self.resources, setting)
     }
 
@@ -436,7 +490,8 @@ impl Instance {
     /// Restores everything or nothing.
     pub fn restore_state(&mut self, bytes: &[u8]) -> CallResult {
         let s = fmu_state::decode(guid(), bytes, PARAMS.len(), INPUTS.len())?;
-        let machine = Machine::from_u8(s.machine).ok_or_else(|| format!("FMU state has invalid machine state {}", s.machine))?;
+        let machine = Machine::from_u8(s.machine)
+            .ok_or_else(|| format!("FMU state has invalid machine state {}", s.machine))?;
         let mut params = Params::default();
         for (spec, &v) in PARAMS.iter().zip(&s.params) {
             (spec.set)(&mut params, v);
@@ -445,13 +500,20 @@ impl Instance {
         for (spec, &v) in INPUTS.iter().zip(&s.inputs) {
             (spec.set)(&mut inputs, v);
         }
-        let rack_table_file = CString::new(s.rack_table_file).map_err(|_| "FMU state: table file name has NUL".to_string())?;
+        let rack_table_file = CString::new(s.rack_table_file)
+            .map_err(|_| "FMU state: table file name has NUL".to_string())?;
         let table = self.load_table(&rack_table_file)?;
         if table.digest != s.table_digest {
-            return Err(format!("the rack table {} differs from the one the state was saved with", table.path.display()));
+            return Err(format!(
+                "the rack table {} differs from the one the state was saved with",
+                table.path.display()
+            ));
         }
         // Rebuilding the core is only needed when its parameters or table differ.
-        if self.run.core_stale || *self.run.core.params() != params || self.run.active_digest != table.digest {
+        if self.run.core_stale
+            || *self.run.core.params() != params
+            || self.run.active_digest != table.digest
+        {
             let mut core = Estimator::new(params, table.table)?;
             core.load_state(&s.core)?;
             self.run.core = core;

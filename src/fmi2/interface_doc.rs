@@ -1,10 +1,11 @@
 //! The interface tables of `docs/fmi.md` (and so of the FMU's `documentation/`),
 //! rendered from the variable table so that the documentation cannot drift from it.
 
-use super::variables::{variables, Causality, Start, Variable, Variability};
+use super::variables::{variables, Causality, Start, Variability, Variable};
 
 /// Markers around the generated part of `docs/fmi.md`.
-pub const BEGIN_MARKER: &str = "<!-- BEGIN generated interface tables: `cargo run -p build-fmu` rewrites this part -->";
+pub const BEGIN_MARKER: &str =
+    "<!-- BEGIN generated interface tables: `cargo run -p build-fmu` rewrites this part -->";
 pub const END_MARKER: &str = "<!-- END generated interface tables -->";
 
 fn cell(s: &str) -> String {
@@ -40,13 +41,30 @@ fn table(out: &mut String, title: &str, causality: Causality) {
     if params {
         out.push_str("| name | vr | type | unit | start | range | tunable | description |\n|---|---|---|---|---|---|---|---|\n");
     } else {
-        out.push_str("| name | vr | type | unit | start | description |\n|---|---|---|---|---|---|\n");
+        out.push_str(
+            "| name | vr | type | unit | start | description |\n|---|---|---|---|---|---|\n",
+        );
     }
     for v in variables().iter().filter(|v| v.causality == causality) {
-        let common = format!("| `{}` | {} | {} | {} | {} |", v.name, v.vr, v.ty.xml_name(), cell(&unit(v)), cell(&start(v)));
+        let common = format!(
+            "| `{}` | {} | {} | {} | {} |",
+            v.name,
+            v.vr,
+            v.ty.xml_name(),
+            cell(&unit(v)),
+            cell(&start(v))
+        );
         if params {
-            let tunable = if v.variability == Variability::Tunable { "yes" } else { "no" };
-            out.push_str(&format!("{common} {} | {tunable} | {} |\n", range(v), cell(v.description)));
+            let tunable = if v.variability == Variability::Tunable {
+                "yes"
+            } else {
+                "no"
+            };
+            out.push_str(&format!(
+                "{common} {} | {tunable} | {} |\n",
+                range(v),
+                cell(v.description)
+            ));
         } else {
             out.push_str(&format!("{common} {} |\n", cell(v.description)));
         }
@@ -70,5 +88,10 @@ pub fn interface_markdown() -> String {
 pub fn splice(doc: &str) -> Option<String> {
     let begin = doc.find(BEGIN_MARKER)?;
     let end = doc[begin..].find(END_MARKER)? + begin + END_MARKER.len();
-    Some(format!("{}{}{}", &doc[..begin], interface_markdown(), &doc[end..]))
+    Some(format!(
+        "{}{}{}",
+        &doc[..begin],
+        interface_markdown(),
+        &doc[end..]
+    ))
 }

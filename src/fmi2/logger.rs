@@ -2,7 +2,9 @@
 
 use std::ffi::{CStr, CString};
 
-use super::types::{fmi2CallbackFunctions, fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
+use super::types::{
+    fmi2CallbackFunctions, fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status,
+};
 
 /// `<LogCategories>`: (name, description). `logAll` is a shortcut for all the others.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
@@ -40,7 +42,11 @@ impl Category {
 /// Hosts run printf on the message (FMI 2.0.x section 2.1.5): escape `%`, and drop NULs
 /// that would truncate it.
 pub fn printf_safe(msg: &str) -> CString {
-    let escaped: String = msg.replace('%', "%%").chars().filter(|&c| c != '\0').collect();
+    let escaped: String = msg
+        .replace('%', "%%")
+        .chars()
+        .filter(|&c| c != '\0')
+        .collect();
     CString::new(escaped).expect("NULs were removed")
 }
 
@@ -76,7 +82,9 @@ impl Logger {
     }
 
     pub fn log(&self, category: Category, msg: &str) {
-        let Some(callback) = self.callback else { return };
+        let Some(callback) = self.callback else {
+            return;
+        };
         if !self.is_enabled(category) {
             return;
         }
@@ -86,7 +94,13 @@ impl Logger {
         // SAFETY: the host promised a valid logger for the instance's lifetime; every
         // string passed is NUL-terminated and outlives the call.
         unsafe {
-            callback(self.env, self.instance_name.as_ptr(), category.status(), category_c.as_ptr(), message.as_ptr());
+            callback(
+                self.env,
+                self.instance_name.as_ptr(),
+                category.status(),
+                category_c.as_ptr(),
+                message.as_ptr(),
+            );
         }
     }
 
@@ -100,10 +114,16 @@ impl Logger {
         for &name in categories {
             if name == LOG_ALL {
                 flags = [on; N_FLAGS];
-            } else if let Some(i) = LOG_CATEGORIES[..N_FLAGS].iter().position(|(n, _)| *n == name) {
+            } else if let Some(i) = LOG_CATEGORIES[..N_FLAGS]
+                .iter()
+                .position(|(n, _)| *n == name)
+            {
                 flags[i] = on;
             } else {
-                return Err(format!("unknown log category \"{name}\" (known: {})", known_names()));
+                return Err(format!(
+                    "unknown log category \"{name}\" (known: {})",
+                    known_names()
+                ));
             }
         }
         self.enabled = flags;
@@ -112,5 +132,9 @@ impl Logger {
 }
 
 fn known_names() -> String {
-    LOG_CATEGORIES.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+    LOG_CATEGORIES
+        .iter()
+        .map(|(n, _)| *n)
+        .collect::<Vec<_>>()
+        .join(", ")
 }

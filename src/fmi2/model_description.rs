@@ -12,7 +12,9 @@ use quick_xml::Writer;
 use sha2::{Digest, Sha256};
 
 use super::logger::LOG_CATEGORIES;
-use super::variables::{base_units, variables, Causality, Initial, Start, VarType, Variability, DISPLAY_UNITS};
+use super::variables::{
+    base_units, variables, Causality, Initial, Start, VarType, Variability, DISPLAY_UNITS,
+};
 
 pub const MODEL_IDENTIFIER: &str = "RoadAdhesionEstimator";
 
@@ -26,7 +28,14 @@ pub fn guid() -> &'static str {
     GUID.get_or_init(|| {
         let digest = Sha256::digest(render("").as_bytes());
         let h: String = digest[..16].iter().map(|b| format!("{b:02x}")).collect();
-        format!("{{{}-{}-{}-{}-{}}}", &h[0..8], &h[8..12], &h[12..16], &h[16..20], &h[20..32])
+        format!(
+            "{{{}-{}-{}-{}-{}}}",
+            &h[0..8],
+            &h[8..12],
+            &h[12..16],
+            &h[16..20],
+            &h[20..32]
+        )
     })
 }
 
@@ -88,13 +97,22 @@ fn attrs<'a>(pairs: &[(&'a str, &str)]) -> Vec<(&'a str, String)> {
 
 /// `<name a="..."/>`
 fn empty(w: &mut Xml, name: &str, attrs: &Attrs) -> io::Result<()> {
-    w.create_element(name).with_attributes(attrs.iter().map(|(n, v)| (*n, v.as_str()))).write_empty()?;
+    w.create_element(name)
+        .with_attributes(attrs.iter().map(|(n, v)| (*n, v.as_str())))
+        .write_empty()?;
     Ok(())
 }
 
 /// `<name a="...">children</name>`
-fn parent(w: &mut Xml, name: &str, attrs: &Attrs, children: impl FnOnce(&mut Xml) -> io::Result<()>) -> io::Result<()> {
-    w.create_element(name).with_attributes(attrs.iter().map(|(n, v)| (*n, v.as_str()))).write_inner_content(children)?;
+fn parent(
+    w: &mut Xml,
+    name: &str,
+    attrs: &Attrs,
+    children: impl FnOnce(&mut Xml) -> io::Result<()>,
+) -> io::Result<()> {
+    w.create_element(name)
+        .with_attributes(attrs.iter().map(|(n, v)| (*n, v.as_str())))
+        .write_inner_content(children)?;
     Ok(())
 }
 
@@ -106,7 +124,14 @@ fn write_document(w: &mut Xml, guid: &str) -> io::Result<()> {
         ("guid", guid),
         ("description", env!("CARGO_PKG_DESCRIPTION")),
         ("version", env!("CARGO_PKG_VERSION")),
-        ("generationTool", concat!("road_adhesion_estimator ", env!("CARGO_PKG_VERSION"), " (build-fmu)")),
+        (
+            "generationTool",
+            concat!(
+                "road_adhesion_estimator ",
+                env!("CARGO_PKG_VERSION"),
+                " (build-fmu)"
+            ),
+        ),
         ("variableNamingConvention", "flat"),
         ("numberOfEventIndicators", "0"),
     ]);
@@ -114,7 +139,11 @@ fn write_document(w: &mut Xml, guid: &str) -> io::Result<()> {
         write_cosimulation(w)?;
         write_units(w)?;
         write_log_categories(w)?;
-        let experiment = attrs(&[("startTime", "0"), ("stopTime", DEFAULT_STOP_TIME), ("stepSize", DEFAULT_STEP_SIZE)]);
+        let experiment = attrs(&[
+            ("startTime", "0"),
+            ("stopTime", DEFAULT_STOP_TIME),
+            ("stepSize", DEFAULT_STEP_SIZE),
+        ]);
         empty(w, "DefaultExperiment", &experiment)?;
         write_variables(w)?;
         write_structure(w)
@@ -142,15 +171,31 @@ fn write_cosimulation(w: &mut Xml) -> io::Result<()> {
 fn write_units(w: &mut Xml) -> io::Result<()> {
     parent(w, "UnitDefinitions", &[], |w| {
         for unit in used_units() {
-            let base = base_units(unit)
-                .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidData, format!("unit {unit} has no SI decomposition")))?;
+            let base = base_units(unit).ok_or_else(|| {
+                io::Error::new(
+                    io::ErrorKind::InvalidData,
+                    format!("unit {unit} has no SI decomposition"),
+                )
+            })?;
             parent(w, "Unit", &attrs(&[("name", unit)]), |w| {
-                let exponents = [("kg", base.kg), ("m", base.m), ("s", base.s), ("rad", base.rad)];
-                let base_attrs: Vec<(&str, String)> =
-                    exponents.iter().filter(|(_, e)| *e != 0).map(|(n, e)| (*n, e.to_string())).collect();
+                let exponents = [
+                    ("kg", base.kg),
+                    ("m", base.m),
+                    ("s", base.s),
+                    ("rad", base.rad),
+                ];
+                let base_attrs: Vec<(&str, String)> = exponents
+                    .iter()
+                    .filter(|(_, e)| *e != 0)
+                    .map(|(n, e)| (*n, e.to_string()))
+                    .collect();
                 empty(w, "BaseUnit", &base_attrs)?;
                 for (name, _, factor) in DISPLAY_UNITS.iter().filter(|d| d.1 == unit) {
-                    empty(w, "DisplayUnit", &[("name", name.to_string()), ("factor", format!("{factor}"))])?;
+                    empty(
+                        w,
+                        "DisplayUnit",
+                        &[("name", name.to_string()), ("factor", format!("{factor}"))],
+                    )?;
                 }
                 Ok(())
             })?;
@@ -162,7 +207,11 @@ fn write_units(w: &mut Xml) -> io::Result<()> {
 fn write_log_categories(w: &mut Xml) -> io::Result<()> {
     parent(w, "LogCategories", &[], |w| {
         for (name, description) in LOG_CATEGORIES {
-            empty(w, "Category", &attrs(&[("name", name), ("description", description)]))?;
+            empty(
+                w,
+                "Category",
+                &attrs(&[("name", name), ("description", description)]),
+            )?;
         }
         Ok(())
     })
@@ -171,7 +220,10 @@ fn write_log_categories(w: &mut Xml) -> io::Result<()> {
 fn write_variables(w: &mut Xml) -> io::Result<()> {
     parent(w, "ModelVariables", &[], |w| {
         for (index, v) in variables().iter().enumerate() {
-            w.write_event(Event::Comment(BytesText::new(&format!(" index {} ", index + 1))))?;
+            w.write_event(Event::Comment(BytesText::new(&format!(
+                " index {} ",
+                index + 1
+            ))))?;
             let mut sv = attrs(&[
                 ("name", v.name),
                 ("valueReference", &v.vr.to_string()),
@@ -218,12 +270,22 @@ fn output_indices() -> Vec<String> {
 /// the inputs (`dependencies=""`). All outputs are `initial="calculated"`, so all are
 /// initial unknowns, depending on all parameters (no `dependencies` attribute).
 fn write_structure(w: &mut Xml) -> io::Result<()> {
-    debug_assert!(variables().iter().all(|v| v.causality != Causality::Output || v.initial == Some(Initial::Calculated)));
+    debug_assert!(variables()
+        .iter()
+        .all(|v| v.causality != Causality::Output || v.initial == Some(Initial::Calculated)));
     let outputs = output_indices();
     parent(w, "ModelStructure", &[], |w| {
         parent(w, "Outputs", &[], |w| {
             for index in &outputs {
-                empty(w, "Unknown", &attrs(&[("index", index), ("dependencies", ""), ("dependenciesKind", "")]))?;
+                empty(
+                    w,
+                    "Unknown",
+                    &attrs(&[
+                        ("index", index),
+                        ("dependencies", ""),
+                        ("dependenciesKind", ""),
+                    ]),
+                )?;
             }
             Ok(())
         })?;

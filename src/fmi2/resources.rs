@@ -24,8 +24,11 @@ fn percent_decode(s: &str) -> Result<String, String> {
     let mut i = 0;
     while i < bytes.len() {
         if bytes[i] == b'%' {
-            let hex = s.get(i + 1..i + 3).ok_or_else(|| format!("truncated percent escape in \"{s}\""))?;
-            let b = u8::from_str_radix(hex, 16).map_err(|_| format!("bad percent escape %{hex} in \"{s}\""))?;
+            let hex = s
+                .get(i + 1..i + 3)
+                .ok_or_else(|| format!("truncated percent escape in \"{s}\""))?;
+            let b = u8::from_str_radix(hex, 16)
+                .map_err(|_| format!("bad percent escape %{hex} in \"{s}\""))?;
             out.push(b);
             i += 3;
         } else {
@@ -74,20 +77,29 @@ pub fn resources_beside_library() -> Option<PathBuf> {
         return None;
     }
     // SAFETY: dladdr returned a NUL-terminated path owned by the loader.
-    let lib = unsafe { std::ffi::CStr::from_ptr(info.dli_fname) }.to_str().ok()?;
+    let lib = unsafe { std::ffi::CStr::from_ptr(info.dli_fname) }
+        .to_str()
+        .ok()?;
     let lib = std::fs::canonicalize(lib).ok()?;
     Some(lib.parent()?.parent()?.parent()?.join("resources"))
 }
 
 /// The resources folder: the host's `fmuResourceLocation` if it parses and holds the
 /// table, else the folder beside the library. Fallbacks are reported through `warn`.
-pub fn resolve_resources_dir(location: Option<&str>, warn: &mut dyn FnMut(String)) -> Result<PathBuf, String> {
+pub fn resolve_resources_dir(
+    location: Option<&str>,
+    warn: &mut dyn FnMut(String),
+) -> Result<PathBuf, String> {
     let mut candidates = Vec::new();
     match location.filter(|l| !l.is_empty()) {
-        None => warn("no fmuResourceLocation given; using the folder beside the library".to_string()),
+        None => {
+            warn("no fmuResourceLocation given; using the folder beside the library".to_string())
+        }
         Some(l) => match uri_to_path(l) {
             Ok(p) => candidates.push(p),
-            Err(e) => warn(format!("fmuResourceLocation ignored: {e}; using the folder beside the library")),
+            Err(e) => warn(format!(
+                "fmuResourceLocation ignored: {e}; using the folder beside the library"
+            )),
         },
     }
     candidates.extend(resources_beside_library());
@@ -95,7 +107,10 @@ pub fn resolve_resources_dir(location: Option<&str>, warn: &mut dyn FnMut(String
         return Ok(dir.clone());
     }
     let tried: Vec<String> = candidates.iter().map(|d| d.display().to_string()).collect();
-    Err(format!("no {TABLE_FILE} found in the resources folder (tried: {})", tried.join(", ")))
+    Err(format!(
+        "no {TABLE_FILE} found in the resources folder (tried: {})",
+        tried.join(", ")
+    ))
 }
 
 /// Where `rackTableFile` points: a `file:` URI, an absolute path, or a path relative to
@@ -122,17 +137,32 @@ pub struct LoadedTable {
 pub fn load_table(path: &Path) -> Result<LoadedTable, String> {
     let what = || format!("rack table {}", path.display());
     let file = File::open(path).map_err(|e| format!("{}: cannot open: {e}", what()))?;
-    let len = file.metadata().map_err(|e| format!("{}: {e}", what()))?.len();
+    let len = file
+        .metadata()
+        .map_err(|e| format!("{}: {e}", what()))?
+        .len();
     if len > MAX_TABLE_BYTES {
-        return Err(format!("{}: {len} bytes exceeds the {MAX_TABLE_BYTES}-byte limit", what()));
+        return Err(format!(
+            "{}: {len} bytes exceeds the {MAX_TABLE_BYTES}-byte limit",
+            what()
+        ));
     }
     let mut bytes = Vec::with_capacity(len as usize);
     // The limit holds even if the file grows between the size check and the read.
-    file.take(MAX_TABLE_BYTES + 1).read_to_end(&mut bytes).map_err(|e| format!("{}: cannot read: {e}", what()))?;
+    file.take(MAX_TABLE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| format!("{}: cannot read: {e}", what()))?;
     if bytes.len() as u64 > MAX_TABLE_BYTES {
-        return Err(format!("{}: exceeds the {MAX_TABLE_BYTES}-byte limit", what()));
+        return Err(format!(
+            "{}: exceeds the {MAX_TABLE_BYTES}-byte limit",
+            what()
+        ));
     }
     let text = std::str::from_utf8(&bytes).map_err(|_| format!("{}: not UTF-8", what()))?;
     let table = RackTable::from_json_str(text).map_err(|e| format!("{}: {e}", what()))?;
-    Ok(LoadedTable { path: path.to_path_buf(), digest: Sha256::digest(&bytes).into(), table })
+    Ok(LoadedTable {
+        path: path.to_path_buf(),
+        digest: Sha256::digest(&bytes).into(),
+        table,
+    })
 }

@@ -128,19 +128,103 @@ macro_rules! input {
 
 /// The inputs, in value-reference order. Names are a public contract.
 pub const INPUTS: &[InputSpec] = &[
-    input!("frontWheelAngle", "rad", "deg", 0.0, "Front wheel steering angle delta, positive to the left.", front_wheel_angle),
-    input!("vehicleSpeed", "m/s", "km/h", 0.0, "Longitudinal vehicle speed v_x.", vehicle_speed),
-    input!("longitudinalAcceleration", "m/s2", "", 0.0, "Longitudinal acceleration a_x at the CG.", longitudinal_acceleration),
-    input!("lateralAcceleration", "m/s2", "", 0.0, "Lateral acceleration a_y at the CG.", lateral_acceleration),
+    input!(
+        "frontWheelAngle",
+        "rad",
+        "deg",
+        0.0,
+        "Front wheel steering angle delta, positive to the left.",
+        front_wheel_angle
+    ),
+    input!(
+        "vehicleSpeed",
+        "m/s",
+        "km/h",
+        0.0,
+        "Longitudinal vehicle speed v_x.",
+        vehicle_speed
+    ),
+    input!(
+        "longitudinalAcceleration",
+        "m/s2",
+        "",
+        0.0,
+        "Longitudinal acceleration a_x at the CG.",
+        longitudinal_acceleration
+    ),
+    input!(
+        "lateralAcceleration",
+        "m/s2",
+        "",
+        0.0,
+        "Lateral acceleration a_y at the CG.",
+        lateral_acceleration
+    ),
     input!("yawRate", "rad/s", "deg/s", 0.0, "Yaw rate r.", yaw_rate),
-    input!("sideslipAngle", "rad", "deg", 0.0, "Vehicle sideslip angle beta at the CG.", sideslip_angle),
-    input!("wheelSpeedFL", "rad/s", "", 0.0, "Spin speed of the front-left wheel.", wheel_speed[0]),
-    input!("wheelSpeedFR", "rad/s", "", 0.0, "Spin speed of the front-right wheel.", wheel_speed[1]),
-    input!("wheelSpeedRL", "rad/s", "", 0.0, "Spin speed of the rear-left wheel.", wheel_speed[2]),
-    input!("wheelSpeedRR", "rad/s", "", 0.0, "Spin speed of the rear-right wheel.", wheel_speed[3]),
-    input!("motorAngle", "rad", "deg", 0.0, "Steer-by-wire motor angle theta_m.", motor_angle),
-    input!("rackPosition", "m", "", 0.0, "Rack position X_r.", rack_position),
-    input!("motorTorque", "N.m", "", 0.0, "Steer-by-wire motor torque T_m.", motor_torque),
+    input!(
+        "sideslipAngle",
+        "rad",
+        "deg",
+        0.0,
+        "Vehicle sideslip angle beta at the CG.",
+        sideslip_angle
+    ),
+    input!(
+        "wheelSpeedFL",
+        "rad/s",
+        "",
+        0.0,
+        "Spin speed of the front-left wheel.",
+        wheel_speed[0]
+    ),
+    input!(
+        "wheelSpeedFR",
+        "rad/s",
+        "",
+        0.0,
+        "Spin speed of the front-right wheel.",
+        wheel_speed[1]
+    ),
+    input!(
+        "wheelSpeedRL",
+        "rad/s",
+        "",
+        0.0,
+        "Spin speed of the rear-left wheel.",
+        wheel_speed[2]
+    ),
+    input!(
+        "wheelSpeedRR",
+        "rad/s",
+        "",
+        0.0,
+        "Spin speed of the rear-right wheel.",
+        wheel_speed[3]
+    ),
+    input!(
+        "motorAngle",
+        "rad",
+        "deg",
+        0.0,
+        "Steer-by-wire motor angle theta_m.",
+        motor_angle
+    ),
+    input!(
+        "rackPosition",
+        "m",
+        "",
+        0.0,
+        "Rack position X_r.",
+        rack_position
+    ),
+    input!(
+        "motorTorque",
+        "N.m",
+        "",
+        0.0,
+        "Steer-by-wire motor torque T_m.",
+        motor_torque
+    ),
 ];
 
 /// One output of the estimator; Integer and Boolean values travel as `f64`.
@@ -154,23 +238,90 @@ pub struct OutputSpec {
 
 macro_rules! output {
     ($name:literal, $ty:ident, $unit:literal, $desc:literal, |$o:ident| $get:expr) => {
-        OutputSpec { name: $name, ty: VarType::$ty, unit: $unit, description: $desc, get: |$o| $get }
+        OutputSpec {
+            name: $name,
+            ty: VarType::$ty,
+            unit: $unit,
+            description: $desc,
+            get: |$o| $get,
+        }
     };
 }
 
 /// The outputs, in value-reference order. Names are a public contract.
 pub const OUTPUTS: &[OutputSpec] = &[
-    output!("mu", Real, "1", "Fused tire-road friction coefficient (the estimate to use).", |o| o.mu),
-    output!("muAukf", Real, "1", "Mean of the four AUKF wheel estimates.", |o| o.mu_aukf),
-    output!("muFL", Real, "1", "AUKF estimate of the front-left wheel.", |o| o.mu_wheel[0]),
-    output!("muFR", Real, "1", "AUKF estimate of the front-right wheel.", |o| o.mu_wheel[1]),
-    output!("muRL", Real, "1", "AUKF estimate of the rear-left wheel.", |o| o.mu_wheel[2]),
-    output!("muRR", Real, "1", "AUKF estimate of the rear-right wheel.", |o| o.mu_wheel[3]),
-    output!("muRack", Real, "1", "Estimate from the rack-force tables.", |o| o.mu_rack),
-    output!("muStd", Real, "1", "1-sigma confidence of mu.", |o| o.mu_std),
-    output!("rackForce", Real, "N", "Rack force F_e from the extended state observer.", |o| o.rack_force),
-    output!("segment", Integer, "", "Which method produced mu: 0 AUKF, 1 blend, 2 rack force.", |o| o.segment as i32 as f64),
-    output!("valid", Boolean, "", "The current excitation supports the estimate; false while it is held.", |o| if o.valid { 1.0 } else { 0.0 }),
+    output!(
+        "mu",
+        Real,
+        "1",
+        "Fused tire-road friction coefficient (the estimate to use).",
+        |o| o.mu
+    ),
+    output!(
+        "muAukf",
+        Real,
+        "1",
+        "Mean of the four AUKF wheel estimates.",
+        |o| o.mu_aukf
+    ),
+    output!(
+        "muFL",
+        Real,
+        "1",
+        "AUKF estimate of the front-left wheel.",
+        |o| o.mu_wheel[0]
+    ),
+    output!(
+        "muFR",
+        Real,
+        "1",
+        "AUKF estimate of the front-right wheel.",
+        |o| o.mu_wheel[1]
+    ),
+    output!(
+        "muRL",
+        Real,
+        "1",
+        "AUKF estimate of the rear-left wheel.",
+        |o| o.mu_wheel[2]
+    ),
+    output!(
+        "muRR",
+        Real,
+        "1",
+        "AUKF estimate of the rear-right wheel.",
+        |o| o.mu_wheel[3]
+    ),
+    output!(
+        "muRack",
+        Real,
+        "1",
+        "Estimate from the rack-force tables.",
+        |o| o.mu_rack
+    ),
+    output!("muStd", Real, "1", "1-sigma confidence of mu.", |o| o
+        .mu_std),
+    output!(
+        "rackForce",
+        Real,
+        "N",
+        "Rack force F_e from the extended state observer.",
+        |o| o.rack_force
+    ),
+    output!(
+        "segment",
+        Integer,
+        "",
+        "Which method produced mu: 0 AUKF, 1 blend, 2 rack force.",
+        |o| o.segment as i32 as f64
+    ),
+    output!(
+        "valid",
+        Boolean,
+        "",
+        "The current excitation supports the estimate; false while it is held.",
+        |o| if o.valid { 1.0 } else { 0.0 }
+    ),
 ];
 
 /// Display unit for a parameter; the core's table carries SI units only.
@@ -207,7 +358,11 @@ fn build() -> Vec<Variable> {
             vr: VR_OUTPUT_BASE + i as u32,
             ty: s.ty,
             causality: Causality::Output,
-            variability: if s.ty == VarType::Real { Variability::Continuous } else { Variability::Discrete },
+            variability: if s.ty == VarType::Real {
+                Variability::Continuous
+            } else {
+                Variability::Discrete
+            },
             initial: Some(Initial::Calculated),
             unit: s.unit,
             display_unit: "",
@@ -231,7 +386,11 @@ fn build() -> Vec<Variable> {
             vr: VR_PARAM_BASE + i as u32,
             ty,
             causality: Causality::Parameter,
-            variability: if p.tunable { Variability::Tunable } else { Variability::Fixed },
+            variability: if p.tunable {
+                Variability::Tunable
+            } else {
+                Variability::Fixed
+            },
             initial: Some(Initial::Exact),
             unit: if ty == VarType::Real { p.unit } else { "" },
             display_unit: param_display_unit(p.unit),

@@ -29,7 +29,12 @@ pub fn synthetic_table_json() -> String {
     let angles = table_angles();
     let force: Vec<Vec<Vec<f64>>> = speeds
         .iter()
-        .map(|&v| TABLE_MU.iter().map(|&m| angles.iter().map(|&a| synthetic_force(m, v, a)).collect()).collect())
+        .map(|&v| {
+            TABLE_MU
+                .iter()
+                .map(|&m| angles.iter().map(|&a| synthetic_force(m, v, a)).collect())
+                .collect()
+        })
         .collect();
     serde_json::json!({
         "format": "road-adhesion-rack-table",
@@ -66,14 +71,28 @@ impl Scenario {
     /// A steady left turn at 20 m/s with ≈ 2.3° of wheel angle (AUKF segment) and tires
     /// well into their nonlinear range; the yaw rate balances the yaw moment.
     pub fn cornering(mu: f64) -> Self {
-        Scenario { mu, speed: 20.0, delta: 0.04, sideslip: -0.02, yaw_rate: 0.3, slip: 2.0e-5 }.steady(&Params::default())
+        Scenario {
+            mu,
+            speed: 20.0,
+            delta: 0.04,
+            sideslip: -0.02,
+            yaw_rate: 0.3,
+            slip: 2.0e-5,
+        }
+        .steady(&Params::default())
     }
 
     /// The same scenario with the yaw rate at which the model's yaw acceleration vanishes
     /// (bisection; the moment falls monotonically with r as the rear slip angles grow), so
     /// that the inputs are consistent for any duration.
     pub fn steady(self, p: &Params) -> Self {
-        let yaw_acc = |r: f64| Scenario { yaw_rate: r, ..self }.accelerations(p)[2];
+        let yaw_acc = |r: f64| {
+            Scenario {
+                yaw_rate: r,
+                ..self
+            }
+            .accelerations(p)[2]
+        };
         let (mut lo, mut hi) = (-2.0, 2.0);
         for _ in 0..80 {
             let mid = 0.5 * (lo + hi);
@@ -83,7 +102,10 @@ impl Scenario {
                 hi = mid;
             }
         }
-        Scenario { yaw_rate: 0.5 * (lo + hi), ..self }
+        Scenario {
+            yaw_rate: 0.5 * (lo + hi),
+            ..self
+        }
     }
 
     fn wheel_speeds(&self, p: &Params) -> [f64; 4] {
@@ -102,13 +124,22 @@ impl Scenario {
     pub fn accelerations(&self, p: &Params) -> [f64; 3] {
         let alpha = vehicle::slip_angles(p, self.delta, self.speed, self.sideslip, self.yaw_rate);
         let omega = self.wheel_speeds(p);
-        let lambda = vehicle::slip_ratios(p, self.delta, self.speed, self.sideslip, self.yaw_rate, &omega);
+        let lambda = vehicle::slip_ratios(
+            p,
+            self.delta,
+            self.speed,
+            self.sideslip,
+            self.yaw_rate,
+            &omega,
+        );
         let mut acc = [0.0; 3];
         for _ in 0..3 {
             let loads = vehicle::wheel_loads(p, acc[0], acc[1]);
-            let f0: [tire::TireForce; 4] =
-                std::array::from_fn(|i| tire::normalized(loads[i], p.c_x, p.c_y, lambda[i], alpha[i]));
-            let y = vehicle::measurement_matrix(p, self.delta, &f0) * nalgebra::Vector4::repeat(self.mu);
+            let f0: [tire::TireForce; 4] = std::array::from_fn(|i| {
+                tire::normalized(loads[i], p.c_x, p.c_y, lambda[i], alpha[i])
+            });
+            let y = vehicle::measurement_matrix(p, self.delta, &f0)
+                * nalgebra::Vector4::repeat(self.mu);
             acc = [y[0], y[1], y[2]];
         }
         acc

@@ -25,17 +25,39 @@ pub struct LogLine {
 pub type Log = Mutex<Vec<LogLine>>;
 
 /// Records every call; `env` is the `Log` of the instance under test.
-unsafe extern "C" fn capture(env: *mut c_void, name: fmi2String, status: fmi2Status, category: fmi2String, message: fmi2String) {
-    let text = |p: fmi2String| if p.is_null() { "<NULL>".to_string() } else { CStr::from_ptr(p).to_string_lossy().into_owned() };
+unsafe extern "C" fn capture(
+    env: *mut c_void,
+    name: fmi2String,
+    status: fmi2Status,
+    category: fmi2String,
+    message: fmi2String,
+) {
+    let text = |p: fmi2String| {
+        if p.is_null() {
+            "<NULL>".to_string()
+        } else {
+            CStr::from_ptr(p).to_string_lossy().into_owned()
+        }
+    };
     let log = &*(env as *const Log);
-    log.lock().unwrap().push(LogLine { instance: text(name), status, category: text(category), message: text(message) });
+    log.lock().unwrap().push(LogLine {
+        instance: text(name),
+        status,
+        category: text(category),
+        message: text(message),
+    });
 }
 
 /// The logger as the variadic type FMI declares. Defining a C-variadic function is not
 /// stable Rust; on x86-64 System V (and AArch64) a variadic call with no extra
 /// arguments passes the five fixed ones exactly like a non-variadic call.
 pub fn test_logger() -> fmi2CallbackLogger {
-    unsafe { std::mem::transmute::<unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String), fmi2CallbackLogger>(capture) }
+    unsafe {
+        std::mem::transmute::<
+            unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String),
+            fmi2CallbackLogger,
+        >(capture)
+    }
 }
 
 pub fn fixtures() -> PathBuf {
@@ -48,14 +70,18 @@ pub fn file_uri(dir: &Path) -> String {
 
 /// A fresh empty directory under the target dir, unique per test.
 pub fn scratch_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/fmi-test-scratch").join(format!("{name}-{}", std::process::id()));
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("target/fmi-test-scratch")
+        .join(format!("{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
 
 pub fn vr(name: &str) -> u32 {
-    by_name(name).unwrap_or_else(|| panic!("no variable {name}")).vr
+    by_name(name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+        .vr
 }
 
 /// An instance with its log. Freed on drop.
@@ -77,7 +103,13 @@ pub struct Options<'a> {
 
 impl Default for Options<'_> {
     fn default() -> Self {
-        Options { name: "estimator", guid: Some(guid()), resources: None, fmu_type: fmi2CoSimulation, logging_on: true }
+        Options {
+            name: "estimator",
+            guid: Some(guid()),
+            resources: None,
+            fmu_type: fmi2CoSimulation,
+            logging_on: true,
+        }
     }
 }
 
@@ -109,7 +141,11 @@ pub fn instantiate(opts: Options) -> Result<Fmu, Vec<LogLine>> {
     if c.is_null() {
         Err(log.lock().unwrap().clone())
     } else {
-        Ok(Fmu { c, log, _functions: functions })
+        Ok(Fmu {
+            c,
+            log,
+            _functions: functions,
+        })
     }
 }
 
@@ -154,7 +190,12 @@ impl Fmu {
 
     /// The last logged message, for checking why a call failed.
     pub fn last_message(&self) -> String {
-        self.log.lock().unwrap().last().map(|l| l.message.clone()).unwrap_or_default()
+        self.log
+            .lock()
+            .unwrap()
+            .last()
+            .map(|l| l.message.clone())
+            .unwrap_or_default()
     }
 
     pub fn set_real(&self, name: &str, v: f64) -> fmi2Status {
@@ -183,25 +224,42 @@ impl Fmu {
 
     pub fn real(&self, name: &str) -> f64 {
         let mut v = f64::NAN;
-        assert_eq!(unsafe { fmi2GetReal(self.c, &vr(name), 1, &mut v) }, fmi2OK, "get {name}: {}", self.last_message());
+        assert_eq!(
+            unsafe { fmi2GetReal(self.c, &vr(name), 1, &mut v) },
+            fmi2OK,
+            "get {name}: {}",
+            self.last_message()
+        );
         v
     }
 
     pub fn integer(&self, name: &str) -> i32 {
         let mut v = -1;
-        assert_eq!(unsafe { fmi2GetInteger(self.c, &vr(name), 1, &mut v) }, fmi2OK, "get {name}");
+        assert_eq!(
+            unsafe { fmi2GetInteger(self.c, &vr(name), 1, &mut v) },
+            fmi2OK,
+            "get {name}"
+        );
         v
     }
 
     pub fn boolean(&self, name: &str) -> bool {
         let mut v = -1;
-        assert_eq!(unsafe { fmi2GetBoolean(self.c, &vr(name), 1, &mut v) }, fmi2OK, "get {name}");
+        assert_eq!(
+            unsafe { fmi2GetBoolean(self.c, &vr(name), 1, &mut v) },
+            fmi2OK,
+            "get {name}"
+        );
         v != fmi2False
     }
 
     pub fn string(&self, name: &str) -> String {
         let mut p: fmi2String = std::ptr::null();
-        assert_eq!(unsafe { fmi2GetString(self.c, &vr(name), 1, &mut p) }, fmi2OK, "get {name}");
+        assert_eq!(
+            unsafe { fmi2GetString(self.c, &vr(name), 1, &mut p) },
+            fmi2OK,
+            "get {name}"
+        );
         unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
     }
 
@@ -220,11 +278,19 @@ impl Fmu {
     pub fn serialize(&self) -> Vec<u8> {
         unsafe {
             let mut state: fmi2FMUstate = std::ptr::null_mut();
-            assert_eq!(fmi2GetFMUstate(self.c, &mut state), fmi2OK, "{}", self.last_message());
+            assert_eq!(
+                fmi2GetFMUstate(self.c, &mut state),
+                fmi2OK,
+                "{}",
+                self.last_message()
+            );
             let mut size = 0usize;
             assert_eq!(fmi2SerializedFMUstateSize(self.c, state, &mut size), fmi2OK);
             let mut bytes = vec![0u8; size];
-            assert_eq!(fmi2SerializeFMUstate(self.c, state, bytes.as_mut_ptr() as *mut fmi2Byte, size), fmi2OK);
+            assert_eq!(
+                fmi2SerializeFMUstate(self.c, state, bytes.as_mut_ptr() as *mut fmi2Byte, size),
+                fmi2OK
+            );
             assert_eq!(fmi2FreeFMUstate(self.c, &mut state), fmi2OK);
             assert!(state.is_null(), "fmi2FreeFMUstate must clear the pointer");
             bytes
@@ -235,7 +301,12 @@ impl Fmu {
     pub fn restore(&self, bytes: &[u8]) -> fmi2Status {
         unsafe {
             let mut state: fmi2FMUstate = std::ptr::null_mut();
-            let s = fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut state);
+            let s = fmi2DeSerializeFMUstate(
+                self.c,
+                bytes.as_ptr() as *const fmi2Byte,
+                bytes.len(),
+                &mut state,
+            );
             if s != fmi2OK {
                 return s;
             }
@@ -246,12 +317,33 @@ impl Fmu {
     }
 }
 
-pub const REAL_OUTPUTS: &[&str] = &["mu", "muAukf", "muFL", "muFR", "muRL", "muRR", "muRack", "muStd", "rackForce"];
+pub const REAL_OUTPUTS: &[&str] = &[
+    "mu",
+    "muAukf",
+    "muFL",
+    "muFR",
+    "muRL",
+    "muRR",
+    "muRack",
+    "muStd",
+    "rackForce",
+];
 
 /// The input names in the order [`cornering`] returns values.
 pub const INPUT_NAMES: &[&str] = &[
-    "frontWheelAngle", "vehicleSpeed", "longitudinalAcceleration", "lateralAcceleration", "yawRate", "sideslipAngle",
-    "wheelSpeedFL", "wheelSpeedFR", "wheelSpeedRL", "wheelSpeedRR", "motorAngle", "rackPosition", "motorTorque",
+    "frontWheelAngle",
+    "vehicleSpeed",
+    "longitudinalAcceleration",
+    "lateralAcceleration",
+    "yawRate",
+    "sideslipAngle",
+    "wheelSpeedFL",
+    "wheelSpeedFR",
+    "wheelSpeedRL",
+    "wheelSpeedRR",
+    "motorAngle",
+    "rackPosition",
+    "motorTorque",
 ];
 
 /// Kinematically consistent steady cornering at `speed` [m/s] and front wheel angle
@@ -265,7 +357,21 @@ pub fn cornering(speed: f64, delta: f64) -> Vec<f64> {
     let rack = delta / 8.0;
     let motor_angle = rack / 0.0078 * 16.5;
     let motor_torque = 60_000.0 * delta * 0.0078 / 16.5;
-    vec![delta, speed, 0.0, a_y, yaw_rate, 0.0, omega, omega, omega, omega, motor_angle, rack, motor_torque]
+    vec![
+        delta,
+        speed,
+        0.0,
+        a_y,
+        yaw_rate,
+        0.0,
+        omega,
+        omega,
+        omega,
+        omega,
+        motor_angle,
+        rack,
+        motor_torque,
+    ]
 }
 
 /// The test manoeuvre: piecewise-constant inputs that change every 50 ms, sweeping the
@@ -284,7 +390,12 @@ pub fn run(f: &Fmu, t0: f64, steps: usize, h: impl Fn(usize) -> f64) -> (Vec<Vec
     for i in 0..steps {
         assert_eq!(f.set_reals(INPUT_NAMES, &manoeuvre(t)), fmi2OK);
         let hi = h(i);
-        assert_eq!(f.do_step(t, hi), fmi2OK, "step at {t}: {}", f.last_message());
+        assert_eq!(
+            f.do_step(t, hi),
+            fmi2OK,
+            "step at {t}: {}",
+            f.last_message()
+        );
         t += hi;
         trace.push(f.outputs());
     }

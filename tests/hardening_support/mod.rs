@@ -5,10 +5,10 @@
 
 use std::time::Instant;
 
+use RoadAdhesionEstimator::estimator::PARAMS;
 use RoadAdhesionEstimator::estimator::{Estimator, Params, RackTable};
 use RoadAdhesionEstimator::fmi2::fmu_state;
 use RoadAdhesionEstimator::fmi2::model_description::guid;
-use RoadAdhesionEstimator::estimator::PARAMS;
 use RoadAdhesionEstimator::fmi2::variables::INPUTS;
 
 use crate::fmi_support::{cornering, fixtures, Fmu};
@@ -35,7 +35,10 @@ pub fn rss_kib() -> u64 {
 
 /// Prints `what` with the wall time since `start`, for the reliability table.
 pub fn report(start: Instant, what: &str) {
-    eprintln!("[hardening] {what} ({:.1} s wall)", start.elapsed().as_secs_f64());
+    eprintln!(
+        "[hardening] {what} ({:.1} s wall)",
+        start.elapsed().as_secs_f64()
+    );
 }
 
 /// Rack force [N] of the test table `tests/fixtures/fmi/rack_table.json` on its curve
@@ -57,12 +60,16 @@ pub fn rack_cornering(speed: f64, delta: f64, mu: f64) -> Vec<f64> {
 /// The dynamic core state inside a serialized FMU state, loaded into an estimator so
 /// that its filter (x, P) and observer can be inspected through the public core API.
 pub fn core_of(bytes: &[u8]) -> Estimator {
-    let snap = fmu_state::decode(guid(), bytes, PARAMS.len(), INPUTS.len()).expect("own state decodes");
+    let snap =
+        fmu_state::decode(guid(), bytes, PARAMS.len(), INPUTS.len()).expect("own state decodes");
     let mut params = Params::default();
     for (spec, &v) in PARAMS.iter().zip(&snap.params) {
         (spec.set)(&mut params, v);
     }
-    let table = RackTable::from_json_str(&std::fs::read_to_string(fixtures().join("rack_table.json")).unwrap()).unwrap();
+    let table = RackTable::from_json_str(
+        &std::fs::read_to_string(fixtures().join("rack_table.json")).unwrap(),
+    )
+    .unwrap();
     let mut core = Estimator::new(params, table).expect("saved parameters are valid");
     core.load_state(&snap.core).expect("own core state loads");
     core
