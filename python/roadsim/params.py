@@ -9,8 +9,10 @@ can never silently disagree. Numbers the paper does not give and only the plant 
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 PARAMS_RS = ROOT / "src" / "estimator" / "params.rs"
@@ -129,6 +131,27 @@ class PlantParams:
     @property
     def nominal_load(self) -> float:
         return self.mass * self.gravity / 4.0
+
+    def packed(self, mode: str) -> np.ndarray:
+        """Every number as a one-element structured array, the form the compiled kernels take.
+
+        Fields: the float fields above, the derived quantities (wheelbase, rack_gain, ...),
+        `force_mode` (1 for μ mode `force`, 0 for `peak`) and `shape` (index in tire.SHAPES).
+        """
+        from . import tire
+
+        if mode not in tire.MODES:
+            raise ValueError(f"unknown tire mode {mode!r}; use one of {tire.MODES}")
+        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "tire_shape"}
+        values.update(wheelbase=self.wheelbase, rack_gain=self.rack_gain, rack_mass_eq=self.rack_mass_eq,
+                      rack_damping_eq=self.rack_damping_eq, nominal_load=self.nominal_load)
+        dtype = [(k, np.float64) for k in values] + [("force_mode", np.int64), ("shape", np.int64)]
+        out = np.zeros(1, dtype=dtype)
+        for k, v in values.items():
+            out[k] = v
+        out["force_mode"] = mode == "force"
+        out["shape"] = tire.shape_index(self.tire_shape)
+        return out
 
     @classmethod
     def from_values(cls, v: dict[str, float], **overrides) -> "PlantParams":

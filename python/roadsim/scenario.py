@@ -1,11 +1,10 @@
 """Scenario description: speed, road μ, commanded δ, noise preset, duration."""
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
-
-import numpy as np
 
 KMH = 1.0 / 3.6
 DEG = math.pi / 180.0
@@ -15,15 +14,14 @@ class Steps:
     """Piecewise-constant profile: value v_i from time t_i on (t_0 should be 0)."""
 
     def __init__(self, points: Sequence[tuple[float, float]]):
-        self.t = np.array([p[0] for p in points], dtype=float)
-        self.v = np.array([p[1] for p in points], dtype=float)
+        self.t = [float(p[0]) for p in points]
+        self.v = [float(p[1]) for p in points]
 
     def __call__(self, t: float) -> float:
-        i = int(np.searchsorted(self.t, t, side="right")) - 1
-        return float(self.v[max(i, 0)])
+        return self.v[max(bisect.bisect_right(self.t, t) - 1, 0)]
 
     def __repr__(self):
-        return f"Steps({list(zip(self.t.tolist(), self.v.tolist()))})"
+        return f"Steps({list(zip(self.t, self.v))})"
 
 
 class Ramp:

@@ -55,18 +55,19 @@ class Sensors:
         self.seed = seed
         self.reset(1e-3)
 
-    def reset(self, dt: float):
+    def reset(self, dt: float) -> None:
+        """Restart the noise sequence from the seed; delays in steps of `dt`."""
         self.rng = np.random.default_rng(self.seed)
-        self.sigma = np.array([self.spec.noise.get(k, 0.0) for k in SIGNALS])
-        self.bias = np.array([self.spec.bias.get(k, 0.0) for k in SIGNALS])
-        self.lag = np.array([int(round(self.spec.delay.get(k, 0.0) / dt)) for k in SIGNALS])
-        self.history: deque = deque(maxlen=int(self.lag.max()) + 1)
+        self.sigma = [self.spec.noise.get(k, 0.0) for k in SIGNALS]
+        self.bias = [self.spec.bias.get(k, 0.0) for k in SIGNALS]
+        self.lag = [int(round(self.spec.delay.get(k, 0.0) / dt)) for k in SIGNALS]
+        self.history: deque = deque(maxlen=max(self.lag) + 1)
 
     def measure(self, clean: dict) -> dict:
         """Measurements now, from the clean signal dict (FMU input names)."""
-        now = np.array([clean[k] for k in SIGNALS], dtype=float)
-        self.history.appendleft(now)
         hist = self.history
-        delayed = np.array([hist[min(l, len(hist) - 1)][i] for i, l in enumerate(self.lag)])
-        out = delayed + self.bias + self.sigma * self.rng.standard_normal(len(SIGNALS))
-        return dict(zip(SIGNALS, out.tolist()))
+        hist.appendleft([float(clean[k]) for k in SIGNALS])
+        last = len(hist) - 1
+        noise = self.rng.standard_normal(len(SIGNALS)).tolist()
+        return {k: hist[min(lag, last)][i] + bias + sigma * n
+                for i, (k, lag, bias, sigma, n) in enumerate(zip(SIGNALS, self.lag, self.bias, self.sigma, noise))}

@@ -41,7 +41,7 @@ def test_steady_cornering_matches_linear_bicycle_at_one_degree(mode, speed_kmh):
     # Linear bicycle model with the plant's own axle cornering stiffness at static load
     # (force mode scales it by μ) and the plant's mean steady δ.
     fz = vehicle.static_loads(p)
-    _, c_a = tire.stiffness(fz, p.nominal_load, p.c_x, p.c_y)
+    c_a = [tire.stiffness(f, p.nominal_load, p.c_x, p.c_y)[1] for f in fz]
     scale = 0.85 if mode == "force" else 1.0
     cf, cr = 2 * c_a[0] * scale, 2 * c_a[2] * scale
     mf, mr = p.mass * p.b / p.wheelbase, p.mass * p.a / p.wheelbase

@@ -8,6 +8,7 @@ equations and integrator. Regenerate only when the physics changes on purpose:
 """
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -19,14 +20,19 @@ from roadsim import DEG, KMH, PlantParams, Ramp, Scenario, Steps, VehiclePlant, 
 REFERENCE = Path(__file__).with_name("data") / "plant_reference.npz"
 STEP = 1e-3
 DECIMATE = 20
-# Tolerance per signal: |new - ref| <= RTOL * max|ref| over the run + ATOL. The two
-# implementations evaluate the same expressions in the same order, but libm's and numpy's
-# transcendentals (sin, atan, tanh, hypot) may differ in the last ulp, and the matrix inverse
-# and products sum in another order: ~1e-16 relative per step. The closed loop (PID, PI, ROS2
-# at a stiff slip mode) does not amplify that beyond ~1e-12 over these runs; 1e-9 leaves
-# margin while any real change of an equation (one term, one constant) moves the signals by
-# far more (test_reference_detects_a_changed_constant).
-RTOL = 1e-9
+# Tolerance per signal: |new - ref| <= rtol · max|ref| over the run + ATOL. The reference
+# comes from numpy code of the same expressions; the compiled kernels round differently in the
+# last ulp (4-wheel sums in another order, libm vs numpy transcendentals, a loop vs BLAS for
+# W⁻¹ f), and the runs stay bit-identical until the first such rounding differs. From there
+# the states agree to ~1e-9 of their range. The longitudinal slip κ = (ωR − v)/v is a
+# difference of nearly equal numbers (κ ~ 1e-4): it amplifies the state differences by v/(ωR − v),
+# and F_x = C_κ κ carries that into a_x, the yaw acceleration and the lagged loads. Measured
+# worst cases: 1e-5 for κ and a_x (at 1 m/s), 8e-8 for every other signal; the tolerances
+# leave a factor >= 10. A real change of the physics moves the signals by far more
+# (test_reference_detects_a_changed_constant).
+RTOL = 1e-6
+RTOL_SLIP = {"kappaFL": 1e-4, "kappaRL": 1e-4, "ax": 1e-4, "in.longitudinalAcceleration": 1e-4,
+             "yawAcc": 1e-4}
 ATOL = 1e-12
 
 
@@ -78,7 +84,8 @@ def _deviation(run: dict, ref: dict) -> tuple[float, str]:
     """Largest tolerance-normalised deviation over all signals, and the signal it is on."""
     worst, where = 0.0, ""
     for k, r in ref.items():
-        dev = float(np.max(np.abs(run[k] - r))) / (RTOL * float(np.max(np.abs(r))) + ATOL)
+        rtol = RTOL_SLIP.get(k, RTOL)
+        dev = float(np.max(np.abs(run[k] - r))) / (rtol * float(np.max(np.abs(r))) + ATOL)
         if not dev <= worst:  # NaN counts as the worst
             worst, where = dev, k
     return worst, where
@@ -108,7 +115,7 @@ def test_reference_detects_a_changed_constant(reference):
     # rack force) moves the trajectories by far more than the tolerance.
     name = "peak_sim_step_large"
     p = PlantParams.from_estimator()
-    p = type(p)(**{**p.__dict__, "caster_trail": p.caster_trail * 1.001})
+    p = dataclasses.replace(p, caster_trail=p.caster_trail * 1.001)
     worst, _ = _deviation(simulate(name, p), reference[name])
     assert worst > 100.0
 
