@@ -6,7 +6,7 @@ PY     := $(VENV)/bin/python
 FMU    := dist/RoadAdhesionEstimator.fmu
 CARGO  ?= cargo
 
-.PHONY: all fmu venv paper test test-rust test-python calibrate bench clean
+.PHONY: all fmu venv paper test test-rust test-python lint calibrate bench clean
 
 all: fmu
 
@@ -14,11 +14,11 @@ all: fmu
 fmu:
 	$(CARGO) run --release -p build-fmu -- --out $(FMU)
 
-$(VENV)/.installed: requirements.txt
+$(VENV)/.installed: requirements.txt pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip==23.2.1
 	$(PY) -m pip install --quiet -r requirements.txt
-	$(PY) -c "import site; print(site.getsitepackages()[0])" | xargs -I{} sh -c 'echo "$(CURDIR)/python" > {}/roadsim.pth'
+	$(PY) -m pip install --quiet --no-deps -e .
 	touch $@
 
 venv: $(VENV)/.installed
@@ -44,6 +44,10 @@ calibrate: fmu venv
 
 bench:
 	$(CARGO) bench --bench estimator
+
+# The lint gate (CI runs it before the tests).
+lint: venv
+	$(VENV)/bin/ruff check python tests examples tools
 
 clean:
 	$(CARGO) clean

@@ -19,11 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python"))
-
-from roadsim import paper  # noqa: E402
-from roadsim.metrics import WINDOW, scenario_metrics, valid_violations  # noqa: E402
-from roadsim.scenario import DEG  # noqa: E402
+from roadsim import paper
+from roadsim.metrics import WINDOW, scenario_metrics, valid_violations
+from roadsim.scenario import DEG
 
 SEGMENT_NAMES = {"S1": ("2.22°", "11.11°"), "S2": ("2.78°", "3.89°")}
 
@@ -80,14 +78,16 @@ def full_table(runs, mode):
     lines = [f"### All runs, plant mode `{mode}`", "",
              "Fused μ (`mu`), and the AUKF (`muAukf`) and rack (`muRack`) estimates alone; rel. = mean |error| / μ "
              f"over the last {WINDOW:g} s of the level.", "",
-             "| run | segment | fused rel. | fused abs. | AUKF rel. | rack rel. | t to ±10% | valid share | valid & >10% off |",
+             "| run | segment | fused rel. | fused abs. | AUKF rel. | rack rel. | t to ±10% | valid share "
+             "| valid & >10% off |",
              "|---|---|---|---|---|---|---|---|---|"]
     for case, r in runs.items():
         if case.mode != mode or case.tire_shape != "mf":
             continue
         for seg in ("small", "large"):
             m = r.m[seg]
-            lines.append(f"| {case.name} | {seg} | {pct(m.rel_err)} | {num(m.abs_err)} | {pct(r.m_aukf[seg].rel_err)} | "
+            lines.append(f"| {case.name} | {seg} | {pct(m.rel_err)} | {num(m.abs_err)} | "
+                         f"{pct(r.m_aukf[seg].rel_err)} | "
                          f"{pct(r.m_rack[seg].rel_err)} | {num(m.t_conv, '{:.2f} s')} | {pct(m.valid_share)} | "
                          f"{r.violations['violations']} |")
     return lines

@@ -44,7 +44,6 @@ import time
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "python"))
 
 # Tolerance of the cross-check: both sides do the same arithmetic in a different order
 # (numpy's inv vs our Cholesky solve, LAPACK's vs our eigen-decomposition, numpy's matrix
@@ -159,7 +158,8 @@ class MeasurementModel:
         rear = m * (v["gravity"] * v["a"] + ax * h) / wb
         lat_f = m * ay * h * v["b"] / (v["track"] * wb)
         lat_r = m * ay * h * v["a"] / (v["track"] * wb)
-        return np.maximum(np.array([0.5 * front - lat_f, 0.5 * front + lat_f, 0.5 * rear - lat_r, 0.5 * rear + lat_r]), 0.0)
+        fz = np.array([0.5 * front - lat_f, 0.5 * front + lat_f, 0.5 * rear - lat_r, 0.5 * rear + lat_r])
+        return np.maximum(fz, 0.0)
 
     def _slips(self, d, beta, vx, r, omega):
         """(slip angles, slip ratios) of the four wheels."""
@@ -170,7 +170,8 @@ class MeasurementModel:
         v_w = wvx * np.cos(steer) + wvy * np.sin(steer)
         v_r = omega * self.v["wheel_radius"]
         scale = np.maximum(v_r, v_w)
-        lam = np.where(scale > 1e-3, np.clip((v_r - v_w) / np.where(scale > 1e-3, scale, 1.0), -MAX_SLIP_RATIO, MAX_SLIP_RATIO), 0.0)
+        ratio = (v_r - v_w) / np.where(scale > 1e-3, scale, 1.0)
+        lam = np.where(scale > 1e-3, np.clip(ratio, -MAX_SLIP_RATIO, MAX_SLIP_RATIO), 0.0)
         return alpha, lam
 
     def _matrix(self, d, fx, fy):
@@ -178,7 +179,8 @@ class MeasurementModel:
         steer = self.front * d
         s, c = np.sin(steer), np.cos(steer)
         big_x, big_y = fx * c - fy * s, fx * s + fy * c
-        return np.vstack([big_x / self.v["mass"], big_y / self.v["mass"], (self.pos_x * big_y - self.pos_y * big_x) / self.v["i_z"]])
+        yaw = (self.pos_x * big_y - self.pos_y * big_x) / self.v["i_z"]
+        return np.vstack([big_x / self.v["mass"], big_y / self.v["mass"], yaw])
 
     def _slip_cov(self, residual):
         v, dt = self.v, self.dt
@@ -223,7 +225,10 @@ class MeasurementModel:
         lam, cov = self._shrink(lam, self._slip_cov(lam_raw - lam))
         h = math.sqrt(3.0) * np.sqrt(np.maximum(np.diag(cov), 0.0))
         loads = self._loads(ax, ay)
-        f0 = lambda l: np.array(dugoff_mu1(loads, v["c_x"], v["c_y"], l, alpha))
+
+        def f0(slip):
+            return np.array(dugoff_mu1(loads, v["c_x"], v["c_y"], slip, alpha))
+
         mid, hi, lo = f0(lam), f0(lam + h), f0(lam - h)
         q = hi + lo - 2.0 * mid
         slope = np.where(h > 0.0, (hi - lo) / (2.0 * np.where(h > 0.0, h, 1.0)), 0.0)
@@ -344,7 +349,8 @@ def main(argv=None) -> int:
     for k, v in res.items():
         print(f"{k}: {v}")
     ok = res["mu_max_abs_diff"] <= MU_TOLERANCE
-    print(f"cross-check {'PASSED' if ok else 'FAILED'}: max |mu_filterpy - mu_rust| = {res['mu_max_abs_diff']:.3e} (tolerance {MU_TOLERANCE:g})")
+    print(f"cross-check {'PASSED' if ok else 'FAILED'}: max |mu_filterpy - mu_rust| = "
+          f"{res['mu_max_abs_diff']:.3e} (tolerance {MU_TOLERANCE:g})")
     print(f"speed ratio filterpy / Rust (one R + predict + update): {res['speed_ratio_filterpy_over_rust']:.0f}x")
     return 0 if ok else 1
 

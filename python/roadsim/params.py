@@ -154,7 +154,7 @@ class PlantParams:
         return out
 
     @classmethod
-    def from_values(cls, v: dict[str, float], **overrides) -> "PlantParams":
+    def from_values(cls, v: dict[str, float], **overrides) -> PlantParams:
         names = dict(
             mass="vehicleMass", a="cgToFrontAxle", b="cgToRearAxle", h_cg="cgHeight",
             track="trackWidth", wheel_radius="wheelRadius", c_x="longitudinalStiffness",
@@ -165,11 +165,11 @@ class PlantParams:
         return cls(**{k: float(v[n]) for k, n in names.items()}, **overrides)
 
     @classmethod
-    def from_estimator(cls, **overrides) -> "PlantParams":
+    def from_estimator(cls, **overrides) -> PlantParams:
         """Shared numbers from `src/estimator/params.rs`; plant-only ones from the defaults above."""
         return cls.from_values(estimator_defaults(), **overrides)
 
     @classmethod
-    def from_fmu(cls, fmu_path: str, **overrides) -> "PlantParams":
+    def from_fmu(cls, fmu_path: str, **overrides) -> PlantParams:
         """Shared numbers from an FMU's modelDescription start values."""
         return cls.from_values(fmu_defaults(fmu_path), **overrides)

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 KMH = 1.0 / 3.6
 DEG = math.pi / 180.0

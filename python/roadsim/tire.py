@@ -23,6 +23,7 @@ compiled ODE); `forces` and `resultant` are their array forms for tests and anal
 from __future__ import annotations
 
 import math
+
 import numpy as np
 from numba import njit
 

@@ -1,12 +1,10 @@
 """Shared pytest options: every Python test runs against one built FMU."""
 import os
-import sys
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "python"))
 
 
 def pytest_addoption(parser):

@@ -2,13 +2,11 @@
 
 These tests need no FMU: they drive `roadsim.VehiclePlant` directly with exact sensors.
 """
-import math
 
 import numpy as np
 import pytest
 
-from roadsim import DEG, KMH, PlantParams, Ramp, Scenario, Sensors, Steps, VehiclePlant, constant
-from roadsim import tire, vehicle
+from roadsim import DEG, KMH, PlantParams, Ramp, Scenario, Sensors, Steps, VehiclePlant, constant, tire, vehicle
 from roadsim.params import estimator_defaults
 
 

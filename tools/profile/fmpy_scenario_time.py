@@ -19,12 +19,11 @@ import statistics
 import sys
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, os.path.join(ROOT, "python"))
+from roadsim import paper
+from roadsim.driver import run_scenario
+from roadsim.plant import VehiclePlant
 
-from roadsim import paper  # noqa: E402
-from roadsim.driver import run_scenario  # noqa: E402
-from roadsim.plant import VehiclePlant  # noqa: E402
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 DURATION = 10.0
 STEP = 1e-3
@@ -63,7 +62,8 @@ def main(argv=None) -> int:
         plant_cpu.append(c)
     med = statistics.median
     f, fc, p, pc = med(full), med(full_cpu), med(plant), med(plant_cpu)
-    print(f"scenario {case.name} cut to {DURATION:g} s, step {STEP * 1e3:g} ms, {len(res.time)} steps, median of {args.repeats}")
+    print(f"scenario {case.name} cut to {DURATION:g} s, step {STEP * 1e3:g} ms, {len(res.time)} steps, "
+          f"median of {args.repeats}")
     print(f"full co-simulation (fmpy + FMU + plant + logging): wall {f:.2f} s, CPU {fc:.2f} s")
     print(f"  plant alone: wall {p:.2f} s, CPU {pc:.2f} s")
     print(f"  FMU calls through fmpy and the driver: wall {f - p:.2f} s, CPU {fc - pc:.2f} s")
