@@ -154,7 +154,6 @@ class BrushPlant:
 
     # --- driver protocol ---
     def reset(self, scenario, dt: float = 1e-3) -> None:
-        p = self.p
         self.sc = scenario
         self.t = 0.0
         v = scenario.speed
