@@ -43,6 +43,8 @@ import time
 
 import numpy as np
 
+from roadsim.sensors import SIGNALS  # the FMU's inputs, in modelDescription order
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 # Tolerance of the cross-check: both sides do the same arithmetic in a different order
@@ -54,11 +56,6 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # part of R) costs.
 MU_TOLERANCE = 1.0e-6
 
-SIGNALS = (
-    "frontWheelAngle", "vehicleSpeed", "longitudinalAcceleration", "lateralAcceleration",
-    "yawRate", "sideslipAngle", "wheelSpeedFL", "wheelSpeedFR", "wheelSpeedRL", "wheelSpeedRR",
-    "motorAngle", "rackPosition", "motorTorque",
-)
 MAX_SLIP_RATIO = 0.95  # src/estimator/tire.rs
 F64_MIN_POSITIVE = sys.float_info.min
 

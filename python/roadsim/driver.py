@@ -23,11 +23,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import model_description
 from .sensors import SIGNALS
 
-OUTPUTS_REAL = ("mu", "muAukf", "muFL", "muFR", "muRL", "muRR", "muRack", "muStd", "rackForce")
-OUTPUTS_INT = ("segment",)
-OUTPUTS_BOOL = ("valid",)
+OUTPUTS_REAL = model_description.outputs(type="Real")
+OUTPUTS_INT = model_description.outputs(type="Integer")
+OUTPUTS_BOOL = model_description.outputs(type="Boolean")
 
 _EXTRACTED: dict[str, tuple] = {}
 

@@ -1,53 +1,33 @@
-"""Vehicle and actuator numbers shared with the estimator, read from its parameter table.
+"""Vehicle and actuator numbers shared with the estimator, read from its interface.
 
-The estimator's `src/estimator/params.rs` (PARAMS) is the single source of truth for
-Table 1/2, I_z and the kinematic ratio δ = rackToWheelRatio · X_r. The plant reads the
-same defaults from there (or from an FMU's modelDescription start values), so the two
-can never silently disagree. Numbers the paper does not give and only the plant needs
-(wheel inertia, trails, aero, ...) live in `PlantParams` with their justification.
+The estimator's parameter table (`src/estimator/params.rs`) is the single source of truth for
+Table 1/2, I_z and the kinematic ratio δ = rackToWheelRatio · X_r; the committed
+modelDescription.xml is generated from it, and the plant reads the same defaults from there
+(or from a built FMU's), so the two can never silently disagree. Numbers the paper does not
+give and only the plant needs (wheel inertia, trails, aero, ...) live in `PlantParams` with
+their justification.
 """
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
-PARAMS_RS = ROOT / "src" / "estimator" / "params.rs"
+from . import model_description
+from .model_description import ROOT
 
-# `field: f64 = 1765.0; "vehicleMass", Real, ...`  (underscores allowed in Rust literals)
-_ROW = re.compile(r'^\s*\w+\s*:\s*(?:f64|i32|bool)\s*=\s*([^;]+);\s*"(\w+)"', re.M)
-
-
-def _literal(text: str) -> float:
-    text = text.strip().replace("_", "")
-    if text in ("true", "false"):
-        return 1.0 if text == "true" else 0.0
-    return float(text)
+__all__ = ["ROOT", "PlantParams", "estimator_defaults", "fmu_defaults"]
 
 
-def estimator_defaults(params_rs: Path = PARAMS_RS) -> dict[str, float]:
-    """FMI name -> default value, parsed from the estimator's parameter table."""
-    src = Path(params_rs).read_text()
-    rows = {name: _literal(value) for value, name in _ROW.findall(src)}
-    if "vehicleMass" not in rows or "rackToWheelRatio" not in rows:
-        raise RuntimeError(f"could not parse the parameter table in {params_rs}")
-    return rows
+def estimator_defaults(source: str | Path = model_description.COMMITTED) -> dict[str, float]:
+    """FMI name -> default of every numeric parameter, from the committed modelDescription.xml."""
+    return model_description.parameter_defaults(source)
 
 
 def fmu_defaults(fmu_path: str) -> dict[str, float]:
-    """FMI name -> start value of every numeric parameter in an FMU's modelDescription."""
-    from fmpy import read_model_description
-
-    md = read_model_description(fmu_path)
-    out = {}
-    for v in md.modelVariables:
-        if v.causality == "parameter" and v.type in ("Real", "Integer", "Boolean") and v.start is not None:
-            s = v.start
-            out[v.name] = 1.0 if s in (True, "true") else 0.0 if s in (False, "false") else float(s)
-    return out
+    """FMI name -> start value of every numeric parameter in a built FMU's modelDescription."""
+    return model_description.parameter_defaults(fmu_path)
 
 
 @dataclass(frozen=True)
@@ -166,7 +146,7 @@ class PlantParams:
 
     @classmethod
     def from_estimator(cls, **overrides) -> PlantParams:
-        """Shared numbers from `src/estimator/params.rs`; plant-only ones from the defaults above."""
+        """Shared numbers from the committed modelDescription.xml; plant-only ones from the defaults above."""
         return cls.from_values(estimator_defaults(), **overrides)
 
     @classmethod

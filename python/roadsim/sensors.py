@@ -15,11 +15,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-SIGNALS = (
-    "frontWheelAngle", "vehicleSpeed", "longitudinalAcceleration", "lateralAcceleration",
-    "yawRate", "sideslipAngle", "wheelSpeedFL", "wheelSpeedFR", "wheelSpeedRL", "wheelSpeedRR",
-    "motorAngle", "rackPosition", "motorTorque",
-)
+from . import model_description
+
+# The FMU's inputs, in the modelDescription's order (the order the noise is drawn in).
+SIGNALS = model_description.inputs()
 ACTUATOR = ("motorAngle", "rackPosition", "motorTorque")
 
 

@@ -25,12 +25,10 @@ from fmpy.fmi2 import (
 )
 from fmpy.validation import validate_fmu
 
-INPUT_NAMES = [
-    "frontWheelAngle", "vehicleSpeed", "longitudinalAcceleration", "lateralAcceleration", "yawRate",
-    "sideslipAngle", "wheelSpeedFL", "wheelSpeedFR", "wheelSpeedRL", "wheelSpeedRR", "motorAngle",
-    "rackPosition", "motorTorque",
-]
-REAL_OUTPUTS = ["mu", "muAukf", "muFL", "muFR", "muRL", "muRR", "muRack", "muStd", "rackForce"]
+from roadsim import model_description
+
+INPUT_NAMES = list(model_description.inputs())
+REAL_OUTPUTS = list(model_description.outputs(type="Real"))
 
 
 def cornering(speed, delta):
@@ -134,7 +132,7 @@ def test_fmpy_validate_reports_no_problems(fmu_path):
 def test_simulate_fmu_runs_10_s_with_validation(fmu_path, md):
     start = cornering(20.0, 0.07)
     res = simulate_fmu(fmu_path, stop_time=10.0, validate=True, start_values=start,
-                       output=REAL_OUTPUTS + ["segment", "valid"])
+                       output=list(model_description.outputs()))
     # DefaultExperiment stepSize 0.01 s: 1001 output points from 0 to 10 s.
     assert len(res) == 1001
     assert res["time"][-1] == pytest.approx(10.0, abs=1e-9)
