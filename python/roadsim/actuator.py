@@ -7,13 +7,17 @@ step, zero-order hold) and the shaft twist that turns the rigid motion back into
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .params import PlantParams
 
 
-def shaft_twist(p, rack_acc, rack_vel, f_rack):
+def shaft_twist(p: PlantParams, rack_acc: float, rack_vel: float, f_rack: float) -> float:
     """Static shaft twist θ_m − G_m X_r / r_p [rad].
 
     From the rack equation, the shaft torque is T_s = (m_r Ẍ_r + B_r Ẋ_r + F_e) r_p / G_m and
-    the twist is T_s / K_m (≈ 7·10⁻⁵ rad at 1.4 N·m, method notes §5).
+    the twist is T_s / K_m (≈ 7·10⁻⁵ rad at 1.4 N·m).
     """
     return (p.m_r * rack_acc + p.b_r * rack_vel + f_rack) / p.rack_gain / p.k_m
 
@@ -30,7 +34,7 @@ class SteerController:
     rack), so a commanded step becomes the actuator's real, rate- and torque-limited response.
     """
 
-    def __init__(self, p):
+    def __init__(self, p: PlantParams):
         self.p = p
         w = 2.0 * math.pi * p.steer_bandwidth_hz
         m = p.rack_mass_eq
@@ -39,7 +43,8 @@ class SteerController:
         self.ki = self.kp * p.steer_integral
         self.reset(0.0)
 
-    def reset(self, x_r: float, rack_force: float = 0.0):
+    def reset(self, x_r: float, rack_force: float = 0.0) -> None:
+        """Hold rack position `x_r` at rest, the integrator carrying `rack_force`."""
         self.integral = rack_force / self.ki
         self.ref = x_r * self.p.rack_to_wheel
         self.ref_rate = 0.0
@@ -47,6 +52,7 @@ class SteerController:
         self.v_filt = 0.0
 
     def command(self, delta_ref: float, x_r_meas: float, dt: float) -> float:
+        """Motor torque T_m [N m] for the commanded δ, from the measured rack position."""
         p = self.p
         v_raw = (x_r_meas - self.x_prev) / dt
         self.x_prev = x_r_meas
@@ -80,14 +86,16 @@ class SpeedController:
     covers aero drag and rolling resistance so straight running starts in equilibrium.
     """
 
-    def __init__(self, p):
+    def __init__(self, p: PlantParams):
         self.p = p
         self.integral = 0.0
 
-    def reset(self):
+    def reset(self) -> None:
+        """Clear the integrator."""
         self.integral = 0.0
 
     def feedforward(self, v: float) -> float:
+        """Total wheel torque [N m] that holds speed `v` against aero drag and rolling resistance."""
         p = self.p
         drag = 0.5 * p.air_density * p.drag_area * v * abs(v)
         roll = p.rolling_resistance * p.mass * p.gravity * math.tanh(v / 0.5 / p.wheel_radius)

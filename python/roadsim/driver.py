@@ -20,11 +20,16 @@ import os
 import shutil
 import tempfile
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import model_description
 from .sensors import SIGNALS
+
+if TYPE_CHECKING:
+    from .plant import PlantProtocol
+    from .scenario import Scenario
 
 OUTPUTS_REAL = model_description.outputs(type="Real")
 OUTPUTS_INT = model_description.outputs(type="Integer")
@@ -46,6 +51,7 @@ class Results:
 
     @property
     def time(self) -> np.ndarray:
+        """Sample times [s]."""
         return self.truth["time"]
 
     def write_csv(self, path: str) -> None:
@@ -103,7 +109,8 @@ class Estimator:
             raise KeyError(f"FMU has no variable {name!r}")
         return self.vars[name].valueReference
 
-    def set(self, name: str, value) -> None:
+    def set(self, name: str, value: float | int | bool | str) -> None:
+        """Set a variable by name, with the setter of its modelDescription type."""
         v = self.vars.get(name)
         if v is None:
             raise KeyError(f"FMU has no variable {name!r}")
@@ -119,6 +126,7 @@ class Estimator:
             raise TypeError(f"cannot set {name} of type {v.type}")
 
     def start_value(self, name: str) -> float:
+        """The modelDescription start value of a numeric variable."""
         return float(self.vars[name].start)
 
     def step(self, t: float, dt: float, inputs: dict) -> tuple:
@@ -129,12 +137,13 @@ class Estimator:
                 self.fmu.getBoolean(self.vr_bool))
 
     def close(self) -> None:
+        """Terminate and free the instance."""
         self.fmu.terminate()
         self.fmu.freeInstance()
 
 
-def run_scenario(fmu_path: str, plant, scenario, step: float = 1e-3, parameters: dict | None = None,
-                 csv_path: str | None = None) -> Results:
+def run_scenario(fmu_path: str, plant: PlantProtocol, scenario: Scenario, step: float = 1e-3,
+                 parameters: dict | None = None, csv_path: str | None = None) -> Results:
     """Run `scenario` on `plant` with the estimator FMU in the loop; optionally write CSV.
 
     Returns a `Results` whose truth/inputs/outputs are dicts of numpy arrays, one sample per

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -19,8 +20,18 @@ WINDOW = 2.0
 BAND = 0.10
 
 
+class Run(Protocol):
+    """What the metrics read from a run (`driver.Results` is one)."""
+
+    time: np.ndarray
+    truth: dict
+    outputs: dict
+
+
 @dataclass
 class SegmentMetrics:
+    """The metrics of one segment (see the module docstring)."""
+
     name: str
     t0: float
     t1: float
@@ -32,11 +43,13 @@ class SegmentMetrics:
     valid_share: float
 
     def row(self) -> dict:
+        """The fields as a dict (one table row)."""
         return self.__dict__.copy()
 
 
-def segment_metrics(res, name: str, t0: float, t1: float, signal: str = "mu",
+def segment_metrics(res: Run, name: str, t0: float, t1: float, signal: str = "mu",
                     window: float = WINDOW, band: float = BAND) -> SegmentMetrics:
+    """Metrics of output `signal` against the true μ over the segment [t0, t1)."""
     t = res.time
     seg = (t >= t0) & (t < t1)
     win = seg & (t >= t1 - window)
@@ -59,12 +72,13 @@ def segment_metrics(res, name: str, t0: float, t1: float, signal: str = "mu",
     )
 
 
-def scenario_metrics(res, segments, signal: str = "mu", window: float = WINDOW) -> dict:
+def scenario_metrics(res: Run, segments: list[tuple[str, float, float]], signal: str = "mu",
+                     window: float = WINDOW) -> dict:
     """{segment name: SegmentMetrics} for [(name, t0, t1), ...]."""
     return {n: segment_metrics(res, n, a, b, signal, window) for n, a, b in segments}
 
 
-def valid_violations(res, tolerance: float = 0.10) -> dict:
+def valid_violations(res: Run, tolerance: float = 0.10) -> dict:
     """Where `valid` is true, how often and how far the fused μ leaves ±tolerance of the truth."""
     valid = res.outputs["valid"] > 0.5
     rel = np.abs(res.outputs["mu"] - res.truth["mu"]) / res.truth["mu"]

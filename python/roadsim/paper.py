@@ -19,9 +19,13 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from .params import ROOT
 from .scenario import DEG, KMH, Scenario, Steps, constant
+
+if TYPE_CHECKING:
+    from .driver import Results
 
 SPEED = 50 * KMH
 STRAIGHT = 1.0
@@ -43,6 +47,8 @@ PAPER = {
 
 @dataclass(frozen=True)
 class Case:
+    """One run of the paper's experiments: manoeuvre, road μ, sensors, filter, plant mode, tire curve."""
+
     scenario: str  # S1 / S2
     mu: float
     preset: str
@@ -52,18 +58,20 @@ class Case:
 
     @property
     def name(self) -> str:
+        """File-name-safe identifier, e.g. `S1_mu0.85_sim_aukf_force`."""
         f = "aukf" if self.filter_type == 1 else "ukf"
         shape = "" if self.tire_shape == "mf" else f"_{self.tire_shape}tire"
         return f"{self.scenario}_mu{self.mu:g}_{self.preset}_{f}_{self.mode}{shape}"
 
 
-def segments(name: str = "S1"):
+def segments(name: str = "S1") -> list[tuple[str, float, float]]:
     """[(segment name, t0, t1)] of a paper scenario."""
     t1 = STRAIGHT + SEGMENT
     return [("straight", 0.0, STRAIGHT), ("small", STRAIGHT, t1), ("large", t1, t1 + SEGMENT)]
 
 
 def scenario(case: Case) -> Scenario:
+    """The Scenario of a case: straight, then the two steering levels, noise seed 7."""
     small, large = LEVELS[case.scenario]
     prof = Steps([(0.0, 0.0), (STRAIGHT, small * DEG), (STRAIGHT + SEGMENT, large * DEG)])
     return Scenario(name=case.name, duration=STRAIGHT + 2 * SEGMENT, speed=SPEED, delta=prof,
@@ -81,7 +89,8 @@ def setup(mode: str, filter_type: int = 1) -> dict:
     return params
 
 
-def cases(modes=("force", "peak")):
+def cases(modes: tuple[str, ...] = ("force", "peak")) -> list[Case]:
+    """Every case of the paper's tables, per plant mode: S1 AUKF, S2 AUKF and S2 plain UKF."""
     out = []
     for mode in modes:
         for preset in PRESETS:
@@ -92,7 +101,7 @@ def cases(modes=("force", "peak")):
     return out
 
 
-def attribution_cases():
+def attribution_cases() -> list[Case]:
     """S1 on a plant whose tire curve is the estimator's own normalised Dugoff curve.
 
     Everything else stays the test plant's (combined slip, load-dependent stiffness, wheel
@@ -102,7 +111,7 @@ def attribution_cases():
     return [Case("S1", mu, preset, 1, "force", "dugoff") for preset in PRESETS for mu in MUS]
 
 
-def run_case(fmu_path: str, case: Case, csv_dir: str | None = None):
+def run_case(fmu_path: str, case: Case, csv_dir: str | None = None) -> Results:
     """Run one case; returns roadsim.driver.Results."""
     from .driver import run_scenario
     from .params import PlantParams

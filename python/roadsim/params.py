@@ -92,6 +92,7 @@ class PlantParams:
 
     @property
     def wheelbase(self) -> float:
+        """a + b [m]."""
         return self.a + self.b
 
     @property
@@ -106,10 +107,12 @@ class PlantParams:
 
     @property
     def rack_damping_eq(self) -> float:
+        """Motor and rack damping seen rigidly from the rack [N s/m]."""
         return self.b_r + self.b_m * self.rack_gain**2
 
     @property
     def nominal_load(self) -> float:
+        """Static load of one wheel of an evenly loaded car, m g / 4 [N] (the tire's F_z,nom)."""
         return self.mass * self.gravity / 4.0
 
     def packed(self, mode: str) -> np.ndarray:
@@ -134,7 +137,8 @@ class PlantParams:
         return out
 
     @classmethod
-    def from_values(cls, v: dict[str, float], **overrides) -> PlantParams:
+    def from_values(cls, v: dict[str, float], **overrides: float | str) -> PlantParams:
+        """Shared numbers from a dict keyed by FMI parameter names; `overrides` by field name."""
         names = dict(
             mass="vehicleMass", a="cgToFrontAxle", b="cgToRearAxle", h_cg="cgHeight",
             track="trackWidth", wheel_radius="wheelRadius", c_x="longitudinalStiffness",
@@ -145,11 +149,11 @@ class PlantParams:
         return cls(**{k: float(v[n]) for k, n in names.items()}, **overrides)
 
     @classmethod
-    def from_estimator(cls, **overrides) -> PlantParams:
+    def from_estimator(cls, **overrides: float | str) -> PlantParams:
         """Shared numbers from the committed modelDescription.xml; plant-only ones from the defaults above."""
         return cls.from_values(estimator_defaults(), **overrides)
 
     @classmethod
-    def from_fmu(cls, fmu_path: str, **overrides) -> PlantParams:
+    def from_fmu(cls, fmu_path: str, **overrides: float | str) -> PlantParams:
         """Shared numbers from an FMU's modelDescription start values."""
         return cls.from_values(fmu_defaults(fmu_path), **overrides)

@@ -28,10 +28,19 @@ JACOBIAN_EVERY = 5
 
 
 class PlantProtocol(Protocol):
-    def reset(self, scenario: Scenario, dt: float) -> None: ...
-    def sensors(self) -> dict: ...
-    def step(self, dt: float) -> None: ...
-    def truth(self) -> dict: ...
+    """What `driver.run_scenario` drives (see the module docstring)."""
+
+    def reset(self, scenario: Scenario, dt: float) -> None:
+        """Initial state for the scenario (time 0), step size dt."""
+
+    def sensors(self) -> dict:
+        """Measurements now, keyed by the FMU input names."""
+
+    def step(self, dt: float) -> None:
+        """Advance by dt (controllers sample the current sensors)."""
+
+    def truth(self) -> dict:
+        """True signals now (at least `mu`)."""
 
 
 def _mu4(value) -> tuple[float, float, float, float]:

@@ -18,6 +18,7 @@ class Steps:
         self.v = [float(p[1]) for p in points]
 
     def __call__(self, t: float) -> float:
+        """The value at time t."""
         return self.v[max(bisect.bisect_right(self.t, t) - 1, 0)]
 
     def __repr__(self):
@@ -31,6 +32,7 @@ class Ramp:
         self.t0, self.v0, self.rate, self.v1 = t0, v0, rate, v1
 
     def __call__(self, t: float) -> float:
+        """The value at time t."""
         return min(self.v0 + max(t - self.t0, 0.0) * self.rate, self.v1)
 
 
@@ -54,5 +56,6 @@ class Scenario:
     segments: list = field(default_factory=list)
 
 
-def constant(value):
+def constant(value: float | Sequence[float]) -> Callable[[float], float | Sequence[float]]:
+    """A profile that is `value` at every time."""
     return lambda t: value

@@ -24,6 +24,8 @@ ACTUATOR = ("motorAngle", "rackPosition", "motorTorque")
 
 @dataclass(frozen=True)
 class SensorSpec:
+    """Noise σ, constant bias and pure delay per signal name (absent: none)."""
+
     noise: dict = field(default_factory=dict)  # name -> σ
     bias: dict = field(default_factory=dict)  # name -> constant offset
     delay: dict = field(default_factory=dict)  # name -> seconds

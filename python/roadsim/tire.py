@@ -11,7 +11,7 @@ Deliberately not the estimator's Dugoff model. Per wheel:
   M_z = −t_p F_y: the trail collapses as the tire saturates, which is what makes the
   rack force depend on μ before the lateral force does.
 
-μ modes (method notes §7):
+μ modes (docs/experiments.md, The plant):
 - `peak`  D = μ F_z; stiffnesses do not depend on μ (physical: ice and asphalt have nearly
   the same cornering stiffness).
 - `force` D = F_z and every force and moment is multiplied by μ (the whole curve scales,
@@ -23,9 +23,14 @@ compiled ODE); `forces` and `resultant` are their array forms for tests and anal
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from .params import PlantParams
 
 MODES = ("peak", "force")
 SHAPES = ("mf", "dugoff")
@@ -60,7 +65,7 @@ def stiffness(fz: float, fz_nom: float, c_x: float, c_y: float) -> tuple[float, 
 
 
 @njit(cache=True)
-def wheel_forces(q, fz: float, kappa: float, tan_alpha: float,
+def wheel_forces(q: np.void, fz: float, kappa: float, tan_alpha: float,
                  mu: float) -> tuple[float, float, float, float]:
     """(F_x, F_y, M_z, utilisation |F|/(μ F_z)) of one tire, in its wheel frame.
 
@@ -105,7 +110,8 @@ def _resultant_flat(psi, c, e, shape, out):
         out[i] = resultant_one(psi[i], c, e, shape)
 
 
-def forces(p, fz, kappa, tan_alpha, mu, mode: str) -> tuple[np.ndarray, ...]:
+def forces(p: PlantParams, fz: ArrayLike, kappa: ArrayLike, tan_alpha: ArrayLike, mu: ArrayLike,
+           mode: str) -> tuple[np.ndarray, ...]:
     """Array form of `wheel_forces` for a PlantParams `p`; the arguments broadcast.
 
     Returns (F_x, F_y, M_z, utilisation), each of the broadcast shape.
@@ -117,7 +123,7 @@ def forces(p, fz, kappa, tan_alpha, mu, mode: str) -> tuple[np.ndarray, ...]:
     return tuple(row.reshape(arrays[0].shape) for row in out)
 
 
-def resultant(psi, c: float, e: float, shape: str = "mf") -> np.ndarray:
+def resultant(psi: ArrayLike, c: float, e: float, shape: str = "mf") -> np.ndarray:
     """Array form of `resultant_one`, with the curve by name (`mf` or `dugoff`)."""
     psi = np.asarray(psi, dtype=float)
     out = np.empty(psi.size)

@@ -7,7 +7,7 @@ front wheels (parallel steer, no Ackermann: the estimator assumes the same).
 Held over one communication step (zero-order hold): wheel loads, road μ per wheel, wheel
 drive torques, motor torque T_m.
 
-Rack: the shaft is treated quasi-statically (method notes §5): motor and rack move rigidly,
+Rack: the shaft is treated quasi-statically (docs/experiments.md, The plant): motor and rack move rigidly,
     (m_r + J_m (G_m/r_p)²) Ẍ_r + (B_r + B_m (G_m/r_p)²) Ẋ_r + F_e = T_m G_m/r_p,
 and `actuator.shaft_twist` adds the twist T_shaft/K_m back to the motor angle. The shaft's
 32 kHz mode is singularly perturbed away; its static effect is kept.
@@ -28,11 +28,15 @@ by the AUX_* indices below.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
 
 from .tire import wheel_forces
+
+if TYPE_CHECKING:
+    from .params import PlantParams
 
 N_STATE = 9
 VX, VY, R, W0, XR, VR = 0, 1, 2, 3, 7, 8
@@ -59,7 +63,7 @@ def loads(packed: np.ndarray, ax: float, ay: float, fz: np.ndarray) -> None:
     fz[3] = max(g * q.a + dlong + (1 - kf) * dlat, 0.0)
 
 
-def static_loads(p) -> np.ndarray:
+def static_loads(p: PlantParams) -> np.ndarray:
     """Wheel loads FL, FR, RL, RR at rest [N] of a PlantParams `p`."""
     fz = np.empty(4)
     loads(p.packed("peak"), 0.0, 0.0, fz)
@@ -67,7 +71,8 @@ def static_loads(p) -> np.ndarray:
 
 
 @njit(cache=True)
-def evaluate(packed, x, fz, mu, t_wheel, t_motor, xdot, aux):
+def evaluate(packed: np.ndarray, x: np.ndarray, fz: np.ndarray, mu: np.ndarray, t_wheel: float,
+             t_motor: float, xdot: np.ndarray, aux: np.ndarray) -> None:
     """Time derivative of the state `x` into `xdot`, and the tire/rack quantities into `aux`.
 
     fz, mu: per-wheel loads and road μ; t_wheel: drive torque on each wheel; t_motor: T_m.
@@ -120,7 +125,8 @@ def evaluate(packed, x, fz, mu, t_wheel, t_motor, xdot, aux):
 
 
 @njit(cache=True)
-def jacobian(packed, x, fz, mu, t_wheel, t_motor, jac):
+def jacobian(packed: np.ndarray, x: np.ndarray, fz: np.ndarray, mu: np.ndarray, t_wheel: float,
+             t_motor: float, jac: np.ndarray) -> None:
     """Finite-difference Jacobian ∂f/∂x into `jac` (forward differences, FD_SCALE steps)."""
     f_base = np.empty(N_STATE)
     f_pert = np.empty(N_STATE)
@@ -151,7 +157,9 @@ def _mat_vec(m, v, out):
 
 
 @njit(cache=True)
-def advance(packed, x, dt, fz, mu, t_wheel, t_motor, w_inv, f0, xdot, aux):
+def advance(packed: np.ndarray, x: np.ndarray, dt: float, fz: np.ndarray, mu: np.ndarray, t_wheel: float,
+            t_motor: float, w_inv: np.ndarray, f0: np.ndarray | None, xdot: np.ndarray,
+            aux: np.ndarray) -> None:
     """One L-stable 2-stage Rosenbrock step (ROS2, γ = 1 + 1/√2, Verwer et al. 1999) of `x` in
     place, then the next step's loads into `fz` and f(x) with them into `xdot`, `aux`.
 
@@ -187,7 +195,7 @@ def advance(packed, x, dt, fz, mu, t_wheel, t_motor, w_inv, f0, xdot, aux):
 
 
 @njit(cache=True)
-def torque_step_f0(packed, xdot, d_wheel, d_motor, f0):
+def torque_step_f0(packed: np.ndarray, xdot: np.ndarray, d_wheel: float, d_motor: float, f0: np.ndarray) -> None:
     """f(x) after a change of the (linear) torque inputs, from f(x) before it (`xdot`)."""
     q = packed[0]
     for i in range(N_STATE):
