@@ -98,7 +98,7 @@ fn garbage(kind: Garbage, k: usize, last: &[f64], rng: &mut StdRng) -> (Vec<f64>
         }
         Garbage::Dropout => {
             // Frozen sensors are indistinguishable from steady driving: no claim on `valid`.
-            if k % 2 == 0 {
+            if k.is_multiple_of(2) {
                 u.iter_mut().for_each(|x| *x = 0.0);
             }
             (u, false)
@@ -109,7 +109,7 @@ fn garbage(kind: Garbage, k: usize, last: &[f64], rng: &mut StdRng) -> (Vec<f64>
         }
         Garbage::SpeedFlip => {
             // Every other tick reversing; the forward ticks look sane on their own.
-            let reversing = k % 2 == 0;
+            let reversing = k.is_multiple_of(2);
             u[SPEED] = if reversing {
                 -last[SPEED].abs()
             } else {

@@ -252,7 +252,7 @@ impl RackTable {
         };
         let t = cubic.solve(force);
         let slope = cubic.derivative(t) / h;
-        if !(slope > 0.0) {
+        if slope.is_nan() || slope <= 0.0 {
             // Only at a node where the curves stop increasing (the data's own extremum).
             return RackMu::NotIdentifiable;
         }

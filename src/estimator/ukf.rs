@@ -167,9 +167,9 @@ fn symmetric_eigen_ql<const N: usize>(
         if l == 0 || scale == 0.0 {
             e[i] = z[i][l];
         } else {
-            for k in 0..i {
-                z[i][k] /= scale;
-                h += z[i][k] * z[i][k];
+            for v in z[i][..i].iter_mut() {
+                *v /= scale;
+                h += *v * *v;
             }
             let f = z[i][l];
             let g = if f >= 0.0 { -h.sqrt() } else { h.sqrt() };
@@ -180,11 +180,11 @@ fn symmetric_eigen_ql<const N: usize>(
             for j in 0..i {
                 z[j][i] = z[i][j] / h;
                 let mut g = 0.0;
-                for k in 0..=j {
-                    g += z[j][k] * z[i][k];
+                for (zjk, zik) in z[j][..=j].iter().zip(&z[i][..=j]) {
+                    g += zjk * zik;
                 }
-                for k in j + 1..i {
-                    g += z[k][j] * z[i][k];
+                for (row, zik) in z[j + 1..i].iter().zip(&z[i][j + 1..i]) {
+                    g += row[j] * zik;
                 }
                 e[j] = g / h;
                 f += e[j] * z[i][j];
@@ -207,17 +207,17 @@ fn symmetric_eigen_ql<const N: usize>(
         if d[i] != 0.0 {
             for j in 0..i {
                 let g: f64 = (0..i).map(|k| z[i][k] * z[k][j]).sum();
-                for k in 0..i {
-                    z[k][j] -= g * z[k][i];
+                for row in z[..i].iter_mut() {
+                    row[j] -= g * row[i];
                 }
             }
         }
         d[i] = z[i][i];
         z[i][i] = 1.0;
-        for j in 0..i {
-            z[j][i] = 0.0;
-            z[i][j] = 0.0;
+        for row in z[..i].iter_mut() {
+            row[i] = 0.0;
         }
+        z[i][..i].fill(0.0);
     }
     // tqli: implicit QL with Wilkinson-type shifts, rotations accumulated into z.
     for i in 1..N {
