@@ -49,9 +49,10 @@ impl Model {
         let point = self.operating_point.update(
             vehicle::operating_point_signals(u),
             support::DT,
-            p.load_tau,
+            p.load_transfer_filter_time,
         );
-        vehicle::Measurement::build(p, u, &point, &mut self.slip_noise, support::DT)
+        self.slip_noise
+            .update_and_measure(p, u, &point, support::DT)
     }
 }
 
@@ -71,7 +72,7 @@ fn measurements(
                 Vector3::new(
                     u.longitudinal_acceleration,
                     u.lateral_acceleration,
-                    yaw.update(u.yaw_rate, support::DT, p.yaw_acc_tau),
+                    yaw.update(u.yaw_rate, support::DT, p.yaw_acc_filter_time),
                 ),
             )
         })
@@ -104,7 +105,11 @@ fn bench_ukf(c: &mut Criterion) {
 fn bench_measurement_model(c: &mut Criterion) {
     let (est, inputs) = setup(1, DELTA_AUKF);
     let p = est.params();
-    let nominal = nalgebra::Matrix3::from_diagonal(&Vector3::new(p.r_ax, p.r_ay, p.r_rdot));
+    let nominal = nalgebra::Matrix3::from_diagonal(&Vector3::new(
+        p.meas_noise_ax,
+        p.meas_noise_ay,
+        p.meas_noise_yaw_acc,
+    ));
     let mut model = Model::default();
     let mut i = 0;
     c.bench_function("measurement_model", |b| {
@@ -132,7 +137,7 @@ fn bench_eso(c: &mut Criterion) {
 fn bench_table(c: &mut Criterion) {
     let (est, inputs) = setup(1, DELTA_RACK);
     let table = est.rack_table().clone();
-    let resolution = est.params().force_resolution;
+    let resolution = est.params().rack_force_resolution;
     // Forces around the μ = 0.8 curve, as the observer reports them.
     let force = est.observer().rack_force();
     let mut i = 0;

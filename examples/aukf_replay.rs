@@ -89,7 +89,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         i += 1;
     }
     let table = RackTable::from_json_str(&std::fs::read_to_string(&table_path)?)?;
-    let q_nominal = params.q_mu;
+    let q_nominal = params.process_noise_mu;
     let mut est = Estimator::new(params, table)?;
     let rows = read(path)?;
     // The paper's segments: 1 s straight, then 6 s per level; metrics over the last 2 s.

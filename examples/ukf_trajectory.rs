@@ -51,9 +51,13 @@ fn measurements(p: &Params, inputs: &[Inputs]) -> Vec<Sample> {
     inputs
         .iter()
         .map(|u| {
-            let yaw_acc = yaw.update(u.yaw_rate, DT, p.yaw_acc_tau);
-            let point = op.update(vehicle::operating_point_signals(u), DT, p.load_tau);
-            let model = vehicle::Measurement::build(p, u, &point, &mut slip_noise, DT);
+            let yaw_acc = yaw.update(u.yaw_rate, DT, p.yaw_acc_filter_time);
+            let point = op.update(
+                vehicle::operating_point_signals(u),
+                DT,
+                p.load_transfer_filter_time,
+            );
+            let model = slip_noise.update_and_measure(p, u, &point, DT);
             Sample {
                 model,
                 y: Vector3::new(u.longitudinal_acceleration, u.lateral_acceleration, yaw_acc),
@@ -107,7 +111,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let est = Estimator::new(params, placeholder_table())?;
     let p = est.params();
     let initial: MuFilter = est.filter().clone();
-    let decay = (-DT / p.split_tau).exp();
+    let decay = (-DT / p.wheel_split_time).exp();
     let r_nominal = initial.r;
     let samples = measurements(p, &inputs);
 
@@ -129,9 +133,9 @@ fn main() -> Result<(), Box<dyn Error>> {
         "x_min": f.bounds.x_min, "x_max": f.bounds.x_max, "p_max": f.bounds.p_max,
         "decay": decay,
         "vehicle": {
-            "mass": p.mass, "a": p.a, "b": p.b, "h_cg": p.h_cg, "track": p.track,
-            "wheel_radius": p.wheel_radius, "c_x": p.c_x, "c_y": p.c_y, "i_z": p.i_z, "gravity": p.gravity,
-            "yaw_acc_tau": p.yaw_acc_tau, "load_tau": p.load_tau, "v_min": p.v_min, "slip_noise": p.slip_noise,
+            "mass": p.vehicle_mass, "a": p.cg_to_front_axle, "b": p.cg_to_rear_axle, "h_cg": p.cg_height, "track": p.track_width,
+            "wheel_radius": p.wheel_radius, "c_x": p.longitudinal_stiffness, "c_y": p.cornering_stiffness, "i_z": p.yaw_inertia, "gravity": p.gravity,
+            "yaw_acc_tau": p.yaw_acc_filter_time, "load_tau": p.load_transfer_filter_time, "v_min": p.min_speed, "slip_noise": p.slip_ratio_noise,
             "slip_noise_window": vehicle::SLIP_NOISE_WINDOW, "slip_resolved_sigmas": vehicle::SLIP_RESOLVED_SIGMAS,
         },
     });

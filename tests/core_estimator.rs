@@ -180,11 +180,11 @@ fn linear_range_is_held_not_guessed() {
     let mut e = estimator(Params::default());
     let trace = run(&mut e, &s, 0.0, 2.0);
     let o = trace.last().unwrap().1;
-    assert_eq!(o.mu_aukf, Params::default().mu_init, "held at the prior");
+    assert_eq!(o.mu_aukf, Params::default().mu_initial, "held at the prior");
     assert!(trace.iter().all(|(_, o)| !o.valid));
     // A μ-scaled ("force" mode) plant opts out of the utilisation gate and converges.
     let mut e = estimator(Params {
-        min_saturation: 0.0,
+        min_tire_utilisation: 0.0,
         min_sensitivity: 0.0,
         ..Params::default()
     });
@@ -208,7 +208,7 @@ fn speed_sensor_noise_does_not_throw_the_wheels_between_the_clamps() {
     }
     .steady(&Params::default());
     let mut e = estimator(Params {
-        min_saturation: 0.0,
+        min_tire_utilisation: 0.0,
         ..Params::default()
     });
     let trace = noisy_run(&mut e, &s, 3.0, 23, IMU_AND_SPEEDS);
@@ -239,7 +239,7 @@ fn straight_driving_holds_mu_even_without_the_utilisation_gate() {
         ..Scenario::cornering(0.85)
     };
     let mut e = estimator(Params {
-        min_saturation: 0.0,
+        min_tire_utilisation: 0.0,
         ..Params::default()
     });
     let trace = noisy_run(
@@ -322,7 +322,7 @@ fn hostile_input_never_reaches_an_output_and_recovery_is_timely() {
                 .unwrap_or(f64::INFINITY);
             worst_recovery = worst_recovery.max(first_valid);
             assert!(
-                first_valid <= 5.0 * p.yaw_acc_tau + p.hold_timeout + 0.05,
+                first_valid <= 5.0 * p.yaw_acc_filter_time + p.recovery_time + 0.05,
                 "field {field}, {bad}: recovery {first_valid}"
             );
             assert!((trace.last().unwrap().1.mu - 0.6).abs() < 0.05);
@@ -422,8 +422,8 @@ fn tunable_parameters_change_mid_run() {
     run(&mut e, &s, 0.0, 0.3);
     assert_eq!(e.outputs().segment, Segment::Blend);
     let p = Params {
-        theta_low: 0.06,
-        theta_high: 0.08,
+        angle_low: 0.06,
+        angle_high: 0.08,
         ..*e.params()
     };
     e.set_params(p).unwrap();
@@ -431,7 +431,7 @@ fn tunable_parameters_change_mid_run() {
     assert_eq!(e.outputs().segment, Segment::Aukf);
     let err = e
         .set_params(Params {
-            theta_low: 0.09,
+            angle_low: 0.09,
             ..p
         })
         .unwrap_err();

@@ -14,12 +14,12 @@ fn deg(d: f64) -> f64 {
 fn hard_switch_uses_the_paper_thresholds_and_averages_between() {
     // Without hysteresis the switch is the paper's exactly.
     let p = Params {
-        hysteresis: 0.0,
+        angle_hysteresis: 0.0,
         ..Params::default()
     };
     let mut s = SegmentSelector::default();
     // Defaults are the paper's 2.78° and 3.2° (to the 1e-5 rad the table stores them).
-    assert!((p.theta_low - deg(2.78)).abs() < 1e-5 && (p.theta_high - deg(3.2)).abs() < 1e-5);
+    assert!((p.angle_low - deg(2.78)).abs() < 1e-5 && (p.angle_high - deg(3.2)).abs() < 1e-5);
     for (angle, w, seg) in [
         (deg(1.0), 0.0, Segment::Aukf),
         (deg(2.77), 0.0, Segment::Aukf),
@@ -114,7 +114,7 @@ fn smooth_blend_has_no_jump_anywhere() {
     };
     let mut s = SegmentSelector::default();
     let step = deg(0.001);
-    let slope = 1.0 / (p.theta_high - p.theta_low);
+    let slope = 1.0 / (p.angle_high - p.angle_low);
     let mut last = s.weigh(0.0, &p).w_rack;
     let (mut lo, mut hi) = (1.0_f64, 0.0_f64);
     let up = (0..=6000).map(|i| i as f64 * step);
@@ -156,12 +156,12 @@ fn hysteresis_stops_chatter_and_shifts_the_switching_points() {
         smooth_blend: true,
         ..Params::default()
     };
-    let h = p.hysteresis;
+    let h = p.angle_hysteresis;
     let step = deg(0.0005);
     // Mid-band: once a ±h/4 dither (peak-to-peak h/2, inside the play) has pushed the play
     // operator to one edge, the blend weight stays bit-identical: no chatter.
     let mut s = SegmentSelector::default();
-    let mid = 0.5 * (p.theta_low + p.theta_high);
+    let mid = 0.5 * (p.angle_low + p.angle_high);
     for i in 0..=((mid / step) as usize) {
         s.weigh(i as f64 * step, &p);
     }
@@ -181,7 +181,7 @@ fn hysteresis_stops_chatter_and_shifts_the_switching_points() {
         (up - down - h).abs() <= 2.0 * step,
         "up {up}, down {down}, h {h}"
     );
-    assert!((up - p.theta_high).abs() <= 2.0 * step);
+    assert!((up - p.angle_high).abs() <= 2.0 * step);
 }
 
 #[test]
@@ -192,13 +192,13 @@ fn hard_switch_hysteresis_stops_chatter_on_a_threshold() {
     let p = Params::default();
     let mut s = SegmentSelector::default();
     let step = deg(0.0005);
-    for i in 0..=((p.theta_low / step) as usize) {
+    for i in 0..=((p.angle_low / step) as usize) {
         s.weigh(i as f64 * step, &p);
     }
     let dither = |s: &mut SegmentSelector, p: &Params| {
         (0..1000)
             .map(|k| {
-                s.weigh(p.theta_low + if k % 2 == 0 { 9e-4 } else { -9e-4 }, p)
+                s.weigh(p.angle_low + if k % 2 == 0 { 9e-4 } else { -9e-4 }, p)
                     .segment
             })
             .collect::<Vec<_>>()
@@ -211,7 +211,7 @@ fn hard_switch_hysteresis_stops_chatter_on_a_threshold() {
         "chatter or not the band with hysteresis"
     );
     let paper = Params {
-        hysteresis: 0.0,
+        angle_hysteresis: 0.0,
         ..Params::default()
     };
     let segs = dither(&mut SegmentSelector::default(), &paper);
@@ -226,19 +226,19 @@ fn hard_switch_hysteresis_stops_chatter_on_a_threshold() {
         &mut s,
         &p,
         0.0,
-        deg(2.0) + p.theta_low,
+        deg(2.0) + p.angle_low,
         step,
         Segment::Blend,
     );
-    assert!((up - p.theta_low).abs() <= 2.0 * step, "up {up}");
+    assert!((up - p.angle_low).abs() <= 2.0 * step, "up {up}");
     let up_rack = switch_point(&mut s, &p, up, deg(6.0), step, Segment::Rack);
     assert!(
-        (up_rack - p.theta_high).abs() <= 2.0 * step,
+        (up_rack - p.angle_high).abs() <= 2.0 * step,
         "rack from {up_rack}"
     );
     let down = switch_point(&mut s, &p, deg(6.0), 0.0, step, Segment::Aukf);
     assert!(
-        (down - (p.theta_low - p.hysteresis)).abs() <= 2.0 * step,
+        (down - (p.angle_low - p.angle_hysteresis)).abs() <= 2.0 * step,
         "down {down}"
     );
 }

@@ -4,7 +4,7 @@
 //! procedure with the held-state fixes, exact sensors), read at grid angles at 50 km/h (the
 //! paper's speed).
 
-use RoadAdhesionEstimator::estimator::rack_table::RackMu;
+use RoadAdhesionEstimator::estimator::rack_table::TableInversion;
 use RoadAdhesionEstimator::estimator::RackTable;
 
 const SPEED: f64 = 13.888889;
@@ -62,12 +62,13 @@ fn plant_forces_between_the_curves_invert_to_their_mu() {
     ))
     .unwrap();
     let t = RackTable::from_json_str(&json).unwrap();
-    let table_error = RoadAdhesionEstimator::estimator::Params::default().table_force_error;
+    let table_error = RoadAdhesionEstimator::estimator::Params::default().rack_table_force_error;
     let (mut sum_sq, mut worst, mut n) = (0.0_f64, 0.0_f64, 0);
     for (mu, forces) in TRUTH {
         for (deg, f) in ANGLES_DEG.iter().zip(forces) {
             let a = deg.to_radians();
-            let RackMu::Identified { mu: m, dmu_dforce } = t.invert(f, a, SPEED, 40.0) else {
+            let TableInversion::Identified { mu: m, dmu_dforce } = t.invert(f, a, SPEED, 40.0)
+            else {
                 panic!("μ {mu} at {deg}° not identifiable");
             };
             let e = m - mu;

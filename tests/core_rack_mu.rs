@@ -7,7 +7,7 @@ mod core_support;
 use core_support::{synthetic_table, Scenario};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
-use RoadAdhesionEstimator::estimator::rack_table::RackMu;
+use RoadAdhesionEstimator::estimator::rack_table::TableInversion;
 use RoadAdhesionEstimator::estimator::{Estimator, Params, Segment};
 
 const DT: f64 = 1.0e-3;
@@ -47,9 +47,9 @@ fn noisy_rack_run(mu: f64, seed: u64) -> Stats {
             continue;
         }
         assert_eq!(o.segment, Segment::Rack);
-        if let RackMu::Identified { mu: m, .. } =
+        if let TableInversion::Identified { mu: m, .. } =
             e.rack_table()
-                .invert(o.rack_force, s.delta, s.speed, p.force_resolution)
+                .invert(o.rack_force, s.delta, s.speed, p.rack_force_resolution)
         {
             raw.push(m - mu);
         }

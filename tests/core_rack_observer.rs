@@ -86,10 +86,13 @@ fn simulate(p: &Params, dt: f64, force: Force, noise: &Noise, duration: f64, see
     let mut eso = RackForceObserver::new(p, dt);
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let n01 = Normal::new(0.0, 1.0).unwrap();
-    let ratio = p.g_m / p.r_p;
+    let ratio = p.gearbox_ratio / p.pinion_radius;
     // Position loop on the motor angle (about 30 rad/s, stable at every dt tested), with a
     // steering reference: a slow 0.5 Hz, 20 mm rack sine.
-    let (kp, kd) = (p.j_m * 30.0_f64.powi(2), 2.0 * 0.7 * 30.0 * p.j_m);
+    let (kp, kd) = (
+        p.motor_inertia * 30.0_f64.powi(2),
+        2.0 * 0.7 * 30.0 * p.motor_inertia,
+    );
     let mut x = nalgebra::SVector::<f64, 6>::zeros();
     let subs = (dt / SUB_STEP).round() as usize;
     let samples = (duration / dt).round() as usize;
@@ -224,7 +227,7 @@ fn bandwidth_only_gains_amplify_position_noise_into_kilonewtons() {
     // noisy positions; its error on the same noisy run exceeds 300 N (30 %), over ten times
     // the documented design's.
     let p = Params {
-        eso_force_rate: 1.0e9,
+        eso_force_rate_noise: 1.0e9,
         ..Params::default()
     };
     let run = simulate(&p, 1.0e-3, Force::Sine, &REALISTIC, 2.0, 1);

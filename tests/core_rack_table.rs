@@ -4,7 +4,7 @@
 mod core_support;
 
 use core_support::{synthetic_force, synthetic_table, synthetic_table_json};
-use RoadAdhesionEstimator::estimator::rack_table::{RackMu, MAX_CURVES};
+use RoadAdhesionEstimator::estimator::rack_table::{TableInversion, MAX_CURVES};
 use RoadAdhesionEstimator::estimator::RackTable;
 
 /// Resolution used by the inversion tests: the default `rackForceResolution`.
@@ -24,8 +24,10 @@ fn inversion_returns_the_grid_mu_on_a_grid_curve() {
     let (v, a) = (t.speeds()[10], t.angles()[60]);
     for &mu in t.mu_values() {
         match t.invert(synthetic_force(mu, v, a), a, v, RES) {
-            RackMu::Identified { mu: m, .. } => assert!((m - mu).abs() < 1e-12, "{mu} → {m}"),
-            RackMu::NotIdentifiable => panic!("μ {mu} not identifiable at {a} rad"),
+            TableInversion::Identified { mu: m, .. } => {
+                assert!((m - mu).abs() < 1e-12, "{mu} → {m}")
+            }
+            TableInversion::NotIdentifiable => panic!("μ {mu} not identifiable at {a} rad"),
         }
     }
 }
@@ -57,12 +59,14 @@ fn inversion_between_curves_beats_the_secant_on_a_nonlinear_table() {
             for &a in &[0.1, 0.1503, 0.2, 0.297] {
                 let f = synthetic_force(mu, v, a);
                 match t.invert(f, a, v, RES) {
-                    RackMu::Identified { mu: m, dmu_dforce } => {
+                    TableInversion::Identified { mu: m, dmu_dforce } => {
                         assert!(dmu_dforce > 0.0);
                         worst = worst.max((m - mu).abs());
                         worst_secant = worst_secant.max((secant_inversion(&t, f, a, v) - mu).abs());
                     }
-                    RackMu::NotIdentifiable => panic!("μ {mu}, v {v}, δ {a} not identifiable"),
+                    TableInversion::NotIdentifiable => {
+                        panic!("μ {mu}, v {v}, δ {a} not identifiable")
+                    }
                 }
             }
         }
@@ -84,8 +88,8 @@ fn sensitivity_is_the_local_derivative_and_mu_is_continuous() {
     let t = synthetic_table();
     let (v, a) = (13.9, 0.1503);
     let inv = |f: f64| match t.invert(f, a, v, RES) {
-        RackMu::Identified { mu, dmu_dforce } => (mu, dmu_dforce),
-        RackMu::NotIdentifiable => panic!("F {f} not identifiable"),
+        TableInversion::Identified { mu, dmu_dforce } => (mu, dmu_dforce),
+        TableInversion::NotIdentifiable => panic!("F {f} not identifiable"),
     };
     for &mu in &[0.21, 0.3, 0.45, 0.6, 0.77, 0.99] {
         let f = synthetic_force(mu, v, a);
@@ -115,19 +119,28 @@ fn small_angles_and_out_of_range_are_not_identifiable() {
     let a = 1.0_f64.to_radians();
     assert_eq!(
         t.invert(synthetic_force(0.5, 20.0, a), a, 20.0, RES),
-        RackMu::NotIdentifiable
+        TableInversion::NotIdentifiable
     );
-    assert_eq!(t.invert(1000.0, 0.35, 20.0, RES), RackMu::NotIdentifiable);
-    assert_eq!(t.invert(1000.0, 0.1, 40.0, RES), RackMu::NotIdentifiable);
-    assert_eq!(t.invert(f64::NAN, 0.1, 20.0, RES), RackMu::NotIdentifiable);
+    assert_eq!(
+        t.invert(1000.0, 0.35, 20.0, RES),
+        TableInversion::NotIdentifiable
+    );
+    assert_eq!(
+        t.invert(1000.0, 0.1, 40.0, RES),
+        TableInversion::NotIdentifiable
+    );
+    assert_eq!(
+        t.invert(f64::NAN, 0.1, 20.0, RES),
+        TableInversion::NotIdentifiable
+    );
     // A coarser resolution widens the unidentifiable band.
     let a = 0.05;
     let f = synthetic_force(0.5, 20.0, a);
     assert!(matches!(
         t.invert(f, a, 20.0, RES),
-        RackMu::Identified { .. }
+        TableInversion::Identified { .. }
     ));
-    assert_eq!(t.invert(f, a, 20.0, 1.0e4), RackMu::NotIdentifiable);
+    assert_eq!(t.invert(f, a, 20.0, 1.0e4), TableInversion::NotIdentifiable);
 }
 
 /// Applies `edit` to the valid synthetic table's JSON and expects rejection naming `reason`.

@@ -27,14 +27,17 @@ fn simulate(p: &Params, x_ref: impl Fn(f64) -> f64, duration: f64) -> Vec<Sample
     let mut eso = RackForceObserver::new(p, DT);
     let mut rng = rand::rngs::StdRng::seed_from_u64(11);
     let n01 = Normal::new(0.0, 1.0).unwrap();
-    let ratio = p.g_m / p.r_p;
-    let (kp, kd) = (p.j_m * 30.0_f64.powi(2), 2.0 * 0.7 * 30.0 * p.j_m);
+    let ratio = p.gearbox_ratio / p.pinion_radius;
+    let (kp, kd) = (
+        p.motor_inertia * 30.0_f64.powi(2),
+        2.0 * 0.7 * 30.0 * p.motor_inertia,
+    );
     let mut x = nalgebra::SVector::<f64, 6>::zeros();
     let mut out = Vec::new();
     for k in 0..(duration / DT).round() as usize {
         let t = k as f64 * DT;
-        let theta_m = x[0] + p.eso_sigma_theta * n01.sample(&mut rng);
-        let x_r = x[2] + p.eso_sigma_xr * n01.sample(&mut rng);
+        let theta_m = x[0] + p.eso_motor_angle_noise * n01.sample(&mut rng);
+        let x_r = x[2] + p.eso_rack_position_noise * n01.sample(&mut rng);
         let true_force = RACK_STIFFNESS * x[2];
         // Feed-forward of the measured-position force, as a steering controller would.
         let t_cmd = kp * (ratio * x_ref(t) - theta_m) - kd * x[1] + RACK_STIFFNESS * x_r / ratio;
@@ -45,7 +48,7 @@ fn simulate(p: &Params, x_ref: impl Fn(f64) -> f64, duration: f64) -> Vec<Sample
             force,
             quasi_static: eso.quasi_static(),
         });
-        let t_applied = t_cmd + p.eso_sigma_tm * n01.sample(&mut rng);
+        let t_applied = t_cmd + p.eso_motor_torque_noise * n01.sample(&mut rng);
         for _ in 0..(DT / SUB_STEP).round() as usize {
             x[4] = RACK_STIFFNESS * x[2];
             x = phi * x + gamma * t_applied;
@@ -106,7 +109,7 @@ fn calibration_rate_sweep_stays_quasi_static() {
     // after the observer settles (the rack speed noise is 2.5e-4 rad/s of wheel angle, 140x
     // below the 0.035 rad/s limit, so only the start of motion may drop out).
     let p = Params::default();
-    let rate = 1.8_f64.to_radians() / p.rack_to_wheel;
+    let rate = 1.8_f64.to_radians() / p.rack_to_wheel_ratio;
     let run = simulate(&p, |t: f64| rate * (t - 0.5).max(0.0), 4.0);
     let window: Vec<_> = run.iter().filter(|s| s.t >= 0.5).collect();
     let share = window.iter().filter(|s| s.quasi_static).count() as f64 / window.len() as f64;

@@ -28,22 +28,33 @@ fn h_times_mu_equals_the_direct_force_and_moment_sum() {
         let predicted = h * mu;
 
         let positions = [
-            (p.a, p.track / 2.0),
-            (p.a, -p.track / 2.0),
-            (-p.b, p.track / 2.0),
-            (-p.b, -p.track / 2.0),
+            (p.cg_to_front_axle, p.track_width / 2.0),
+            (p.cg_to_front_axle, -p.track_width / 2.0),
+            (-p.cg_to_rear_axle, p.track_width / 2.0),
+            (-p.cg_to_rear_axle, -p.track_width / 2.0),
         ];
         let mut force = Vector2::zeros();
         let mut moment = 0.0;
         for i in 0..4 {
-            let wheel = tire::dugoff(1.0, loads[i], p.c_x, p.c_y, lambda[i], alpha[i]);
+            let wheel = tire::dugoff(
+                1.0,
+                loads[i],
+                p.longitudinal_stiffness,
+                p.cornering_stiffness,
+                lambda[i],
+                alpha[i],
+            );
             let steer = if i < 2 { delta } else { 0.0 };
             let body = Rotation2::new(steer) * Vector2::new(wheel.fx, wheel.fy) * mu[i];
             force += body;
             let arm = Vector3::new(positions[i].0, positions[i].1, 0.0);
             moment += arm.cross(&Vector3::new(body.x, body.y, 0.0)).z;
         }
-        let direct = Vector3::new(force.x / p.mass, force.y / p.mass, moment / p.i_z);
+        let direct = Vector3::new(
+            force.x / p.vehicle_mass,
+            force.y / p.vehicle_mass,
+            moment / p.yaw_inertia,
+        );
         let scale = direct.norm().max(1e-6);
         assert!(
             (predicted - direct).norm() < 1e-9 * scale,
@@ -112,14 +123,29 @@ fn uncertain_forces_are_the_expectation_over_the_slip_error() {
     use rand_distr::{Distribution, Normal};
     let p = Params::default();
     let (fz, lambda, alpha, sigma) = (4000.0, 3e-4, 0.02, 2e-4);
-    let point = tire::normalized(fz, p.c_x, p.c_y, lambda, alpha);
+    let point = tire::normalized(
+        fz,
+        p.longitudinal_stiffness,
+        p.cornering_stiffness,
+        lambda,
+        alpha,
+    );
     let exact = vehicle::uncertain_forces(&p, &[fz; 4], &[lambda; 4], &[alpha; 4], &[0.0; 4])[0];
     assert_eq!(exact.mean, point);
     let u = vehicle::uncertain_forces(&p, &[fz; 4], &[lambda; 4], &[alpha; 4], &[sigma; 4])[0];
     let mut rng = rand::rngs::StdRng::seed_from_u64(9);
     let n = Normal::new(lambda, sigma).unwrap();
     let samples: Vec<f64> = (0..200_000)
-        .map(|_| tire::normalized(fz, p.c_x, p.c_y, n.sample(&mut rng), alpha).fx)
+        .map(|_| {
+            tire::normalized(
+                fz,
+                p.longitudinal_stiffness,
+                p.cornering_stiffness,
+                n.sample(&mut rng),
+                alpha,
+            )
+            .fx
+        })
         .collect();
     let mean = samples.iter().sum::<f64>() / samples.len() as f64;
     let var = samples.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / samples.len() as f64;
@@ -160,19 +186,17 @@ fn steady_inputs(v: f64, p: &Params, spin: f64) -> RoadAdhesionEstimator::estima
 
 #[test]
 fn below_min_speed_the_measurement_is_empty_and_the_slip_noise_estimate_waits() {
-    // Contract of `Measurement::build` below minSpeed: H = 0, R exactly the nominal R, and
+    // Contract of `SlipNoiseEstimator::update_and_measure` below minSpeed: H = 0, R exactly the nominal R, and
     // the slip-noise estimate not advanced (a stop must not feed it zero residuals).
     let p = Params::default();
-    let u = steady_inputs(0.5 * p.v_min, &p, 1.01);
+    let u = steady_inputs(0.5 * p.min_speed, &p, 1.01);
     let mut noise = vehicle::SlipNoiseEstimator::default();
-    let m = vehicle::Measurement::build(
-        &p,
-        &u,
-        &vehicle::operating_point_signals(&u),
-        &mut noise,
-        1e-3,
-    );
-    let nominal = nalgebra::Matrix3::from_diagonal(&Vector3::new(p.r_ax, p.r_ay, p.r_rdot));
+    let m = noise.update_and_measure(&p, &u, &vehicle::operating_point_signals(&u), 1e-3);
+    let nominal = nalgebra::Matrix3::from_diagonal(&Vector3::new(
+        p.meas_noise_ax,
+        p.meas_noise_ay,
+        p.meas_noise_yaw_acc,
+    ));
     assert_eq!(m.h, vehicle::MeasurementMatrix::zeros());
     assert_eq!(m.noise(&nominal, &nalgebra::Vector4::repeat(0.8)), nominal);
     assert_eq!(noise, vehicle::SlipNoiseEstimator::default());
@@ -193,13 +217,13 @@ fn measurement_mean_and_r_are_the_moments_of_h_mu_over_the_slip_error() {
     // caught; the curvature part is too small here and is checked per wheel above.
     use rand_distr::{Distribution, Normal};
     let p = Params {
-        slip_noise: 3e-4,
+        slip_ratio_noise: 3e-4,
         ..Params::default()
     };
     let u = steady_inputs(20.0, &p, 1.004);
     let op = vehicle::operating_point_signals(&u);
     let mut noise = vehicle::SlipNoiseEstimator::default();
-    let m = vehicle::Measurement::build(&p, &u, &op, &mut noise, 1e-3);
+    let m = noise.update_and_measure(&p, &u, &op, 1e-3);
     let mu = nalgebra::Vector4::new(0.8, 0.7, 0.9, 0.85);
     let r_slip = m.noise(&nalgebra::Matrix3::zeros(), &mu);
 
@@ -207,7 +231,7 @@ fn measurement_mean_and_r_are_the_moments_of_h_mu_over_the_slip_error() {
     let loads = vehicle::wheel_loads(&p, op[0], op[1]);
     let alpha = vehicle::slip_angles(&p, d, op[3], beta, op[2]);
     let lambda = vehicle::slip_ratios(&p, d, op[3], beta, op[2], &[op[4], op[5], op[6], op[7]]);
-    let var = p.slip_noise * p.slip_noise;
+    let var = p.slip_ratio_noise * p.slip_ratio_noise;
     let k2 = vehicle::SLIP_RESOLVED_SIGMAS.powi(2);
     let shrunk: [(f64, f64); 4] = std::array::from_fn(|i| {
         let prior = (lambda[i] * lambda[i] - k2 * var).max(0.0);
@@ -239,11 +263,11 @@ fn measurement_mean_and_r_are_the_moments_of_h_mu_over_the_slip_error() {
         cov.diagonal()
     );
     assert!(
-        lambda[0] > 10.0 * p.slip_noise && lambda[2] > 10.0 * p.slip_noise,
+        lambda[0] > 10.0 * p.slip_ratio_noise && lambda[2] > 10.0 * p.slip_ratio_noise,
         "{lambda:?}"
     );
     assert!(
-        lambda[1].abs() < 3.0 * p.slip_noise && lambda[3].abs() < 3.0 * p.slip_noise,
+        lambda[1].abs() < 3.0 * p.slip_ratio_noise && lambda[3].abs() < 3.0 * p.slip_ratio_noise,
         "{lambda:?}"
     );
     assert!((y - mean).norm() < 1e-3 * mean.norm());

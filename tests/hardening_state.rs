@@ -116,19 +116,14 @@ fn crafted_states_with_a_valid_checksum_are_refused_or_harmless() {
     let snap = decode(&bytes);
 
     let mut s = snap.clone();
-    s.machine = 5; // Fatal is never saved
+    s.model_state = 5; // Fatal is never saved
+    refused(&f, &crafted(&s), "model state 5", "invalid model state 5");
+    s.model_state = 200;
     refused(
         &f,
         &crafted(&s),
-        "machine state 5",
-        "invalid machine state 5",
-    );
-    s.machine = 200;
-    refused(
-        &f,
-        &crafted(&s),
-        "machine state 200",
-        "invalid machine state 200",
+        "model state 200",
+        "invalid model state 200",
     );
 
     let mut s = snap.clone();

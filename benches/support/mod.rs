@@ -126,11 +126,11 @@ pub fn drive(delta: f64, noise: f64, n: usize, seed: u64) -> Vec<Inputs> {
     let yaw_rate = steady_yaw_rate(&p, delta);
     let acc = accelerations(&p, delta, yaw_rate);
     let omega = wheel_speeds(&p, delta, yaw_rate);
-    let rack = delta / p.rack_to_wheel;
-    let gear = p.g_m / p.r_p;
+    let rack = delta / p.rack_to_wheel_ratio;
+    let gear = p.gearbox_ratio / p.pinion_radius;
     // Motor torque balances the rack force through the gear; the shaft twists by T/K_m.
     let torque = table_force(SPEED, MU, delta.abs()) * delta.signum() / gear;
-    let motor_angle = gear * rack + torque / p.k_m;
+    let motor_angle = gear * rack + torque / p.shaft_stiffness;
     let mut rng = StdRng::seed_from_u64(seed);
     let scale = noise;
     let mut noise =

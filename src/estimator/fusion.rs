@@ -24,91 +24,9 @@
 //! 1-σ as independent errors plus their disagreement (see [`fuse`]).
 
 use super::params::Params;
-use super::{Inputs, Segment};
-
-/// Limits beyond which an input is treated as garbage, not as a driving state: |δ| > 1 rad,
-/// |v| > 100 m/s, |a| > 50 m/s², |r| > 10 rad/s, |β| > 1 rad, |ω| > 1000 rad/s,
-/// |θ_m| > 10⁴ rad, |X_r| > 1 m, |T_m| > 10³ N·m. Each is several times the physical range.
-const ANGLE_LIMIT: f64 = 1.0;
-const SPEED_LIMIT: f64 = 100.0;
-const ACCEL_LIMIT: f64 = 50.0;
-const YAW_RATE_LIMIT: f64 = 10.0;
-const WHEEL_SPEED_LIMIT: f64 = 1000.0;
-const MOTOR_ANGLE_LIMIT: f64 = 1.0e4;
-const RACK_POSITION_LIMIT: f64 = 1.0;
-const MOTOR_TORQUE_LIMIT: f64 = 1.0e3;
-
-fn within(x: f64, limit: f64) -> bool {
-    x.abs() <= limit // false for NaN
-}
-
-/// Every input is finite and physically plausible.
-pub fn inputs_are_sane(u: &Inputs) -> bool {
-    within(u.front_wheel_angle, ANGLE_LIMIT)
-        && within(u.vehicle_speed, SPEED_LIMIT)
-        && within(u.longitudinal_acceleration, ACCEL_LIMIT)
-        && within(u.lateral_acceleration, ACCEL_LIMIT)
-        && within(u.yaw_rate, YAW_RATE_LIMIT)
-        && within(u.sideslip_angle, ANGLE_LIMIT)
-        && u.wheel_speed.iter().all(|&w| within(w, WHEEL_SPEED_LIMIT))
-        && within(u.motor_angle, MOTOR_ANGLE_LIMIT)
-        && within(u.rack_position, RACK_POSITION_LIMIT)
-        && within(u.motor_torque, MOTOR_TORQUE_LIMIT)
-}
-
-/// Why the AUKF may not move μ this sample.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Hold {
-    /// v_x below `minSpeed`, standstill or reversing: slip quantities are undefined.
-    Speed,
-    /// max column norm of H below `minSensitivity`: the measurement barely depends on μ.
-    Sensitivity,
-    /// Friction utilisation below `minTireUtilisation`: a physical tire is in its linear
-    /// range, where the force does not depend on μ at all.
-    Utilisation,
-}
-
-/// The AUKF's excitation gate. Friction utilisation is measured at the vehicle level,
-/// sqrt(a_x² + a_y²)/(μ̂ g) with μ̂ the current mean estimate: it needs no tire model, and
-/// it is exactly what a μ-scaled plant ("force" mode, set minTireUtilisation = 0) does not
-/// need. Using μ̂ means a μ over-estimate under-reads utilisation, so the gate errs on the
-/// side of holding.
-pub fn aukf_excitation(
-    p: &Params,
-    v_x: f64,
-    sensitivity: f64,
-    a_x: f64,
-    a_y: f64,
-    mu_hat: f64,
-) -> Result<(), Hold> {
-    if v_x.is_nan() || v_x < p.v_min || v_x <= 0.0 {
-        return Err(Hold::Speed);
-    }
-    if sensitivity.is_nan() || sensitivity < p.min_sensitivity {
-        return Err(Hold::Sensitivity);
-    }
-    let utilisation = a_x.hypot(a_y) / (mu_hat.max(p.mu_min) * p.gravity);
-    if utilisation.is_nan() || utilisation < p.min_saturation {
-        return Err(Hold::Utilisation);
-    }
-    Ok(())
-}
-
-/// Time since the inputs were last unusable; validity waits `recoveryTime` of sane input.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RecoveryTimer {
-    pub sane_for: f64,
-}
-
-impl RecoveryTimer {
-    pub fn observe(&mut self, sane: bool, dt: f64) {
-        self.sane_for = if sane { self.sane_for + dt } else { 0.0 };
-    }
-
-    pub fn recovered(&self, p: &Params) -> bool {
-        self.sane_for >= p.hold_timeout
-    }
-}
+use super::signals::Segment;
+use super::state_io::StateVisitor;
+use super::validity;
 
 /// Rack weight w ∈ [0, 1] and the segment it reports.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -126,8 +44,14 @@ pub struct SegmentSelector {
 }
 
 impl SegmentSelector {
+    /// The play operator's state, in its serialized order.
+    pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
+        v.f64(&mut self.play)?;
+        v.bool(&mut self.primed)
+    }
+
     pub fn weigh(&mut self, abs_delta: f64, p: &Params) -> Weighting {
-        let half = 0.5 * p.hysteresis;
+        let half = 0.5 * p.angle_hysteresis;
         self.play = if self.primed {
             self.play.clamp(abs_delta - half, abs_delta + half)
         } else {
@@ -140,10 +64,10 @@ impl SegmentSelector {
         if !p.smooth_blend {
             return hard_switch(angle, p);
         }
-        let span = p.theta_high - p.theta_low;
+        let span = p.angle_high - p.angle_low;
         let w = if span > 0.0 {
-            ((angle - p.theta_low) / span).clamp(0.0, 1.0)
-        } else if angle >= p.theta_high {
+            ((angle - p.angle_low) / span).clamp(0.0, 1.0)
+        } else if angle >= p.angle_high {
             1.0
         } else {
             0.0
@@ -162,12 +86,12 @@ impl SegmentSelector {
 /// The paper's hard switch on the play operator's |δ|: AUKF below θ_low, rack above
 /// θ_high, the average between.
 fn hard_switch(abs_delta: f64, p: &Params) -> Weighting {
-    if abs_delta < p.theta_low {
+    if abs_delta < p.angle_low {
         Weighting {
             w_rack: 0.0,
             segment: Segment::Aukf,
         }
-    } else if abs_delta > p.theta_high {
+    } else if abs_delta > p.angle_high {
         Weighting {
             w_rack: 1.0,
             segment: Segment::Rack,
@@ -228,6 +152,6 @@ pub fn fuse(aukf: Source, rack: Source, w: &Weighting) -> Source {
     Source {
         mu: wa * aukf.mu + wr * rack.mu,
         std: ((wa * aukf.std).powi(2) + (wr * rack.std).powi(2) + disagreement).sqrt(),
-        valid: (wa == 0.0 || aukf.valid) && (wr == 0.0 || rack.valid),
+        valid: validity::fused(wa, wr, aukf.valid, rack.valid),
     }
 }

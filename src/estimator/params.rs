@@ -48,6 +48,10 @@ macro_rules! params {
             }
         }
 
+        /// Each field and its FMI name: the field is the name in snake case.
+        #[cfg(test)]
+        const FIELD_NAMES: &[(&str, &str)] = &[$( (stringify!($field), $name), )*];
+
         /// The parameter table, in FMI value-reference order.
         pub const PARAMS: &[ParamSpec] = &[
             $( ParamSpec {
@@ -73,77 +77,77 @@ macro_rules! params {
 
 params! {
     // --- Vehicle (Table 2) ---
-    mass: f64 = 1765.0; "vehicleMass", Real, "kg", false, [100.0, 1.0e5], "Vehicle mass (Table 2).";
-    a: f64 = 1.2; "cgToFrontAxle", Real, "m", false, [0.1, 10.0], "Distance from the CG to the front axle (Table 2).";
-    b: f64 = 1.4; "cgToRearAxle", Real, "m", false, [0.1, 10.0], "Distance from the CG to the rear axle (Table 2).";
-    h_cg: f64 = 0.5; "cgHeight", Real, "m", false, [0.0, 5.0], "CG height (Table 2).";
-    track: f64 = 1.6; "trackWidth", Real, "m", false, [0.5, 5.0], "Track width, same front and rear (Table 2).";
+    vehicle_mass: f64 = 1765.0; "vehicleMass", Real, "kg", false, [100.0, 1.0e5], "Vehicle mass (Table 2).";
+    cg_to_front_axle: f64 = 1.2; "cgToFrontAxle", Real, "m", false, [0.1, 10.0], "Distance from the CG to the front axle (Table 2).";
+    cg_to_rear_axle: f64 = 1.4; "cgToRearAxle", Real, "m", false, [0.1, 10.0], "Distance from the CG to the rear axle (Table 2).";
+    cg_height: f64 = 0.5; "cgHeight", Real, "m", false, [0.0, 5.0], "CG height (Table 2).";
+    track_width: f64 = 1.6; "trackWidth", Real, "m", false, [0.5, 5.0], "Track width, same front and rear (Table 2).";
     wheel_radius: f64 = 0.354; "wheelRadius", Real, "m", false, [0.1, 2.0], "Wheel rolling radius (Table 2).";
-    c_x: f64 = 10_803_737.0; "longitudinalStiffness", Real, "N", false, [1.0e3, 1.0e9], "Dugoff longitudinal slip stiffness C_x per wheel (Table 2; printed unit N/rad, used per unit slip).";
-    c_y: f64 = 105_344.0; "corneringStiffness", Real, "N/rad", false, [1.0e3, 1.0e7], "Dugoff cornering stiffness C_y per wheel (Table 2).";
-    i_z: f64 = 2965.0; "yawInertia", Real, "kg.m2", false, [10.0, 1.0e6], "Yaw moment of inertia; choice: m*a*b, the paper omits it.";
+    longitudinal_stiffness: f64 = 10_803_737.0; "longitudinalStiffness", Real, "N", false, [1.0e3, 1.0e9], "Dugoff longitudinal slip stiffness C_x per wheel (Table 2; printed unit N/rad, used per unit slip).";
+    cornering_stiffness: f64 = 105_344.0; "corneringStiffness", Real, "N/rad", false, [1.0e3, 1.0e7], "Dugoff cornering stiffness C_y per wheel (Table 2).";
+    yaw_inertia: f64 = 2965.0; "yawInertia", Real, "kg.m2", false, [10.0, 1.0e6], "Yaw moment of inertia; choice: m*a*b, the paper omits it.";
     gravity: f64 = 9.81; "gravity", Real, "m/s2", false, [1.0, 20.0], "Gravitational acceleration.";
 
     // --- Steer-by-wire actuator (Table 1) ---
-    j_m: f64 = 0.00085; "motorInertia", Real, "kg.m2", false, [1.0e-6, 1.0], "Motor rotor inertia J_m (Table 1).";
-    b_m: f64 = 0.00022; "motorDamping", Real, "N.m.s/rad", false, [0.0, 10.0], "Motor viscous damping B_m (Table 1).";
-    k_m: f64 = 20_000.0; "shaftStiffness", Real, "N.m/rad", false, [1.0, 1.0e7], "Drive shaft torsional stiffness K_m (Table 1).";
-    g_m: f64 = 16.5; "gearboxRatio", Real, "1", false, [1.0, 1000.0], "Gearbox reduction ratio G_m (Table 1).";
-    r_p: f64 = 0.0078; "pinionRadius", Real, "m", false, [1.0e-4, 0.1], "Pinion pitch circle radius r_p (Table 1).";
-    m_r: f64 = 2.25; "rackMass", Real, "kg", false, [0.01, 100.0], "Rack mass m_r (Table 1).";
-    b_r: f64 = 651.0; "rackDamping", Real, "N.s/m", false, [0.0, 1.0e5], "Rack viscous damping B_r (Table 1).";
-    rack_to_wheel: f64 = 8.0; "rackToWheelRatio", Real, "rad/m", false, [0.1, 100.0], "Kinematic ratio delta = ratio * X_r; choice: 8 rad/m (about +-35 deg over +-75 mm of rack travel).";
+    motor_inertia: f64 = 0.00085; "motorInertia", Real, "kg.m2", false, [1.0e-6, 1.0], "Motor rotor inertia J_m (Table 1).";
+    motor_damping: f64 = 0.00022; "motorDamping", Real, "N.m.s/rad", false, [0.0, 10.0], "Motor viscous damping B_m (Table 1).";
+    shaft_stiffness: f64 = 20_000.0; "shaftStiffness", Real, "N.m/rad", false, [1.0, 1.0e7], "Drive shaft torsional stiffness K_m (Table 1).";
+    gearbox_ratio: f64 = 16.5; "gearboxRatio", Real, "1", false, [1.0, 1000.0], "Gearbox reduction ratio G_m (Table 1).";
+    pinion_radius: f64 = 0.0078; "pinionRadius", Real, "m", false, [1.0e-4, 0.1], "Pinion pitch circle radius r_p (Table 1).";
+    rack_mass: f64 = 2.25; "rackMass", Real, "kg", false, [0.01, 100.0], "Rack mass m_r (Table 1).";
+    rack_damping: f64 = 651.0; "rackDamping", Real, "N.s/m", false, [0.0, 1.0e5], "Rack viscous damping B_r (Table 1).";
+    rack_to_wheel_ratio: f64 = 8.0; "rackToWheelRatio", Real, "rad/m", false, [0.1, 100.0], "Kinematic ratio delta = ratio * X_r; choice: 8 rad/m (about +-35 deg over +-75 mm of rack travel).";
 
     // --- Filter (AUKF / UKF, Section 3.1) ---
     filter_type: i32 = 1; "filterType", Integer, "", false, [0.0, 1.0], "0: plain UKF, 1: AUKF (adaptive weighting, Sage-Husa noise estimator).";
-    mu_init: f64 = 0.5; "muInitial", Real, "1", false, [0.05, 1.2], "Initial mu estimate per wheel; choice: 0.5 (the paper starts at 0).";
-    p0: f64 = 1.0; "muInitialVariance", Real, "1", false, [1.0e-6, 10.0], "Initial variance of each wheel's mu (the paper's P_0 = I).";
-    wheel_corr: f64 = 0.99; "wheelMuCorrelation", Real, "1", false, [0.0, 0.999], "Correlation between the four wheel mu's in P0 and Q; choice: 0.99, one road under all wheels (the paper's P0 = I is 0). Keeps the mean mu observable when H (3 rows, 4 wheels) leaves a wheel-split direction unobserved.";
-    split_tau: f64 = 0.5; "wheelSplitTime", Real, "s", true, [1.0e-2, 1.0e4], "Time constant with which the wheel mu's revert to their common mean (process model: common random walk plus a mean-reverting split); choice: 0.5 s. A pure random walk integrates any small model error into the left/right split, which 3 measurements barely observe.";
-    q_mu: f64 = 1.0e-6; "processNoiseMu", Real, "1", true, [1.0e-12, 1.0], "Random-walk process noise variance of the common mu per step, the nominal Q (the Sage-Husa Q-hat is 1x..100x of it, in its shape); choice: 1e-6, about 0.03 per second at 1 kHz.";
-    r_ax: f64 = 0.05; "measNoiseAx", Real, "m2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of a_x; choice: 0.05 (0.22 m/s2 1-sigma: IMU noise plus tire-model error).";
-    r_ay: f64 = 0.05; "measNoiseAy", Real, "m2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of a_y; choice: 0.05 (0.22 m/s2 1-sigma: IMU noise plus tire-model error).";
-    r_rdot: f64 = 1.0; "measNoiseYawAcc", Real, "rad2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of the filtered yaw acceleration; choice: 1.0, its white-noise equivalent: a 0.002 rad/s gyro at 1 kHz gives about 0.1 rad2/s4 through the 20 ms derivative filter, correlated over about 2 tau/dt = 40 samples, which the white-noise filter must see as about 10x larger.";
+    mu_initial: f64 = 0.5; "muInitial", Real, "1", false, [0.05, 1.2], "Initial mu estimate per wheel; choice: 0.5 (the paper starts at 0).";
+    mu_initial_variance: f64 = 1.0; "muInitialVariance", Real, "1", false, [1.0e-6, 10.0], "Initial variance of each wheel's mu (the paper's P_0 = I).";
+    wheel_mu_correlation: f64 = 0.99; "wheelMuCorrelation", Real, "1", false, [0.0, 0.999], "Correlation between the four wheel mu's in P0 and Q; choice: 0.99, one road under all wheels (the paper's P0 = I is 0). Keeps the mean mu observable when H (3 rows, 4 wheels) leaves a wheel-split direction unobserved.";
+    wheel_split_time: f64 = 0.5; "wheelSplitTime", Real, "s", true, [1.0e-2, 1.0e4], "Time constant with which the wheel mu's revert to their common mean (process model: common random walk plus a mean-reverting split); choice: 0.5 s. A pure random walk integrates any small model error into the left/right split, which 3 measurements barely observe.";
+    process_noise_mu: f64 = 1.0e-6; "processNoiseMu", Real, "1", true, [1.0e-12, 1.0], "Random-walk process noise variance of the common mu per step, the nominal Q (the Sage-Husa Q-hat is 1x..100x of it, in its shape); choice: 1e-6, about 0.03 per second at 1 kHz.";
+    meas_noise_ax: f64 = 0.05; "measNoiseAx", Real, "m2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of a_x; choice: 0.05 (0.22 m/s2 1-sigma: IMU noise plus tire-model error).";
+    meas_noise_ay: f64 = 0.05; "measNoiseAy", Real, "m2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of a_y; choice: 0.05 (0.22 m/s2 1-sigma: IMU noise plus tire-model error).";
+    meas_noise_yaw_acc: f64 = 1.0; "measNoiseYawAcc", Real, "rad2/s4", true, [1.0e-8, 100.0], "Measurement noise variance of the filtered yaw acceleration; choice: 1.0, its white-noise equivalent: a 0.002 rad/s gyro at 1 kHz gives about 0.1 rad2/s4 through the 20 ms derivative filter, correlated over about 2 tau/dt = 40 samples, which the white-noise filter must see as about 10x larger.";
     mu_min: f64 = 0.05; "muMin", Real, "1", false, [0.0, 1.0], "Lower clamp of mu.";
     mu_max: f64 = 1.2; "muMax", Real, "1", false, [0.5, 2.0], "Upper clamp of mu.";
     ut_alpha: f64 = 1.0; "utAlpha", Real, "1", false, [1.0e-4, 1.0], "Unscented transform spread alpha.";
     ut_beta: f64 = 2.0; "utBeta", Real, "1", false, [0.0, 10.0], "Unscented transform prior-knowledge beta.";
     ut_kappa: f64 = 0.0; "utKappa", Real, "1", false, [-3.0, 10.0], "Unscented transform secondary scaling kappa.";
-    zeta: f64 = 3.0; "divergenceThreshold", Real, "1", true, [1.0, 100.0], "Covariance-matching divergence threshold zeta (> 1) on the innovation ratio y'y/tr(P_yy) averaged over 2*max(yawAccFilterTime, loadTransferFilterTime) = 0.1 s (deviation: the paper tests one sample, which coloured innovations fire). Choice: 3; even if the colour left only 3 independent samples in the window, consistent data exceeds it with probability 2.9 % (chi2_3 > 9).";
-    decay_b: f64 = 0.95; "innovationDecay", Real, "1", true, [0.0, 0.9999], "Decay coefficient b of the running innovation covariance.";
-    forget_c: f64 = 0.98; "forgettingFactor", Real, "1", true, [0.5, 0.9999], "Sage-Husa forgetting factor c.";
-    load_tau: f64 = 0.05; "loadTransferFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the low-pass on a_x, a_y, yaw rate, v_x and wheel speeds at which the wheel loads, slips and H are evaluated; choice: 0.05 s, the body's roll time scale. Raw signals would put the same noise into H and y, whose correlation biases mu (errors in variables).";
-    slip_noise: f64 = 5.0e-5; "slipRatioNoise", Real, "1", true, [0.0, 0.1], "1-sigma of a slip-ratio error common to all wheels that the signals' own noise cannot reveal (speed-sensor scale, rolling-radius error); added to the online estimate of the slip noise (from the raw-minus-low-passed slip ratios). H is the expectation of the Dugoff forces over that slip error (3-point unscented rule) and the force spread enters R. Choice: 5e-5 (0.7 mm/s at 14 m/s); an unneeded floor biases mu high at high utilisation.";
-    yaw_acc_tau: f64 = 0.02; "yawAccFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the filtered yaw-rate derivative; choice: 0.02 s, noise of a raw difference falls by about 30x at 1 kHz.";
+    divergence_threshold: f64 = 3.0; "divergenceThreshold", Real, "1", true, [1.0, 100.0], "Covariance-matching divergence threshold zeta (> 1) on the innovation ratio y'y/tr(P_yy) averaged over 2*max(yawAccFilterTime, loadTransferFilterTime) = 0.1 s (deviation: the paper tests one sample, which coloured innovations fire). Choice: 3; even if the colour left only 3 independent samples in the window, consistent data exceeds it with probability 2.9 % (chi2_3 > 9).";
+    innovation_decay: f64 = 0.95; "innovationDecay", Real, "1", true, [0.0, 0.9999], "Decay coefficient b of the running innovation covariance.";
+    forgetting_factor: f64 = 0.98; "forgettingFactor", Real, "1", true, [0.5, 0.9999], "Sage-Husa forgetting factor c.";
+    load_transfer_filter_time: f64 = 0.05; "loadTransferFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the low-pass on a_x, a_y, yaw rate, v_x and wheel speeds at which the wheel loads, slips and H are evaluated; choice: 0.05 s, the body's roll time scale. Raw signals would put the same noise into H and y, whose correlation biases mu (errors in variables).";
+    slip_ratio_noise: f64 = 5.0e-5; "slipRatioNoise", Real, "1", true, [0.0, 0.1], "1-sigma of a slip-ratio error common to all wheels that the signals' own noise cannot reveal (speed-sensor scale, rolling-radius error); added to the online estimate of the slip noise (from the raw-minus-low-passed slip ratios). H is the expectation of the Dugoff forces over that slip error (3-point unscented rule) and the force spread enters R. Choice: 5e-5 (0.7 mm/s at 14 m/s); an unneeded floor biases mu high at high utilisation.";
+    yaw_acc_filter_time: f64 = 0.02; "yawAccFilterTime", Real, "s", true, [1.0e-4, 1.0], "Time constant of the filtered yaw-rate derivative; choice: 0.02 s, noise of a raw difference falls by about 30x at 1 kHz.";
 
     // --- Rack-force ESO (Section 3.3.1) ---
-    eso_sigma_theta: f64 = 2.0e-4; "esoMotorAngleNoise", Real, "rad", false, [1.0e-9, 1.0], "Motor-angle sensor noise std used to choose the ESO gains.";
-    eso_sigma_xr: f64 = 2.0e-6; "esoRackPositionNoise", Real, "m", false, [1.0e-10, 1.0e-2], "Rack-position sensor noise std used to choose the ESO gains.";
-    eso_sigma_tm: f64 = 0.02; "esoMotorTorqueNoise", Real, "N.m", false, [1.0e-9, 10.0], "Motor-torque noise std used to choose the ESO gains.";
-    eso_force_rate: f64 = 3.0e4; "esoForceRateNoise", Real, "N/s", false, [1.0, 1.0e9], "Drift of the rack-force rate used to choose the ESO gains (the rate is a random walk whose std grows by this much in 1 s); sets its bandwidth. Choice: 3e4 N/s minimises the noisy 2 Hz, 1 kN tracking error.";
+    eso_motor_angle_noise: f64 = 2.0e-4; "esoMotorAngleNoise", Real, "rad", false, [1.0e-9, 1.0], "Motor-angle sensor noise std used to choose the ESO gains.";
+    eso_rack_position_noise: f64 = 2.0e-6; "esoRackPositionNoise", Real, "m", false, [1.0e-10, 1.0e-2], "Rack-position sensor noise std used to choose the ESO gains.";
+    eso_motor_torque_noise: f64 = 0.02; "esoMotorTorqueNoise", Real, "N.m", false, [1.0e-9, 10.0], "Motor-torque noise std used to choose the ESO gains.";
+    eso_force_rate_noise: f64 = 3.0e4; "esoForceRateNoise", Real, "N/s", false, [1.0, 1.0e9], "Drift of the rack-force rate used to choose the ESO gains (the rate is a random walk whose std grows by this much in 1 s); sets its bandwidth. Choice: 3e4 N/s minimises the noisy 2 Hz, 1 kN tracking error.";
 
     // --- Rack-force table inversion (Section 3.3.2) ---
-    force_resolution: f64 = 40.0; "rackForceResolution", Real, "N", true, [0.0, 1.0e5], "Curves closer than this are not distinguishable: mu from rack force is not identifiable there.";
+    rack_force_resolution: f64 = 40.0; "rackForceResolution", Real, "N", true, [0.0, 1.0e5], "Curves closer than this are not distinguishable: mu from rack force is not identifiable there.";
 
     // --- Segmented fusion (Section 4.1.2) ---
-    theta_low: f64 = 0.048520; "angleLow", Real, "rad", true, [0.0, 0.5], "Below this |delta| mu comes from the AUKF (2.78 deg).";
-    theta_high: f64 = 0.055851; "angleHigh", Real, "rad", true, [0.0, 0.5], "Above this |delta| mu comes from the rack force (3.2 deg).";
+    angle_low: f64 = 0.048520; "angleLow", Real, "rad", true, [0.0, 0.5], "Below this |delta| mu comes from the AUKF (2.78 deg).";
+    angle_high: f64 = 0.055851; "angleHigh", Real, "rad", true, [0.0, 0.5], "Above this |delta| mu comes from the rack force (3.2 deg).";
     smooth_blend: bool = false; "smoothBlend", Boolean, "", true, [0.0, 1.0], "Smooth blend (rack weight ramping linearly across the band) instead of the paper's hard switch.";
-    hysteresis: f64 = 0.0035; "angleHysteresis", Real, "rad", true, [0.0, 0.1], "Hysteresis on the segment thresholds, for the hard switch and the smooth blend (a play operator on |delta|: rising, a threshold switches at exactly its value, as printed in the paper, falling at -h); choice: 0.2 deg, 6x the hil delta noise (the paper has none; 0 gives its switch exactly).";
+    angle_hysteresis: f64 = 0.0035; "angleHysteresis", Real, "rad", true, [0.0, 0.1], "Hysteresis on the segment thresholds, for the hard switch and the smooth blend (a play operator on |delta|: rising, a threshold switches at exactly its value, as printed in the paper, falling at -h); choice: 0.2 deg, 6x the hil delta noise (the paper has none; 0 gives its switch exactly).";
 
     // --- Validity / excitation gate (method notes 7) ---
-    v_min: f64 = 3.0; "minSpeed", Real, "m/s", true, [0.0, 50.0], "Below this speed (or reversing) the estimate is held.";
+    min_speed: f64 = 3.0; "minSpeed", Real, "m/s", true, [0.0, 50.0], "Below this speed (or reversing) the estimate is held.";
     min_sensitivity: f64 = 5.0; "minSensitivity", Real, "1", true, [0.0, 1.0e4], "Minimum |dh/dmu| for the AUKF to move mu, as ||R^-1/2 H 1||: how many measurement-noise sigmas a unit change of the road mu moves [a_x, a_y, yaw acc]. Choice: 5 (a 0.2 change of mu is one sigma per sample); straight driving reads below 1.";
-    min_saturation: f64 = 0.5; "minTireUtilisation", Real, "1", true, [0.0, 1.0], "Minimum friction utilisation sqrt(a_x^2 + a_y^2)/(mu_hat g) for the AUKF to move mu: a physical tire hides mu in its linear range. Choice: 0.5 (at 0.33 a peak-scaled plant still read mu 12 % high). Set 0 for a plant whose whole tire curve scales with mu (CarSim-like force mode).";
-    hold_timeout: f64 = 0.2; "recoveryTime", Real, "s", true, [0.0, 10.0], "Sane input must persist this long before validity returns.";
+    min_tire_utilisation: f64 = 0.5; "minTireUtilisation", Real, "1", true, [0.0, 1.0], "Minimum friction utilisation sqrt(a_x^2 + a_y^2)/(mu_hat g) for the AUKF to move mu: a physical tire hides mu in its linear range. Choice: 0.5 (at 0.33 a peak-scaled plant still read mu 12 % high). Set 0 for a plant whose whole tire curve scales with mu (CarSim-like force mode).";
+    recovery_time: f64 = 0.2; "recoveryTime", Real, "s", true, [0.0, 10.0], "Sane input must persist this long before validity returns.";
     max_valid_std: f64 = 0.1; "maxValidStd", Real, "1", true, [0.0, 10.0], "The estimate is flagged valid only while its 1-sigma (muStd) is at most this; choice.";
 
     // --- Sampling ---
-    internal_step: f64 = 0.001; "internalStepSize", Real, "s", false, [1.0e-4, 0.01], "Fixed rate of the estimator; doStep runs every tick that falls inside the step.";
+    internal_step_size: f64 = 0.001; "internalStepSize", Real, "s", false, [1.0e-4, 0.01], "Fixed rate of the estimator; doStep runs every tick that falls inside the step.";
 
     // --- Rack-path validity (appended: earlier value references stay stable) ---
-    rack_static_rate: f64 = 0.035; "rackQuasiStaticRate", Real, "rad/s", true, [0.0, 10.0], "The rack mu is supported only while the ESO's rack speed, as front-wheel angle rate (rackToWheelRatio * |dX_r/dt|), is at most this (and has been, with small innovations, for five ESO error time constants): the tables are quasi-static, calibrated by slow sweeps. Choice: 0.035 rad/s (2 deg/s), the fastest calibration sweep (15 deg * 1.05 in 8 s).";
-    rack_static_innovation: f64 = 3.0; "rackQuasiStaticInnovation", Real, "1", true, [1.0, 1.0e6], "The rack mu is supported only while the running mean (over one ESO error time constant) of the ESO's normalized innovation squared per channel is at most this (1 on consistent data). Choice: 3; noise alone exceeds it with probability below 1e-6, an actuator transient the model does not follow does not.";
+    rack_quasi_static_rate: f64 = 0.035; "rackQuasiStaticRate", Real, "rad/s", true, [0.0, 10.0], "The rack mu is supported only while the ESO's rack speed, as front-wheel angle rate (rackToWheelRatio * |dX_r/dt|), is at most this (and has been, with small innovations, for five ESO error time constants): the tables are quasi-static, calibrated by slow sweeps. Choice: 0.035 rad/s (2 deg/s), the fastest calibration sweep (15 deg * 1.05 in 8 s).";
+    rack_quasi_static_innovation: f64 = 3.0; "rackQuasiStaticInnovation", Real, "1", true, [1.0, 1.0e6], "The rack mu is supported only while the running mean (over one ESO error time constant) of the ESO's normalized innovation squared per channel is at most this (1 on consistent data). Choice: 3; noise alone exceeds it with probability below 1e-6, an actuator transient the model does not follow does not.";
 
     // --- AUKF honesty (appended: earlier value references stay stable) ---
     tire_model_error: f64 = 0.12; "tireModelError", Real, "1", true, [0.0, 1.0], "Relative error of the Dugoff tire model's normalized force at full friction utilisation, growing linearly from 0 with the utilisation; enters the AUKF's muStd as a bias bound that no averaging removes. Choice: 0.12. Measured on the force-mode plant (a_y row: Magic-Formula vs Dugoff F0 force sums at the plant's own slip angles and loads, last 2 s of the 8 paper levels): |error|/utilisation 0.036-0.137, RMS 0.104; it predicts the sim AUKF bias to 0.3 points.";
@@ -153,7 +157,7 @@ params! {
     variance_weighted_blend: bool = true; "varianceWeightedBlend", Boolean, "", true, [0.0, 1.0], "Between angleLow and angleHigh (hard switch) weigh the AUKF and the rack mu by their inverse variances instead of the paper's plain average (false gives the paper's average).";
 
     // --- Rack-path honesty (appended: earlier value references stay stable) ---
-    table_force_error: f64 = 15.0; "rackTableForceError", Real, "N", true, [0.0, 1.0e5], "1-sigma of a calibrated table's force against the held quasi-static rack force (calibration sweep and interpolation between the curves); enters the rack muStd, where no averaging reduces it. rackForceResolution stays the identifiability limit. Choice: 15 N, the calibration's measured sweep-versus-hold error with margin (docs/experiments.md).";
+    rack_table_force_error: f64 = 15.0; "rackTableForceError", Real, "N", true, [0.0, 1.0e5], "1-sigma of a calibrated table's force against the held quasi-static rack force (calibration sweep and interpolation between the curves); enters the rack muStd, where no averaging reduces it. rackForceResolution stays the identifiability limit. Choice: 15 N, the calibration's measured sweep-versus-hold error with margin (docs/experiments.md).";
 }
 
 impl Params {
@@ -174,12 +178,31 @@ impl Params {
                 self.mu_min, self.mu_max
             ));
         }
-        if self.theta_low > self.theta_high {
+        if self.angle_low > self.angle_high {
             return Err(format!(
                 "angleLow {} must not exceed angleHigh {}",
-                self.theta_low, self.theta_high
+                self.angle_low, self.angle_high
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_field_is_its_fmi_name_in_snake_case() {
+        for (field, name) in FIELD_NAMES {
+            let mut snake = String::new();
+            for c in name.chars() {
+                if c.is_ascii_uppercase() {
+                    snake.push('_');
+                }
+                snake.push(c.to_ascii_lowercase());
+            }
+            assert_eq!(*field, snake, "field of {name}");
+        }
     }
 }

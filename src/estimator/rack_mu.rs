@@ -7,7 +7,12 @@
 //! (force plant, S1 hil, μ 0.32, 11.11°): rack μ mean |error| 6.0 % → 0.8 % (it was noise,
 //! the bias was −0.001), valid samples > 10 % off 1150 → 0.
 
-use super::state_io::{StateReader, StateWriter};
+use super::params::Params;
+use super::rack_observer::RackForceObserver;
+use super::rack_table::{RackTable, TableInversion};
+use super::signals::Inputs;
+use super::state_io::StateVisitor;
+use super::validity;
 
 /// Averaging time [s]: 0.1 s cuts the ESO noise ≈ 9× in σ (its long-run variance is ≈ 2.2
 /// × P⁺, and an exponential mean over 100 samples keeps 1/199 of that); short against a
@@ -67,18 +72,71 @@ impl RackMuAverage {
         self.std = dmu_dforce.abs() * (noise_var + table_error * table_error).sqrt();
     }
 
-    pub fn save(&self, w: &mut StateWriter) {
-        w.f64s(&[self.mu, self.std, self.weight_sq, self.since]);
+    /// Inverts the observed rack force `force` through the table and averages the result
+    /// over the current quasi-static stretch; holds the last μ where it is not identifiable,
+    /// the car reverses, or the ESO force is not the quasi-static force the tables store
+    /// (steering transient, observer not settled). Returns whether the rack μ is supported
+    /// this sample.
+    pub fn observe(
+        &mut self,
+        p: &Params,
+        table: &RackTable,
+        observer: &RackForceObserver,
+        u: &Inputs,
+        force: f64,
+        dt: f64,
+    ) -> bool {
+        let d = u.front_wheel_angle;
+        // Tables hold F_e at +|δ|; fold the sign so a left and a right turn read alike.
+        let folded = if d < 0.0 { -force } else { force };
+        let inverted = if validity::rack_usable(u.vehicle_speed, observer.quasi_static()) {
+            table.invert(folded, d.abs(), u.vehicle_speed, p.rack_force_resolution)
+        } else {
+            TableInversion::NotIdentifiable
+        };
+        match inverted {
+            TableInversion::Identified { mu, dmu_dforce } => {
+                // Force uncertainty: the ESO's noise as it survives the mean, plus the table's
+                // own error (`rackTableForceError`: calibration sweep vs held state and
+                // interpolation between the curves), which no averaging removes.
+                let (var, long_run) = (
+                    observer.force_std().powi(2),
+                    observer.force_long_run_variance(),
+                );
+                self.update(
+                    mu.clamp(p.mu_min, p.mu_max),
+                    dmu_dforce,
+                    var,
+                    long_run,
+                    p.rack_table_force_error,
+                    dt,
+                );
+                true
+            }
+            TableInversion::NotIdentifiable => {
+                self.interrupt();
+                false
+            }
+        }
     }
 
-    /// Refuses a state the average cannot reach: μ outside the clamp [`mu_min`, `mu_max`]
-    /// every inversion passes through, a negative or non-finite σ, Σw² outside (0, 1] or a
-    /// negative time. (Found by tests/hardening_state.rs: a crafted μ of 1e300 survived the
-    /// mean and made muStd NaN.)
-    pub fn load(&mut self, r: &mut StateReader, mu_min: f64, mu_max: f64) -> Result<(), String> {
-        let mut v = [0.0; 4];
-        r.f64s(&mut v)?;
-        let [mu, std, weight_sq, since] = v;
+    /// The dynamic state, in its serialized order. A loaded state the average cannot reach
+    /// is refused: μ outside the clamp [`mu_min`, `mu_max`] every inversion passes through, a
+    /// negative σ, Σw² outside (0, 1] or a negative time.
+    pub fn visit_state<V: StateVisitor>(
+        &mut self,
+        v: &mut V,
+        mu_min: f64,
+        mu_max: f64,
+    ) -> Result<(), String> {
+        v.f64(&mut self.mu)?;
+        v.f64(&mut self.std)?;
+        v.f64(&mut self.weight_sq)?;
+        v.f64(&mut self.since)?;
+        if !V::LOADING {
+            return Ok(());
+        }
+        let (mu, std, weight_sq, since) = (self.mu, self.std, self.weight_sq, self.since);
         if !(mu >= mu_min && mu <= mu_max) {
             return Err(format!(
                 "estimator state: rack mu {mu} outside [{mu_min}, {mu_max}]"
@@ -93,12 +151,6 @@ impl RackMuAverage {
         {
             return Err(format!("estimator state: rack mean (sigma {std}, weights {weight_sq}, age {since}) is unreachable"));
         }
-        *self = Self {
-            mu,
-            std,
-            weight_sq,
-            since,
-        };
         Ok(())
     }
 }

@@ -28,10 +28,12 @@
 //!   parameters. [`RackForceObserver::injection_gains`] expresses them as continuous-time
 //!   injection gains in eq. 40's layout (Z_1…Z_6, plus the cross terms eq. 40 omits).
 
-use nalgebra::{balancing, SMatrix, SVector};
+use nalgebra::{SMatrix, SVector};
 
+use super::linalg::expm_balanced;
 use super::params::Params;
-use super::state_io::{StateReader, StateWriter};
+use super::state_io::StateVisitor;
+use super::validity::QuasiStaticLimits;
 
 /// Observer state count: θ_m, θ̇_m, X_r, Ẋ_r, F_e, Ḟ_e.
 pub const NX: usize = 6;
@@ -50,16 +52,6 @@ fn output_matrix() -> SMatrix<f64, 2, NX> {
     c
 }
 
-/// exp(M) for a 6×6 block matrix, balanced first: the actuator mixes radians, metres and
-/// newtons over 14 orders of magnitude, and balancing keeps scaling-and-squaring accurate.
-pub fn expm_balanced(m: &Augmented) -> Augmented {
-    let mut b = *m;
-    let d = balancing::balance_parlett_reinsch(&mut b);
-    let mut e = b.exp();
-    balancing::unbalance(&mut e, &d);
-    e
-}
-
 /// Continuous-time actuator model with F_e as a fifth (constant) state: ẋ = A x + b T_m.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ActuatorModel {
@@ -69,20 +61,23 @@ pub struct ActuatorModel {
 
 impl ActuatorModel {
     pub fn new(p: &Params) -> Self {
-        let g = p.g_m / p.r_p; // rack metres → motor radians
+        // The plant's symbols (Table 1).
+        let (j_m, b_m, k_m) = (p.motor_inertia, p.motor_damping, p.shaft_stiffness);
+        let (m_r, b_r) = (p.rack_mass, p.rack_damping);
+        let g = p.gearbox_ratio / p.pinion_radius; // rack metres → motor radians
         let mut a = StateMatrix::zeros();
         a[(0, 1)] = 1.0;
-        a[(1, 0)] = -p.k_m / p.j_m;
-        a[(1, 1)] = -p.b_m / p.j_m;
-        a[(1, 2)] = p.k_m * g / p.j_m;
+        a[(1, 0)] = -k_m / j_m;
+        a[(1, 1)] = -b_m / j_m;
+        a[(1, 2)] = k_m * g / j_m;
         a[(2, 3)] = 1.0;
-        a[(3, 0)] = p.k_m * g / p.m_r;
-        a[(3, 2)] = -p.k_m * g * g / p.m_r;
-        a[(3, 3)] = -p.b_r / p.m_r;
-        a[(3, FORCE)] = -1.0 / p.m_r;
+        a[(3, 0)] = k_m * g / m_r;
+        a[(3, 2)] = -k_m * g * g / m_r;
+        a[(3, 3)] = -b_r / m_r;
+        a[(3, FORCE)] = -1.0 / m_r;
         a[(FORCE, FORCE_RATE)] = 1.0;
         let mut b = StateVector::zeros();
-        b[1] = 1.0 / p.j_m;
+        b[1] = 1.0 / j_m;
         Self { a, b }
     }
 
@@ -122,10 +117,10 @@ pub struct NoiseModel {
 impl NoiseModel {
     pub fn from_params(p: &Params) -> Self {
         Self {
-            sigma_theta: p.eso_sigma_theta,
-            sigma_xr: p.eso_sigma_xr,
-            sigma_torque: p.eso_sigma_tm,
-            force_rate: p.eso_force_rate,
+            sigma_theta: p.eso_motor_angle_noise,
+            sigma_xr: p.eso_rack_position_noise,
+            sigma_torque: p.eso_motor_torque_noise,
+            force_rate: p.eso_force_rate_noise,
         }
     }
 }
@@ -271,33 +266,6 @@ const SETTLE_TIME_CONSTANTS: f64 = 5.0;
 /// while the estimate stayed flagged valid.
 const JUMP_SIGMAS: f64 = 1000.0;
 
-/// When the ESO force is the quasi-static force a rack table stores (the `rackQuasiStatic*`
-/// parameters, already converted to rack units).
-///
-/// Deviation (the paper inverts the table whenever |δ| is large): the tables are calibrated
-/// by slow δ sweeps, F_μ(δ; v) at Ẍ_r ≈ 0, and the ESO lags the true force by up to 1.7 kN
-/// while the actuator accelerates or stops the rack (docs/experiments.md finding 5). The
-/// force counts only while |Ẋ_r| and the running ESO innovation are small, and only after
-/// that has held for the observer's own settling allowance (the transient's force error
-/// must decay first).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct QuasiStaticLimits {
-    /// Largest |Ẋ_r| [m/s].
-    pub rack_speed: f64,
-    /// Largest running mean of the normalized innovation squared per channel (1 on
-    /// consistent data).
-    pub innovation: f64,
-}
-
-impl QuasiStaticLimits {
-    pub fn from_params(p: &Params) -> Self {
-        Self {
-            rack_speed: p.rack_static_rate / p.rack_to_wheel,
-            innovation: p.rack_static_innovation,
-        }
-    }
-}
-
 /// The rack-force ESO with its design cached for the current step size.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RackForceObserver {
@@ -408,8 +376,7 @@ impl RackForceObserver {
         });
         let w = dt / (self.design.time_constant() + dt);
         self.innovation_mean += w * (nis - self.innovation_mean);
-        let still = self.rack_speed().abs() <= self.limits.rack_speed
-            && self.innovation_mean <= self.limits.innovation;
+        let still = self.limits.admit(self.rack_speed(), self.innovation_mean);
         self.static_for = if still { self.static_for + dt } else { 0.0 };
     }
 
@@ -477,22 +444,13 @@ impl RackForceObserver {
         self.design.phi * self.design.gain / self.design.dt
     }
 
-    pub fn save(&self, w: &mut StateWriter) {
-        w.f64s(self.x_prior.as_slice());
-        w.f64s(self.x_post.as_slice());
-        w.bool(self.synced);
-        w.f64(self.since_sync);
-        w.f64(self.innovation_mean);
-        w.f64(self.static_for);
-    }
-
-    pub fn load(&mut self, r: &mut StateReader) -> Result<(), String> {
-        r.f64s(self.x_prior.as_mut_slice())?;
-        r.f64s(self.x_post.as_mut_slice())?;
-        self.synced = r.bool()?;
-        self.since_sync = r.f64()?;
-        self.innovation_mean = r.f64()?;
-        self.static_for = r.f64()?;
-        Ok(())
+    /// The dynamic state, in its serialized order; the design follows from the parameters.
+    pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
+        v.f64s(self.x_prior.as_mut_slice())?;
+        v.f64s(self.x_post.as_mut_slice())?;
+        v.bool(&mut self.synced)?;
+        v.f64(&mut self.since_sync)?;
+        v.f64(&mut self.innovation_mean)?;
+        v.f64(&mut self.static_for)
     }
 }

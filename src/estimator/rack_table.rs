@@ -47,7 +47,7 @@ pub struct RackTable {
 
 /// Result of inverting an observed rack force.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum RackMu {
+pub enum TableInversion {
     /// Continuous μ and its sensitivity dμ/dF [1/N] (the local curve spacing).
     Identified {
         mu: f64,
@@ -220,10 +220,10 @@ impl RackTable {
     /// table's +|δ| convention) at |δ| = `angle`, speed `speed`. Not identifiable when the
     /// bracketing curves are closer than `resolution` [N] or out of order, or outside the
     /// table's angle/speed range.
-    pub fn invert(&self, force: f64, angle: f64, speed: f64, resolution: f64) -> RackMu {
+    pub fn invert(&self, force: f64, angle: f64, speed: f64, resolution: f64) -> TableInversion {
         let mut f = [0.0; MAX_CURVES];
         if !force.is_finite() || self.curves_at(angle, speed, &mut f).is_none() {
-            return RackMu::NotIdentifiable;
+            return TableInversion::NotIdentifiable;
         }
         let mu = &self.file.mu;
         let n = mu.len();
@@ -231,14 +231,14 @@ impl RackTable {
         let j = f[..n].partition_point(|&v| v <= force).clamp(1, n - 1) - 1;
         let gap = f[j + 1] - f[j];
         if gap.is_nan() || gap < resolution || gap <= 0.0 {
-            return RackMu::NotIdentifiable;
+            return TableInversion::NotIdentifiable;
         }
         let h = mu[j + 1] - mu[j];
         if force < f[0] || force > f[n - 1] {
             // Beyond the calibrated μ range: the outermost bracket's secant (a cubic's end
             // slope can be zero and would throw μ to infinity).
             let dmu_dforce = h / gap;
-            return RackMu::Identified {
+            return TableInversion::Identified {
                 mu: mu[j] + (force - f[j]) * dmu_dforce,
                 dmu_dforce,
             };
@@ -254,9 +254,9 @@ impl RackTable {
         let slope = cubic.derivative(t) / h;
         if slope.is_nan() || slope <= 0.0 {
             // Only at a node where the curves stop increasing (the data's own extremum).
-            return RackMu::NotIdentifiable;
+            return TableInversion::NotIdentifiable;
         }
-        RackMu::Identified {
+        TableInversion::Identified {
             mu: mu[j] + t * h,
             dmu_dforce: 1.0 / slope,
         }

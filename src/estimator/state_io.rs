@@ -1,5 +1,36 @@
-//! Little-endian word stream for `save_state`/`load_state`: every dynamic quantity is one
+//! The saved estimator state as a little-endian word stream: every dynamic quantity is one
 //! f64 or u64 word, so a round trip is bit-exact.
+//!
+//! Each component lists its dynamic fields once, in `visit_state`; the same list writes
+//! ([`StateWriter`]) and reads ([`StateReader`]) the state, so the two orders cannot drift.
+
+/// Walks a component's dynamic fields in their serialized order. The writer reads each
+/// field; the reader overwrites it with the next word.
+pub trait StateVisitor {
+    /// True while loading: checks that only a loaded state needs run then.
+    const LOADING: bool;
+    fn f64(&mut self, v: &mut f64) -> Result<(), String>;
+    fn u64(&mut self, v: &mut u64) -> Result<(), String>;
+
+    /// A flag as a u64 word, 0 or 1.
+    fn bool(&mut self, v: &mut bool) -> Result<(), String> {
+        let mut word = *v as u64;
+        self.u64(&mut word)?;
+        *v = match word {
+            0 => false,
+            1 => true,
+            w => return Err(self.flag_error(w)),
+        };
+        Ok(())
+    }
+
+    fn f64s(&mut self, v: &mut [f64]) -> Result<(), String> {
+        v.iter_mut().try_for_each(|x| self.f64(x))
+    }
+
+    /// The error for a flag word that is neither 0 nor 1 (only a reader can meet one).
+    fn flag_error(&self, word: u64) -> String;
+}
 
 /// Appends words to a byte buffer.
 pub struct StateWriter<'a> {
@@ -10,23 +41,23 @@ impl<'a> StateWriter<'a> {
     pub fn new(buf: &'a mut Vec<u8>) -> Self {
         Self { buf }
     }
+}
 
-    pub fn f64(&mut self, v: f64) {
+impl StateVisitor for StateWriter<'_> {
+    const LOADING: bool = false;
+
+    fn f64(&mut self, v: &mut f64) -> Result<(), String> {
         self.buf.extend_from_slice(&v.to_le_bytes());
+        Ok(())
     }
 
-    pub fn u64(&mut self, v: u64) {
+    fn u64(&mut self, v: &mut u64) -> Result<(), String> {
         self.buf.extend_from_slice(&v.to_le_bytes());
+        Ok(())
     }
 
-    pub fn bool(&mut self, v: bool) {
-        self.u64(v as u64);
-    }
-
-    pub fn f64s(&mut self, v: &[f64]) {
-        for &x in v {
-            self.f64(x);
-        }
+    fn flag_error(&self, word: u64) -> String {
+        format!("flag word {word} is not 0 or 1")
     }
 }
 
@@ -54,44 +85,38 @@ impl<'a> StateReader<'a> {
         Ok(bytes.try_into().expect("slice of 8 bytes"))
     }
 
-    /// Every dynamic quantity is finite; a NaN or ±Inf can only come from a crafted or
-    /// corrupted state and would otherwise reach the outputs (found by
-    /// tests/hardening_state.rs).
-    pub fn f64(&mut self) -> Result<f64, String> {
-        let v = f64::from_le_bytes(self.word()?);
-        if !v.is_finite() {
-            return Err(format!(
-                "estimator state: non-finite value {v} at byte {}",
-                self.pos - 8
-            ));
-        }
-        Ok(v)
-    }
-
-    pub fn u64(&mut self) -> Result<u64, String> {
-        Ok(u64::from_le_bytes(self.word()?))
-    }
-
-    pub fn bool(&mut self) -> Result<bool, String> {
-        match self.u64()? {
-            0 => Ok(false),
-            1 => Ok(true),
-            v => Err(format!(
-                "estimator state: flag word {v} at byte {} is not 0 or 1",
-                self.pos - 8
-            )),
-        }
-    }
-
-    pub fn f64s(&mut self, out: &mut [f64]) -> Result<(), String> {
-        for x in out.iter_mut() {
-            *x = self.f64()?;
-        }
-        Ok(())
-    }
-
     /// Bytes not yet read.
     pub fn remaining(&self) -> usize {
         self.data.len() - self.pos
+    }
+}
+
+impl StateVisitor for StateReader<'_> {
+    const LOADING: bool = true;
+
+    /// Every dynamic quantity is finite; a NaN or ±Inf can only come from a crafted or
+    /// corrupted state and would otherwise reach the outputs.
+    fn f64(&mut self, v: &mut f64) -> Result<(), String> {
+        let x = f64::from_le_bytes(self.word()?);
+        if !x.is_finite() {
+            return Err(format!(
+                "estimator state: non-finite value {x} at byte {}",
+                self.pos - 8
+            ));
+        }
+        *v = x;
+        Ok(())
+    }
+
+    fn u64(&mut self, v: &mut u64) -> Result<(), String> {
+        *v = u64::from_le_bytes(self.word()?);
+        Ok(())
+    }
+
+    fn flag_error(&self, word: u64) -> String {
+        format!(
+            "estimator state: flag word {word} at byte {} is not 0 or 1",
+            self.pos - 8
+        )
     }
 }

@@ -8,9 +8,9 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::params::Params;
-use super::state_io::{StateReader, StateWriter};
+use super::signals::Inputs;
+use super::state_io::StateVisitor;
 use super::tire::{self, TireForce, MAX_SLIP_RATIO};
-use super::Inputs;
 
 /// H: rows a_x, a_y, ṙ; columns the wheel μ's FL, FR, RL, RR.
 pub type MeasurementMatrix = SMatrix<f64, 3, 4>;
@@ -21,8 +21,13 @@ pub const SLIP_NOISE_WINDOW: f64 = 1.0;
 
 /// Wheel-centre positions (x_i, y_i) relative to the CG [m].
 pub fn wheel_positions(p: &Params) -> [(f64, f64); 4] {
-    let half = 0.5 * p.track;
-    [(p.a, half), (p.a, -half), (-p.b, half), (-p.b, -half)]
+    let half = 0.5 * p.track_width;
+    [
+        (p.cg_to_front_axle, half),
+        (p.cg_to_front_axle, -half),
+        (-p.cg_to_rear_axle, half),
+        (-p.cg_to_rear_axle, -half),
+    ]
 }
 
 /// Steer angle of each wheel [rad]: both fronts at δ (no Ackermann, as in the paper).
@@ -34,12 +39,12 @@ pub fn wheel_steer(delta: f64) -> [f64; 4] {
 /// The lateral transfer is split between the axles in proportion to their static load;
 /// a left turn (a_y > 0) unloads the left wheels. Loads never go negative (wheel lift).
 pub fn wheel_loads(p: &Params, a_x: f64, a_y: f64) -> [f64; 4] {
-    let wb = p.a + p.b;
-    let m = p.mass;
-    let front = m * (p.gravity * p.b - a_x * p.h_cg) / wb;
-    let rear = m * (p.gravity * p.a + a_x * p.h_cg) / wb;
-    let lat_front = m * a_y * p.h_cg * p.b / (p.track * wb);
-    let lat_rear = m * a_y * p.h_cg * p.a / (p.track * wb);
+    let wb = p.cg_to_front_axle + p.cg_to_rear_axle;
+    let m = p.vehicle_mass;
+    let front = m * (p.gravity * p.cg_to_rear_axle - a_x * p.cg_height) / wb;
+    let rear = m * (p.gravity * p.cg_to_front_axle + a_x * p.cg_height) / wb;
+    let lat_front = m * a_y * p.cg_height * p.cg_to_rear_axle / (p.track_width * wb);
+    let lat_rear = m * a_y * p.cg_height * p.cg_to_front_axle / (p.track_width * wb);
     [
         0.5 * front - lat_front,
         0.5 * front + lat_front,
@@ -103,7 +108,15 @@ pub fn normalized_forces(
     slip_ratio: &[f64; 4],
     slip_angle: &[f64; 4],
 ) -> [TireForce; 4] {
-    std::array::from_fn(|i| tire::normalized(loads[i], p.c_x, p.c_y, slip_ratio[i], slip_angle[i]))
+    std::array::from_fn(|i| {
+        tire::normalized(
+            loads[i],
+            p.longitudinal_stiffness,
+            p.cornering_stiffness,
+            slip_ratio[i],
+            slip_angle[i],
+        )
+    })
 }
 
 /// A wheel's normalized force given a slip-ratio estimate λ̂ whose error has 1-σ `sigma`,
@@ -135,8 +148,8 @@ pub fn uncertain_forces(
         let at = |l: f64| {
             tire::normalized(
                 loads[i],
-                p.c_x,
-                p.c_y,
+                p.longitudinal_stiffness,
+                p.cornering_stiffness,
                 l.clamp(-MAX_SLIP_RATIO, MAX_SLIP_RATIO),
                 slip_angle[i],
             )
@@ -219,14 +232,18 @@ pub fn measurement_matrix(p: &Params, delta: f64, f0: &[TireForce; 4]) -> Measur
         let (x, y) = pos[i];
         h.set_column(
             i,
-            &SVector::<f64, 3>::new(f_x / p.mass, f_y / p.mass, (x * f_y - y * f_x) / p.i_z),
+            &SVector::<f64, 3>::new(
+                f_x / p.vehicle_mass,
+                f_y / p.vehicle_mass,
+                (x * f_y - y * f_x) / p.yaw_inertia,
+            ),
         );
     }
     h
 }
 
-/// The signals low-passed into the operating point, in the order [`Measurement::build`]
-/// reads them: a_x, a_y, r, v_x, ω_FL, ω_FR, ω_RL, ω_RR.
+/// The signals low-passed into the operating point, in the order [`Slips::at`] reads
+/// them: a_x, a_y, r, v_x, ω_FL, ω_FR, ω_RL, ω_RR.
 pub fn operating_point_signals(u: &Inputs) -> [f64; 8] {
     let w = u.wheel_speed;
     [
@@ -239,6 +256,45 @@ pub fn operating_point_signals(u: &Inputs) -> [f64; 8] {
         w[2],
         w[3],
     ]
+}
+
+/// Loads, slip angles and slip ratios at the low-passed operating point, and the
+/// raw-minus-low-passed slip ratios that feed [`SlipNoiseEstimator::update`].
+///
+/// The operating point `op` is [`operating_point_signals`] through [`LowPass`]: with the raw
+/// signals the same noise would sit in H and in y, and their correlation drives the weakly
+/// observed left/right μ split (errors in variables). δ and β stay raw: a lagging δ in a
+/// steering step makes α too small while a_y already responds, which throws μ to its upper
+/// clamp.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Slips {
+    pub delta: f64,
+    pub loads: [f64; 4],
+    pub slip_angle: [f64; 4],
+    pub slip_ratio: [f64; 4],
+    pub residual: [f64; 4],
+}
+
+impl Slips {
+    /// None below `minSpeed` or at a non-positive low-passed speed, where slips are undefined.
+    pub fn at(p: &Params, u: &Inputs, op: &[f64; 8]) -> Option<Self> {
+        let [ax_op, ay_op, r_op, vx_op, w_fl, w_fr, w_rl, w_rr] = *op;
+        if !(u.vehicle_speed >= p.min_speed && vx_op > 0.0) {
+            return None;
+        }
+        let (d, beta) = (u.front_wheel_angle, u.sideslip_angle);
+        let loads = wheel_loads(p, ax_op, ay_op);
+        let slip_angle = slip_angles(p, d, vx_op, beta, r_op);
+        let slip_ratio = slip_ratios(p, d, vx_op, beta, r_op, &[w_fl, w_fr, w_rl, w_rr]);
+        let raw = slip_ratios(p, d, u.vehicle_speed, beta, u.yaw_rate, &u.wheel_speed);
+        Some(Self {
+            delta: d,
+            loads,
+            slip_angle,
+            slip_ratio,
+            residual: std::array::from_fn(|i| raw[i] - slip_ratio[i]),
+        })
+    }
 }
 
 /// One sample's measurement model y = [a_x, a_y, ṙ] = H μ + v, v ~ N(0, R(μ)).
@@ -259,42 +315,26 @@ struct SlipTerms {
 }
 
 impl Measurement {
-    /// H at the low-passed operating point `op` ([`operating_point_signals`] through
-    /// [`LowPass`]): with the raw signals the same noise would sit in H and in y, and their
-    /// correlation drives the weakly observed left/right μ split (errors in variables). δ and
-    /// β stay raw: a lagging δ in a steering step makes α too small while a_y already
-    /// responds, which threw μ to its upper clamp. The noise left in the slip ratios enters
-    /// R (see [`Measurement::noise`]), so a slip that is mostly noise cannot steer the wheel
-    /// μ's. Updates `slip_noise` from the raw-minus-low-passed slips. Below `minSpeed`, or
-    /// at a non-positive low-passed speed, H = 0 and `slip_noise` is left alone.
-    pub fn build(
-        p: &Params,
-        u: &Inputs,
-        op: &[f64; 8],
-        slip_noise: &mut SlipNoiseEstimator,
-        dt: f64,
-    ) -> Self {
-        let [ax_op, ay_op, r_op, vx_op, w_fl, w_fr, w_rl, w_rr] = *op;
-        if !(u.vehicle_speed >= p.v_min && vx_op > 0.0) {
-            return Self {
-                h: MeasurementMatrix::zeros(),
-                slip: None,
-            };
+    /// H = 0 and R the nominal R: no slips are evaluated ([`Slips::at`] gave None).
+    pub fn unexcited() -> Self {
+        Self {
+            h: MeasurementMatrix::zeros(),
+            slip: None,
         }
-        let (d, beta) = (u.front_wheel_angle, u.sideslip_angle);
-        let loads = wheel_loads(p, ax_op, ay_op);
-        let alpha = slip_angles(p, d, vx_op, beta, r_op);
-        let lambda = slip_ratios(p, d, vx_op, beta, r_op, &[w_fl, w_fr, w_rl, w_rr]);
-        let raw = slip_ratios(p, d, u.vehicle_speed, beta, u.yaw_rate, &u.wheel_speed);
-        let residual: [f64; 4] = std::array::from_fn(|i| raw[i] - lambda[i]);
-        // Slip error covariance: the signals' own noise, estimated online, plus
-        // `slipRatioNoise` as a common error the noise cannot reveal (speed-sensor scale,
-        // rolling-radius error).
-        let cov = slip_noise.update(&residual, dt, SLIP_NOISE_WINDOW, p.load_tau)
-            + SMatrix::<f64, 4, 4>::repeat(p.slip_noise * p.slip_noise);
-        let (lambda, cov) = shrink_slip_ratios(&lambda, &cov);
+    }
+
+    /// H at the operating point's slips, with `online_cov` the slip-ratio error covariance
+    /// that [`SlipNoiseEstimator::update`] returns for this sample. `slipRatioNoise` adds a
+    /// common error the signals' noise cannot reveal (speed-sensor scale, rolling-radius
+    /// error). The noise left in the slip ratios enters R (see [`Measurement::noise`]), so a
+    /// slip that is mostly noise cannot steer the wheel μ's.
+    pub fn new(p: &Params, slips: &Slips, online_cov: &SMatrix<f64, 4, 4>) -> Self {
+        let d = slips.delta;
+        let cov =
+            online_cov + SMatrix::<f64, 4, 4>::repeat(p.slip_ratio_noise * p.slip_ratio_noise);
+        let (lambda, cov) = shrink_slip_ratios(&slips.slip_ratio, &cov);
         let sigma: [f64; 4] = std::array::from_fn(|i| cov[(i, i)].max(0.0).sqrt());
-        let forces = uncertain_forces(p, &loads, &lambda, &alpha, &sigma);
+        let forces = uncertain_forces(p, &slips.loads, &lambda, &slips.slip_angle, &sigma);
         Self {
             h: measurement_matrix(p, d, &forces.map(|f| f.mean)),
             slip: Some(SlipTerms {
@@ -350,20 +390,14 @@ impl YawAccelerationFilter {
         self.output
     }
 
-    pub(crate) fn words(&self) -> [f64; 3] {
-        [
-            self.last_rate,
-            self.output,
-            if self.primed { 1.0 } else { 0.0 },
-        ]
-    }
-
-    pub(crate) fn from_words(w: [f64; 3]) -> Self {
-        Self {
-            last_rate: w[0],
-            output: w[1],
-            primed: w[2] != 0.0,
-        }
+    /// The dynamic state, in its serialized order; `primed` travels as an f64 word (1 or 0).
+    pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
+        v.f64(&mut self.last_rate)?;
+        v.f64(&mut self.output)?;
+        let mut primed = if self.primed { 1.0 } else { 0.0 };
+        v.f64(&mut primed)?;
+        self.primed = primed != 0.0;
+        Ok(())
     }
 }
 
@@ -401,15 +435,9 @@ impl<const N: usize> LowPass<N> {
         *self = Self::default();
     }
 
-    pub(crate) fn save(&self, w: &mut StateWriter) {
-        w.f64s(&self.state);
-        w.bool(self.primed);
-    }
-
-    pub(crate) fn load(&mut self, r: &mut StateReader) -> Result<(), String> {
-        r.f64s(&mut self.state)?;
-        self.primed = r.bool()?;
-        Ok(())
+    pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
+        v.f64s(&mut self.state)?;
+        v.bool(&mut self.primed)
     }
 }
 
@@ -438,6 +466,30 @@ impl Default for SlipNoiseEstimator {
 }
 
 impl SlipNoiseEstimator {
+    /// Feeds this sample's slip residual into the estimate, then builds the measurement
+    /// model with the updated covariance. Where no slips are evaluated ([`Slips::at`] is
+    /// None) the estimate waits and H = 0.
+    pub fn update_and_measure(
+        &mut self,
+        p: &Params,
+        u: &Inputs,
+        op: &[f64; 8],
+        dt: f64,
+    ) -> Measurement {
+        match Slips::at(p, u, op) {
+            Some(slips) => {
+                let online = self.update(
+                    &slips.residual,
+                    dt,
+                    SLIP_NOISE_WINDOW,
+                    p.load_transfer_filter_time,
+                );
+                Measurement::new(p, &slips, &online)
+            }
+            None => Measurement::unexcited(),
+        }
+    }
+
     /// Adds one residual; `window` is the averaging time [s], `lp_tau` the low-pass' time
     /// constant. Returns the covariance of the low-passed slip ratios.
     pub fn update(
@@ -463,15 +515,9 @@ impl SlipNoiseEstimator {
         self.cov / self.weight * (a / (2.0 * (1.0 - a) * (1.0 - a)))
     }
 
-    pub(crate) fn save(&self, w: &mut StateWriter) {
-        w.f64s(self.cov.as_slice());
-        w.f64(self.weight);
-    }
-
-    pub(crate) fn load(&mut self, r: &mut StateReader) -> Result<(), String> {
-        r.f64s(self.cov.as_mut_slice())?;
-        self.weight = r.f64()?;
-        Ok(())
+    pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
+        v.f64s(self.cov.as_mut_slice())?;
+        v.f64(&mut self.weight)
     }
 }
 
@@ -482,13 +528,17 @@ mod tests {
     #[test]
     fn static_loads_sum_to_weight_and_transfer_the_right_way() {
         let p = Params::default();
-        let w = p.mass * p.gravity;
+        let w = p.vehicle_mass * p.gravity;
         let z = wheel_loads(&p, 0.0, 0.0);
         assert!((z.iter().sum::<f64>() - w).abs() < 1e-9 * w);
         // Left turn: left wheels unload; braking: fronts gain load. Sum unchanged.
         let z = wheel_loads(&p, -2.0, 3.0);
         assert!(z[0] < z[1] && z[2] < z[3]);
-        assert!(z[0] + z[1] > (p.mass * p.gravity * p.b / (p.a + p.b)));
+        assert!(
+            z[0] + z[1]
+                > (p.vehicle_mass * p.gravity * p.cg_to_rear_axle
+                    / (p.cg_to_front_axle + p.cg_to_rear_axle))
+        );
         assert!((z.iter().sum::<f64>() - w).abs() < 1e-9 * w);
     }
 

@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! magic "RAEFMUST" | format u32 | guid len u32 | guid | payload len u64 | payload | SHA-256
-//! payload: machine u8 | start time f64 | ticks u64 | time f64 | last successful time f64
+//! payload: model_state u8 | start time f64 | ticks u64 | time f64 | last successful time f64
 //!          | n params u32 | params f64.. | table file len u32 | table file | table SHA-256
 //!          | n inputs u32 | inputs f64.. | core len u64 | core state bytes
 //! ```
@@ -18,7 +18,7 @@ const CHECKSUM_LEN: usize = 32;
 /// Everything an instance needs to continue bit-for-bit from where it was saved.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Snapshot {
-    pub machine: u8,
+    pub model_state: u8,
     pub start_time: f64,
     pub ticks: u64,
     pub time: f64,
@@ -42,7 +42,7 @@ fn put_f64(out: &mut Vec<u8>, v: f64) {
 
 pub fn encode(guid: &str, s: &Snapshot) -> Vec<u8> {
     let mut payload = Vec::with_capacity(256 + s.core.len());
-    payload.push(s.machine);
+    payload.push(s.model_state);
     put_f64(&mut payload, s.start_time);
     put_u64(&mut payload, s.ticks);
     put_f64(&mut payload, s.time);
@@ -158,7 +158,7 @@ pub fn decode(
         bytes: &body[header_len..],
         pos: 0,
     };
-    let machine = p.u8("the state machine")?;
+    let model_state = p.u8("the model state")?;
     let start_time = p.f64("the start time")?;
     let ticks = p.u64("the tick count")?;
     let time = p.f64("the time")?;
@@ -181,7 +181,7 @@ pub fn decode(
         ));
     }
     Ok(Snapshot {
-        machine,
+        model_state,
         start_time,
         ticks,
         time,
@@ -200,7 +200,7 @@ mod tests {
 
     fn sample() -> Snapshot {
         Snapshot {
-            machine: 3,
+            model_state: 3,
             start_time: 0.5,
             ticks: 1234,
             time: 1.734,

@@ -16,7 +16,7 @@ use crate::estimator::{Estimator, Inputs, Params, PARAMS};
 /// The FMI 2.0 CS states (FMI 2.0.x figure 6), without the asynchronous ones.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u8)]
-pub enum Machine {
+pub enum ModelState {
     Instantiated = 0,
     InitializationMode = 1,
     StepComplete = 2,
@@ -25,14 +25,14 @@ pub enum Machine {
     Fatal = 5,
 }
 
-impl Machine {
-    fn from_u8(v: u8) -> Option<Machine> {
+impl ModelState {
+    fn from_u8(v: u8) -> Option<ModelState> {
         [
-            Machine::Instantiated,
-            Machine::InitializationMode,
-            Machine::StepComplete,
-            Machine::Terminated,
-            Machine::Error,
+            ModelState::Instantiated,
+            ModelState::InitializationMode,
+            ModelState::StepComplete,
+            ModelState::Terminated,
+            ModelState::Error,
         ]
         .into_iter()
         .find(|m| *m as u8 == v)
@@ -42,14 +42,15 @@ impl Machine {
     }
 }
 
-/// Which states allow a call, as a bit set over [`Machine`] (after Reference-FMUs).
+/// Which states allow a call, as a bit set over [`ModelState`] (after Reference-FMUs).
 pub type Mask = u8;
-const INSTANTIATED: Mask = 1 << Machine::Instantiated as u8;
-const INIT: Mask = 1 << Machine::InitializationMode as u8;
-const STEP: Mask = 1 << Machine::StepComplete as u8;
-const TERMINATED: Mask = 1 << Machine::Terminated as u8;
-const ERROR: Mask = 1 << Machine::Error as u8;
-pub const ANY: Mask = INSTANTIATED | INIT | STEP | TERMINATED | ERROR | (1 << Machine::Fatal as u8);
+const INSTANTIATED: Mask = 1 << ModelState::Instantiated as u8;
+const INIT: Mask = 1 << ModelState::InitializationMode as u8;
+const STEP: Mask = 1 << ModelState::StepComplete as u8;
+const TERMINATED: Mask = 1 << ModelState::Terminated as u8;
+const ERROR: Mask = 1 << ModelState::Error as u8;
+pub const ANY: Mask =
+    INSTANTIATED | INIT | STEP | TERMINATED | ERROR | (1 << ModelState::Fatal as u8);
 pub const NOT_FATAL: Mask = INSTANTIATED | INIT | STEP | TERMINATED | ERROR;
 pub const M_SETUP_EXPERIMENT: Mask = INSTANTIATED;
 pub const M_ENTER_INIT: Mask = INSTANTIATED;
@@ -75,7 +76,7 @@ const MAX_TICKS_PER_STEP: f64 = 1.0e6;
 
 pub struct Instance {
     pub logger: Logger,
-    machine: Machine,
+    model_state: ModelState,
     resources: PathBuf,
     shipped: LoadedTable,
     run: Run,
@@ -139,7 +140,7 @@ impl Instance {
             Ok((resources, shipped, run)) => {
                 let inst = Instance {
                     logger,
-                    machine: Machine::Instantiated,
+                    model_state: ModelState::Instantiated,
                     resources,
                     shipped,
                     run,
@@ -188,22 +189,22 @@ impl Instance {
         Ok((resources, shipped, run))
     }
 
-    pub fn machine(&self) -> Machine {
-        self.machine
+    pub fn model_state(&self) -> ModelState {
+        self.model_state
     }
 
     /// Called after a panic was caught: only `fmi2FreeInstance` is left.
     pub fn set_fatal(&mut self) {
-        self.machine = Machine::Fatal;
+        self.model_state = ModelState::Fatal;
     }
 
     pub fn check_state(&self, function: &str, mask: Mask) -> Result<(), String> {
-        if mask & self.machine.bit() != 0 {
+        if mask & self.model_state.bit() != 0 {
             Ok(())
         } else {
             Err(format!(
                 "{function} is not allowed in state {:?}",
-                self.machine
+                self.model_state
             ))
         }
     }
@@ -226,7 +227,7 @@ impl Instance {
     }
 
     pub fn enter_initialization_mode(&mut self) -> CallResult {
-        self.machine = Machine::InitializationMode;
+        self.model_state = ModelState::InitializationMode;
         self.event("entered initialization mode");
         Ok(fmi2Status::fmi2OK)
     }
@@ -240,10 +241,10 @@ impl Instance {
         self.run.ticks = 0;
         self.run.time = self.run.start_time;
         self.run.last_successful_time = self.run.start_time;
-        self.machine = Machine::StepComplete;
+        self.model_state = ModelState::StepComplete;
         self.event(&format!(
             "initialized: internalStepSize {} s, rack table {}",
-            self.run.params.internal_step,
+            self.run.params.internal_step_size,
             self.table_path(&self.run.rack_table_file)
                 .map(|p| p.display().to_string())
                 .unwrap_or_default()
@@ -252,7 +253,7 @@ impl Instance {
     }
 
     pub fn terminate(&mut self) -> CallResult {
-        self.machine = Machine::Terminated;
+        self.model_state = ModelState::Terminated;
         self.event(&format!("terminated at t = {}", self.run.time));
         Ok(fmi2Status::fmi2OK)
     }
@@ -260,7 +261,7 @@ impl Instance {
     /// Back to the instantiated state with every start value.
     pub fn reset(&mut self) -> CallResult {
         self.run = Run::at_start(&self.shipped)?;
-        self.machine = Machine::Instantiated;
+        self.model_state = ModelState::Instantiated;
         self.event("reset to the instantiated state");
         Ok(fmi2Status::fmi2OK)
     }
@@ -278,7 +279,7 @@ impl Instance {
                 "step from t = {t} with h = {h}: h must be finite and > 0, t finite"
             ));
         }
-        let ts = self.run.params.internal_step;
+        let ts = self.run.params.internal_step_size;
         let deviation = t - self.run.time;
         let mut status = fmi2Status::fmi2OK;
         if deviation.abs() > TIME_ROUND_OFF * t.abs().max(1.0) {
@@ -357,9 +358,9 @@ impl Instance {
 
     /// Why the variable may not be set now, if it may not.
     fn refuse_set(&self, v: &Variable) -> Option<String> {
-        match (v.causality, self.machine) {
+        match (v.causality, self.model_state) {
             (Causality::Output, _) => Some(format!("{} is an output and cannot be set", v.name)),
-            (_, Machine::StepComplete) if !v.settable_while_stepping() => Some(format!(
+            (_, ModelState::StepComplete) if !v.settable_while_stepping() => Some(format!(
                 "{} is a fixed parameter: set it before fmi2ExitInitializationMode",
                 v.name
             )),
@@ -398,7 +399,7 @@ impl Instance {
             }
         }
         if params_changed && params != self.run.params {
-            if self.machine == Machine::StepComplete {
+            if self.model_state == ModelState::StepComplete {
                 // Tunables take effect at the next tick; the cross-parameter rules must hold.
                 params.validate()?;
                 self.run.core.set_params(params)?;
@@ -416,7 +417,7 @@ impl Instance {
         let mut file = None;
         for (&vr, &s) in vrs.iter().zip(values) {
             let v = Self::variable(vr, VarType::String)?;
-            if self.machine == Machine::StepComplete {
+            if self.model_state == ModelState::StepComplete {
                 return Err(format!(
                     "{} is a fixed parameter: set it before fmi2ExitInitializationMode",
                     v.name
@@ -468,7 +469,7 @@ impl Instance {
         let mut core = Vec::new();
         self.run.core.save_state(&mut core);
         let snapshot = Snapshot {
-            machine: self.machine as u8,
+            model_state: self.model_state as u8,
             start_time: self.run.start_time,
             ticks: self.run.ticks,
             time: self.run.time,
@@ -490,8 +491,8 @@ impl Instance {
     /// Restores everything or nothing.
     pub fn restore_state(&mut self, bytes: &[u8]) -> CallResult {
         let s = fmu_state::decode(guid(), bytes, PARAMS.len(), INPUTS.len())?;
-        let machine = Machine::from_u8(s.machine)
-            .ok_or_else(|| format!("FMU state has invalid machine state {}", s.machine))?;
+        let model_state = ModelState::from_u8(s.model_state)
+            .ok_or_else(|| format!("FMU state has invalid model state {}", s.model_state))?;
         let mut params = Params::default();
         for (spec, &v) in PARAMS.iter().zip(&s.params) {
             (spec.set)(&mut params, v);
@@ -527,7 +528,7 @@ impl Instance {
         self.run.params = params;
         self.run.inputs = inputs;
         self.run.rack_table_file = rack_table_file;
-        self.machine = machine;
+        self.model_state = model_state;
         self.run.start_time = s.start_time;
         self.run.ticks = s.ticks;
         self.run.time = s.time;

@@ -136,7 +136,13 @@ impl Scenario {
         for _ in 0..3 {
             let loads = vehicle::wheel_loads(p, acc[0], acc[1]);
             let f0: [tire::TireForce; 4] = std::array::from_fn(|i| {
-                tire::normalized(loads[i], p.c_x, p.c_y, lambda[i], alpha[i])
+                tire::normalized(
+                    loads[i],
+                    p.longitudinal_stiffness,
+                    p.cornering_stiffness,
+                    lambda[i],
+                    alpha[i],
+                )
             });
             let y = vehicle::measurement_matrix(p, self.delta, &f0)
                 * nalgebra::Vector4::repeat(self.mu);
@@ -150,8 +156,8 @@ impl Scenario {
         let yaw_rate = self.yaw_rate;
         let omega = self.wheel_speeds(p);
         let rack = synthetic_force(self.mu, self.speed, self.delta.abs()) * self.delta.signum();
-        let x_r = self.delta / p.rack_to_wheel;
-        let torque = rack * p.r_p / p.g_m;
+        let x_r = self.delta / p.rack_to_wheel_ratio;
+        let torque = rack * p.pinion_radius / p.gearbox_ratio;
         Inputs {
             front_wheel_angle: self.delta,
             vehicle_speed: self.speed,
@@ -160,7 +166,7 @@ impl Scenario {
             yaw_rate: yaw_rate + acc[2] * t,
             sideslip_angle: self.sideslip,
             wheel_speed: omega,
-            motor_angle: p.g_m / p.r_p * x_r + torque / p.k_m,
+            motor_angle: p.gearbox_ratio / p.pinion_radius * x_r + torque / p.shaft_stiffness,
             rack_position: x_r,
             motor_torque: torque,
         }

@@ -1,0 +1,261 @@
+//! The AUKF path: the four-wheel μ filter's set-up from the parameters, one sample's
+//! excitation gate and update, and the 1-σ it publishes.
+
+use nalgebra::{SMatrix, SVector, Vector3};
+
+use super::fusion::Source;
+use super::params::Params;
+use super::signals::Inputs;
+use super::state_io::StateVisitor;
+use super::ukf::{Adaptive, Bounds, SigmaSpread, Ukf};
+use super::validity::{self, RecoveryTimer};
+use super::vehicle::{self, LowPass, SlipNoiseEstimator, YawAccelerationFilter};
+
+/// The four-wheel μ filter: 4 states, 3 measurements (a_x, a_y, ṙ), 9 sigma points.
+pub type MuFilter = Ukf<4, 3, 9>;
+
+/// Bounds of the Sage–Husa scale s of Q̂ = s·Q. Q̂ may grow 100× (σ per step 10× nominal)
+/// but not shrink below the nominal Q: q_μ is the design's bound on how fast the road may
+/// change, and a smaller Q̂ fitted to coloured innovations shrank P, and so muStd, below
+/// the plain UKF's (peak plant, S2 HIL μ 0.32: 3370 valid samples >10 % off vs 3165).
+const Q_HAT_FLOOR: f64 = 1.0;
+const Q_HAT_CEILING: f64 = 1.0e2;
+/// The AUKF's divergence statistic is averaged over this many of the longer of the two
+/// low-pass times the measurement passes through (yaw-acceleration filter, operating point):
+/// the innovation's colour and its model-error bursts (measured 10–40 ms on the HIL preset)
+/// last about that long, a real μ change longer. 2 (0.1 s): at 1 (50 ms) synthetic 30 ms
+/// bursts still fire the test (tests/core_filters.rs); the paper runs give the same
+/// steady-state errors for 0.5–2, but at 2 the S2 sim μ 0.85 steering transient no longer
+/// fires it and the filter leaves it more slowly (113 valid samples >10 % off vs 2).
+const DIVERGENCE_WINDOW_TIME_CONSTANTS: f64 = 2.0;
+/// Largest adaptive weighting ρ_k of one step.
+const RHO_MAX: f64 = 100.0;
+/// Averaging time of the normalized innovation squared that scales muStd: long against the
+/// yaw-acceleration filter's 20 ms correlation, short against a steering segment.
+const CONSISTENCY_WINDOW: f64 = 0.5;
+/// One sample's NIS counts at most this much: a single outlier (a 10σ spike) must not flag
+/// a whole window as untrusted.
+const NIS_CEILING: f64 = 100.0;
+
+/// σ²·(c·11ᵀ + (1 − c)·I): equal variances σ² per wheel, correlation c between wheels.
+fn wheel_covariance(variance: f64, correlation: f64) -> SMatrix<f64, 4, 4> {
+    (SMatrix::<f64, 4, 4>::repeat(correlation)
+        + SMatrix::<f64, 4, 4>::identity() * (1.0 - correlation))
+        * variance
+}
+
+fn nominal_measurement_noise(p: &Params) -> SMatrix<f64, 3, 3> {
+    SMatrix::<f64, 3, 3>::from_diagonal(&Vector3::new(
+        p.meas_noise_ax,
+        p.meas_noise_ay,
+        p.meas_noise_yaw_acc,
+    ))
+}
+
+/// The divergence-averaging window in samples of `dt`.
+fn divergence_window(p: &Params, dt: f64) -> f64 {
+    DIVERGENCE_WINDOW_TIME_CONSTANTS * p.yaw_acc_filter_time.max(p.load_transfer_filter_time) / dt
+}
+
+/// The filter's settings derived from the parameters.
+struct FilterSettings {
+    q: SMatrix<f64, 4, 4>,
+    r: SMatrix<f64, 3, 3>,
+    spread: SigmaSpread,
+    adaptive: Adaptive,
+    bounds: Bounds,
+}
+
+impl FilterSettings {
+    fn from_params(p: &Params) -> Self {
+        Self {
+            q: wheel_covariance(p.process_noise_mu, p.wheel_mu_correlation),
+            r: nominal_measurement_noise(p),
+            spread: SigmaSpread {
+                alpha: p.ut_alpha,
+                beta: p.ut_beta,
+                kappa: p.ut_kappa,
+            },
+            adaptive: Adaptive {
+                enabled: p.filter_type == 1,
+                zeta: p.divergence_threshold,
+                decay_b: p.innovation_decay,
+                forget_c: p.forgetting_factor,
+                rho_max: RHO_MAX,
+                q_min: Q_HAT_FLOOR,
+                q_max: Q_HAT_CEILING,
+                detect_window: divergence_window(p, p.internal_step_size),
+            },
+            bounds: Bounds {
+                x_min: p.mu_min,
+                x_max: p.mu_max,
+                p_max: p.mu_initial_variance.max(1.0),
+            },
+        }
+    }
+}
+
+/// Sensitivity of the measurement to the common μ: how many measurement-noise σ a unit
+/// change of it moves y, ‖R^{-1/2} H 1‖ (0 when R is not positive definite). Forces that
+/// are mostly slip noise (or unmodelled drag balanced by a tiny drive slip) do not count.
+fn sensitivity(h: &vehicle::MeasurementMatrix, r: &SMatrix<f64, 3, 3>) -> f64 {
+    let Some(chol) = r.cholesky() else {
+        return 0.0;
+    };
+    let h1 = h * SVector::<f64, 4>::repeat(1.0);
+    chol.l()
+        .solve_lower_triangular(&h1)
+        .map_or(0.0, |z| z.norm())
+}
+
+/// The AUKF path's state: the filter, the signal conditioning in front of it and the
+/// statistics behind its σ.
+#[derive(Clone, Debug)]
+pub struct Aukf {
+    pub(super) filter: MuFilter,
+    pub(super) yaw_acc: YawAccelerationFilter,
+    /// Low-passed (a_x, a_y, r, v_x, ω_fl, ω_fr, ω_rl, ω_rr): the operating point at which
+    /// loads, slips and H are evaluated ([`vehicle::Slips`]).
+    pub(super) operating_point: LowPass<8>,
+    /// Online error covariance of the operating point's slip ratios.
+    pub(super) slip_noise: SlipNoiseEstimator,
+    /// Running mean of the AUKF's normalized innovation squared ỹᵀ P_yy⁻¹ ỹ / 3 (1 when the
+    /// filter's covariance is consistent with what it observes).
+    pub(super) consistency: f64,
+    /// Friction utilisation √(a_x² + a_y²)/(μ̂ g) at the operating point, in [0, 1].
+    pub(super) utilisation: f64,
+    /// How long the AUKF has been updating without a break. One update can swing μ̂ and
+    /// shrink σ at once (the first sample after a steering step), so the AUKF source counts
+    /// as supported only after `recoveryTime` of continuous updates, like the input check.
+    pub(super) support: RecoveryTimer,
+}
+
+impl Aukf {
+    pub fn new(p: &Params) -> Self {
+        let s = FilterSettings::from_params(p);
+        let x0 = SVector::<f64, 4>::repeat(p.mu_initial);
+        let p0 = wheel_covariance(p.mu_initial_variance, p.wheel_mu_correlation);
+        Self {
+            filter: Ukf::new(x0, p0, s.q, s.r, s.spread, s.adaptive, s.bounds),
+            yaw_acc: YawAccelerationFilter::default(),
+            operating_point: LowPass::default(),
+            slip_noise: SlipNoiseEstimator::default(),
+            consistency: 1.0,
+            utilisation: 0.0,
+            support: RecoveryTimer::default(),
+        }
+    }
+
+    /// Re-derives the filter settings from new parameters; the dynamic state is kept.
+    pub fn set_params(&mut self, p: &Params) {
+        let s = FilterSettings::from_params(p);
+        let f = &mut self.filter;
+        f.q = s.q;
+        f.r = s.r;
+        f.set_spread(s.spread);
+        f.adaptive = s.adaptive;
+        f.bounds = s.bounds;
+    }
+
+    pub fn filter(&self) -> &MuFilter {
+        &self.filter
+    }
+
+    /// Unusable input: the signal conditioning forgets its history and the support timer
+    /// restarts; μ and its covariance are held.
+    pub fn hold(&mut self) {
+        self.yaw_acc.reset();
+        self.operating_point.reset();
+        self.support.observe(false, 0.0);
+    }
+
+    /// One sample: AUKF predict + update when the excitation gate allows it (and the yaw
+    /// acceleration has settled); otherwise μ is held and its covariance ages. Returns
+    /// whether the AUKF source is supported this sample.
+    pub fn step(&mut self, p: &Params, u: &Inputs, yaw_settled: bool, dt: f64) -> bool {
+        let yaw_acc = self.yaw_acc.update(u.yaw_rate, dt, p.yaw_acc_filter_time);
+        let op = self.operating_point.update(
+            vehicle::operating_point_signals(u),
+            dt,
+            p.load_transfer_filter_time,
+        );
+        let updated = self.update(p, u, yaw_acc, &op, yaw_settled, dt);
+        self.support.observe(updated, dt);
+        updated && self.support.recovered(p)
+    }
+
+    fn update(
+        &mut self,
+        p: &Params,
+        u: &Inputs,
+        yaw_acc: f64,
+        op: &[f64; 8],
+        yaw_settled: bool,
+        dt: f64,
+    ) -> bool {
+        let (a_x, a_y) = (u.longitudinal_acceleration, u.lateral_acceleration);
+        let mu_hat = self.filter.x.mean();
+        self.utilisation =
+            (op[0].hypot(op[1]) / (mu_hat.max(p.mu_min) * p.gravity)).clamp(0.0, 1.0);
+        let model = self.slip_noise.update_and_measure(p, u, op, dt);
+        let (h, r) = (
+            model.h,
+            model.noise(&nominal_measurement_noise(p), &self.filter.x),
+        );
+        let sensitivity = sensitivity(&h, &r);
+        let gate = validity::aukf_excitation(p, u.vehicle_speed, sensitivity, a_x, a_y, mu_hat);
+        if gate.is_err() || !yaw_settled {
+            self.filter.age();
+            return false;
+        }
+        let y = Vector3::new(a_x, a_y, yaw_acc);
+        self.filter.r = r;
+        // The window is a time; a host may step at any dt.
+        self.filter.adaptive.detect_window = divergence_window(p, dt);
+        // Process: the common μ is a random walk; each wheel's deviation from it decays
+        // with `wheelSplitTime` (deviation from the paper's pure random walk). Measurement
+        // y = H μ (linear in μ: F = μ F0).
+        let decay = (-dt / p.wheel_split_time).exp();
+        self.filter.predict(|x| {
+            let mean = x.mean();
+            x.map(|v| mean + (v - mean) * decay)
+        });
+        let updated = self.filter.update(&y, |x| h * x);
+        if updated {
+            let w = dt / (CONSISTENCY_WINDOW + dt);
+            self.consistency += w * (self.filter.nis.min(NIS_CEILING) - self.consistency);
+        }
+        updated
+    }
+
+    /// The AUKF's μ (the mean of the wheels) and its 1-σ for fusion.
+    ///
+    /// The variance of the mean of the four wheels, 1ᵀ P 1 / 16, is scaled by the innovation
+    /// consistency when that says the filter is overconfident (covariance matching): P alone
+    /// trusts the model, and a biased H (slip noise, unmodelled forces) shows only as
+    /// innovations larger than P_yy predicts. Added to it is the tire-model bias bound
+    /// μ̂·tireModelError·utilisation: a Dugoff curve fitted to another tire's forces is off
+    /// by a share of μ that grows with how far into the curve the tire works, and no number
+    /// of samples averages that away.
+    pub fn source(&self, p: &Params, valid: bool) -> Source {
+        let x = &self.filter.x;
+        Source {
+            mu: x.mean(),
+            std: (self.filter.p.sum() / 16.0 * self.consistency.max(1.0))
+                .max(0.0)
+                .sqrt()
+                .hypot(x.mean() * p.tire_model_error * self.utilisation),
+            valid,
+        }
+    }
+
+    /// The signal conditioning and σ statistics, in their serialized order (the filter and
+    /// the support timer are visited by the estimator, where the format places them).
+    pub fn visit_conditioning<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
+        self.yaw_acc.visit_state(v)?;
+        self.operating_point.visit_state(v)?;
+        self.slip_noise.visit_state(v)?;
+        v.f64(&mut self.consistency)?;
+        v.f64(&mut self.utilisation)
+    }
+}

@@ -1,0 +1,149 @@
+//! Every rule that decides whether an input, a source or the published μ counts as valid:
+//! input sanity, the AUKF's excitation gate, the recovery timers, the rack path's
+//! quasi-static test, the fused source's validity and the σ limits of the published μ.
+
+use super::params::Params;
+use super::signals::Inputs;
+
+/// Limits beyond which an input is treated as garbage, not as a driving state: |δ| > 1 rad,
+/// |v| > 100 m/s, |a| > 50 m/s², |r| > 10 rad/s, |β| > 1 rad, |ω| > 1000 rad/s,
+/// |θ_m| > 10⁴ rad, |X_r| > 1 m, |T_m| > 10³ N·m. Each is several times the physical range.
+const ANGLE_LIMIT: f64 = 1.0;
+const SPEED_LIMIT: f64 = 100.0;
+const ACCEL_LIMIT: f64 = 50.0;
+const YAW_RATE_LIMIT: f64 = 10.0;
+const WHEEL_SPEED_LIMIT: f64 = 1000.0;
+const MOTOR_ANGLE_LIMIT: f64 = 1.0e4;
+const RACK_POSITION_LIMIT: f64 = 1.0;
+const MOTOR_TORQUE_LIMIT: f64 = 1.0e3;
+
+fn within(x: f64, limit: f64) -> bool {
+    x.abs() <= limit // false for NaN
+}
+
+/// Every input is finite and physically plausible.
+pub fn inputs_are_sane(u: &Inputs) -> bool {
+    within(u.front_wheel_angle, ANGLE_LIMIT)
+        && within(u.vehicle_speed, SPEED_LIMIT)
+        && within(u.longitudinal_acceleration, ACCEL_LIMIT)
+        && within(u.lateral_acceleration, ACCEL_LIMIT)
+        && within(u.yaw_rate, YAW_RATE_LIMIT)
+        && within(u.sideslip_angle, ANGLE_LIMIT)
+        && u.wheel_speed.iter().all(|&w| within(w, WHEEL_SPEED_LIMIT))
+        && within(u.motor_angle, MOTOR_ANGLE_LIMIT)
+        && within(u.rack_position, RACK_POSITION_LIMIT)
+        && within(u.motor_torque, MOTOR_TORQUE_LIMIT)
+}
+
+/// Why the AUKF may not move μ this sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Hold {
+    /// v_x below `minSpeed`, standstill or reversing: slip quantities are undefined.
+    Speed,
+    /// max column norm of H below `minSensitivity`: the measurement barely depends on μ.
+    Sensitivity,
+    /// Friction utilisation below `minTireUtilisation`: a physical tire is in its linear
+    /// range, where the force does not depend on μ at all.
+    Utilisation,
+}
+
+/// The AUKF's excitation gate. Friction utilisation is measured at the vehicle level,
+/// sqrt(a_x² + a_y²)/(μ̂ g) with μ̂ the current mean estimate: it needs no tire model, and
+/// it is exactly what a μ-scaled plant ("force" mode, set minTireUtilisation = 0) does not
+/// need. Using μ̂ means a μ over-estimate under-reads utilisation, so the gate errs on the
+/// side of holding.
+pub fn aukf_excitation(
+    p: &Params,
+    v_x: f64,
+    sensitivity: f64,
+    a_x: f64,
+    a_y: f64,
+    mu_hat: f64,
+) -> Result<(), Hold> {
+    if v_x.is_nan() || v_x < p.min_speed || v_x <= 0.0 {
+        return Err(Hold::Speed);
+    }
+    if sensitivity.is_nan() || sensitivity < p.min_sensitivity {
+        return Err(Hold::Sensitivity);
+    }
+    let utilisation = a_x.hypot(a_y) / (mu_hat.max(p.mu_min) * p.gravity);
+    if utilisation.is_nan() || utilisation < p.min_tire_utilisation {
+        return Err(Hold::Utilisation);
+    }
+    Ok(())
+}
+
+/// Time since the inputs were last unusable; validity waits `recoveryTime` of sane input.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RecoveryTimer {
+    pub sane_for: f64,
+}
+
+impl RecoveryTimer {
+    pub fn observe(&mut self, sane: bool, dt: f64) {
+        self.sane_for = if sane { self.sane_for + dt } else { 0.0 };
+    }
+
+    pub fn recovered(&self, p: &Params) -> bool {
+        self.sane_for >= p.recovery_time
+    }
+}
+
+/// When the ESO force is the quasi-static force a rack table stores (the `rackQuasiStatic*`
+/// parameters, already converted to rack units).
+///
+/// Deviation (the paper inverts the table whenever |δ| is large): the tables are calibrated
+/// by slow δ sweeps, F_μ(δ; v) at Ẍ_r ≈ 0, and the ESO lags the true force by up to 1.7 kN
+/// while the actuator accelerates or stops the rack (docs/experiments.md finding 5). The
+/// force counts only while |Ẋ_r| and the running ESO innovation are small, and only after
+/// that has held for the observer's own settling allowance (the transient's force error
+/// must decay first).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QuasiStaticLimits {
+    /// Largest |Ẋ_r| [m/s].
+    pub rack_speed: f64,
+    /// Largest running mean of the normalized innovation squared per channel (1 on
+    /// consistent data).
+    pub innovation: f64,
+}
+
+impl QuasiStaticLimits {
+    pub fn from_params(p: &Params) -> Self {
+        Self {
+            rack_speed: p.rack_quasi_static_rate / p.rack_to_wheel_ratio,
+            innovation: p.rack_quasi_static_innovation,
+        }
+    }
+
+    /// The rack is slow and the ESO's running innovation small this sample.
+    pub fn admit(&self, rack_speed: f64, innovation_mean: f64) -> bool {
+        rack_speed.abs() <= self.rack_speed && innovation_mean <= self.innovation
+    }
+}
+
+/// The yaw-rate derivative is trusted after this many filter time constants of sane
+/// input (e⁻⁵ of a start-up transient left).
+const YAW_SETTLE_TIME_CONSTANTS: f64 = 5.0;
+
+/// The filtered yaw acceleration has settled after sane input resumed.
+pub fn yaw_settled(recovery: &RecoveryTimer, p: &Params) -> bool {
+    recovery.sane_for >= YAW_SETTLE_TIME_CONSTANTS * p.yaw_acc_filter_time
+}
+
+/// The rack force may be inverted: the car does not reverse and the ESO force is the
+/// quasi-static one the tables store.
+pub fn rack_usable(vehicle_speed: f64, quasi_static: bool) -> bool {
+    vehicle_speed >= 0.0 && quasi_static
+}
+
+/// A fused μ is valid when every source with non-zero weight is.
+pub fn fused(w_aukf: f64, w_rack: f64, aukf_valid: bool, rack_valid: bool) -> bool {
+    (w_aukf == 0.0 || aukf_valid) && (w_rack == 0.0 || rack_valid)
+}
+
+/// The published `valid`: the fused source is valid, the inputs have recovered, and its
+/// 1-σ is inside both limits, absolute and relative to μ̂ (the paper's ±10 % claim needs
+/// 2σ inside it).
+pub fn published(fused_valid: bool, recovered: bool, mu: f64, std: f64, p: &Params) -> bool {
+    fused_valid && recovered && std <= p.max_valid_std && std <= p.max_valid_rel_std * mu
+}
