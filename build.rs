@@ -1,5 +1,6 @@
 //! Links the cdylib with a version script so that it exports the fmi2* functions and
-//! nothing else (checklist 20); the Rust runtime's own symbols stay local.
+//! nothing else; the Rust runtime's own symbols stay local, so two FMUs built with different
+//! Rust versions can share one host process.
 
 use std::path::PathBuf;
 

@@ -16,17 +16,14 @@ pub type MuFilter = Ukf<4, 3, 9>;
 
 /// Bounds of the Sage–Husa scale s of Q̂ = s·Q. Q̂ may grow 100× (σ per step 10× nominal)
 /// but not shrink below the nominal Q: q_μ is the design's bound on how fast the road may
-/// change, and a smaller Q̂ fitted to coloured innovations shrank P, and so muStd, below
-/// the plain UKF's (peak plant, S2 HIL μ 0.32: 3370 valid samples >10 % off vs 3165).
+/// change, and a smaller Q̂ fitted to coloured innovations shrinks P, and so muStd, below
+/// the plain UKF's (docs/method.md#sage-husa).
 const Q_HAT_FLOOR: f64 = 1.0;
 const Q_HAT_CEILING: f64 = 1.0e2;
 /// The AUKF's divergence statistic is averaged over this many of the longer of the two
 /// low-pass times the measurement passes through (yaw-acceleration filter, operating point):
-/// the innovation's colour and its model-error bursts (measured 10–40 ms on the HIL preset)
-/// last about that long, a real μ change longer. 2 (0.1 s): at 1 (50 ms) synthetic 30 ms
-/// bursts still fire the test (tests/core_filters.rs); the paper runs give the same
-/// steady-state errors for 0.5–2, but at 2 the S2 sim μ 0.85 steering transient no longer
-/// fires it and the filter leaves it more slowly (113 valid samples >10 % off vs 2).
+/// the innovation's colour and its model-error bursts last about that long, a real μ change
+/// longer. The choice of 2 (0.1 s) trades two failure modes (docs/method.md#divergence-test).
 const DIVERGENCE_WINDOW_TIME_CONSTANTS: f64 = 2.0;
 /// Largest adaptive weighting ρ_k of one step.
 const RHO_MAX: f64 = 100.0;
@@ -213,8 +210,8 @@ impl Aukf {
         // The window is a time; a host may step at any dt.
         self.filter.adaptive.detect_window = divergence_window(p, dt);
         // Process: the common μ is a random walk; each wheel's deviation from it decays
-        // with `wheelSplitTime` (deviation from the paper's pure random walk). Measurement
-        // y = H μ (linear in μ: F = μ F0).
+        // with `wheelSplitTime` (deviation: docs/method.md#prior). Measurement y = H μ
+        // (linear in μ: F = μ F0).
         let decay = (-dt / p.wheel_split_time).exp();
         self.filter.predict(|x| {
             let mean = x.mean();
@@ -228,7 +225,8 @@ impl Aukf {
         updated
     }
 
-    /// The AUKF's μ (the mean of the wheels) and its 1-σ for fusion.
+    /// The AUKF's μ (the mean of the wheels) and its 1-σ for fusion (deviations:
+    /// docs/method.md#consistency-sigma and #tire-model-bound).
     ///
     /// The variance of the mean of the four wheels, 1ᵀ P 1 / 16, is scaled by the innovation
     /// consistency when that says the filter is overconfident (covariance matching): P alone

@@ -1,27 +1,21 @@
-//! Segmented fusion of the AUKF and rack-force estimates (paper Section 4.1.2) and the
-//! validity gate (method notes §7).
+//! Segmented fusion of the AUKF and rack-force estimates (paper Section 4.1.2).
 //!
 //! Segments on |δ|: below θ_low the AUKF, above θ_high the rack force, in between the
 //! average (the paper's hard switch, the default), weighted by the sources' inverse
-//! variances unless `varianceWeightedBlend` is off (deviation, see [`variance_weighted`]).
-//! The optional smooth blend ramps the rack weight linearly from 0 at θ_low to 1 at
-//! θ_high. Both are driven through a play
-//! (backlash) operator of width `angleHysteresis`: the smooth weight is continuous in |δ|
-//! (no jump at any boundary), and neither chatters while |δ| dithers by less than the
-//! hysteresis.
+//! variances unless `varianceWeightedBlend` is off (see [`variance_weighted`]). The optional
+//! smooth blend ramps the rack weight linearly from 0 at θ_low to 1 at θ_high. Both read |δ|
+//! through a play (backlash) operator of width `angleHysteresis`: the smooth weight is
+//! continuous in |δ| (no jump at any boundary), and neither chatters while |δ| dithers by
+//! less than the hysteresis.
 //!
-//! Deviation: the paper's hard switch reads the raw |δ|. S2's first level (2.78°) sits
-//! exactly on θ_low, so δ noise switched segments many times a second (docs/experiments.md
-//! finding 6). Through the play operator each threshold becomes a Schmitt trigger: rising
-//! it switches at θ exactly, as printed ("less than 2.78°" is the AUKF, "between 2.78° and
-//! 3.2°" the average), falling at θ − h. A level held at exactly θ_low is therefore the
-//! band, whatever the δ noise or the actuator's overshoot; with the trigger centred on θ
-//! (θ ± h/2) S2's level was the band only because the step overshoot crossed θ_low + h/2.
-//! `angleHysteresis` = 0 gives the printed switch exactly.
+//! Deviation (docs/method.md#segment-hysteresis): the paper's switch reads the raw |δ|.
+//! Through the play operator each threshold is a Schmitt trigger: rising it switches at θ
+//! exactly, as printed ("less than 2.78°" is the AUKF, "between 2.78° and 3.2°" the
+//! average), falling at θ − h. A level held at exactly θ_low is therefore the band, whatever
+//! the δ noise or the actuator's overshoot. `angleHysteresis` = 0 gives the printed switch.
 //!
-//! Validity: a source counts only where it has weight; every source with non-zero weight
-//! must be valid for the fused μ to be valid. The fused 1-σ combines the sources'
-//! 1-σ as independent errors plus their disagreement (see [`fuse`]).
+//! The fused 1-σ combines the sources' 1-σ as independent errors plus their disagreement
+//! (see [`fuse`]); its validity rule is [`validity::fused`].
 
 use super::params::Params;
 use super::signals::Segment;
@@ -115,12 +109,11 @@ pub struct Source {
 /// The hard switch's band weight from the sources' σ: w_rack = σ_a²/(σ_a² + σ_r²), the
 /// minimum-variance combination of two independent estimates.
 ///
-/// Deviation (`varianceWeightedBlend`, default on): the paper averages because "it may be
-/// difficult to distinguish between their respective accuracies"; each source here carries
-/// its own 1-σ, so the better one gets the larger weight. S2's 2.78° level sits in the band
-/// (docs/method.md): on μ = 0.32 the AUKF read +10.4 % (σ 11 %) and the rack +0.5 % (σ 7 %),
-/// and the plain average published the AUKF's bias at half strength. Only the hard switch's
-/// average is replaced; the AUKF and rack segments and the smooth ramp are unchanged.
+/// Deviation (`varianceWeightedBlend`, default on; docs/method.md#variance-weighted-blend):
+/// the paper averages because "it may be difficult to distinguish between their respective
+/// accuracies"; each source here carries its own 1-σ, so the better one gets the larger
+/// weight. Only the hard switch's average is replaced; the AUKF and rack segments and the
+/// smooth ramp are unchanged.
 pub fn variance_weighted(w: Weighting, aukf: &Source, rack: &Source, p: &Params) -> Weighting {
     if p.smooth_blend || !p.variance_weighted_blend || w.segment != Segment::Blend {
         return w;
@@ -142,9 +135,8 @@ pub fn variance_weighted(w: Weighting, aukf: &Source, rack: &Source, p: &Params)
 ///
 /// The σ of the weighted mean adds the sources' disagreement, w_a w_r (μ_a − μ_r)² (the
 /// spread term of a two-component mixture): two methods that disagree by more than their
-/// own σ's say one of them is biased, so the blend must not read as confident. On a
-/// peak-scaled (physical) tire near saturation the AUKF read 0.52 on a 0.32 road with σ 0.03
-/// while the rack read 0.31; without this term the blend was published as valid, 30 % off.
+/// own σ's say one of them is biased, so the blend must not read as confident
+/// (docs/method.md#variance-weighted-blend).
 pub fn fuse(aukf: Source, rack: Source, w: &Weighting) -> Source {
     let wr = w.w_rack;
     let wa = 1.0 - wr;

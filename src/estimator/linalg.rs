@@ -69,10 +69,9 @@ fn pythag(a: f64, b: f64) -> f64 {
 
 /// Eigen-decomposition of a symmetric matrix by Householder tridiagonalization and the
 /// implicit QL algorithm (Numerical Recipes' tred2 + tqli, 0-based), (V, λ) with
-/// A = V diag(λ) Vᵀ in no particular order. About 40 % fewer instructions than
-/// [`symmetric_eigen`]'s Jacobi sweeps for the 4×4 covariances projected at every step
-/// (profiled, issue 6); None if QL has not converged in 30 iterations per eigenvalue, where
-/// the caller falls back to Jacobi.
+/// A = V diag(λ) Vᵀ in no particular order. Cheaper than [`symmetric_eigen`]'s Jacobi
+/// sweeps for the 4×4 covariances projected at every step; None if QL has not converged in
+/// 30 iterations per eigenvalue, where the caller falls back to Jacobi.
 fn symmetric_eigen_ql<const N: usize>(
     m: &SMatrix<f64, N, N>,
 ) -> Option<(SMatrix<f64, N, N>, SVector<f64, N>)> {
@@ -218,7 +217,7 @@ pub fn project_spd<const N: usize>(m: &SMatrix<f64, N, N>, lo: f64, hi: f64) -> 
     // Fast path, the common case at every step: when sym − lo·I and hi·I − sym are both
     // positive definite, every eigenvalue already lies in (lo, hi) and the projection is the
     // symmetrized matrix itself. Two Cholesky factorizations certify that for a fraction of
-    // the Jacobi sweeps (profiled: they were over half of an estimator step's instructions).
+    // the cost of an eigen-decomposition.
     let sym = (m + m.transpose()) * 0.5;
     let eye = SMatrix::<f64, N, N>::identity();
     if (sym - eye * lo).cholesky().is_some() && (eye * hi - sym).cholesky().is_some() {

@@ -194,8 +194,9 @@ impl Estimator {
     pub fn save_state(&self, out: &mut Vec<u8>) {
         let start = out.len();
         out.extend_from_slice(&STATE_MAGIC.to_le_bytes());
-        out.extend_from_slice(&0u64.to_le_bytes()); // payload length, patched below
-                                                    // Visiting needs `&mut`; the copy shares the table and allocates nothing else.
+        // Payload length, patched below.
+        out.extend_from_slice(&0u64.to_le_bytes());
+        // Visiting needs `&mut`; the copy shares the table and allocates nothing else.
         let mut copy = self.clone();
         copy.visit_state(&mut StateWriter::new(out))
             .expect("writing a state cannot fail");

@@ -135,7 +135,7 @@ params! {
     smooth_blend: bool = false; "smoothBlend", Boolean, "", true, [0.0, 1.0], "Smooth blend (rack weight ramping linearly across the band) instead of the paper's hard switch.";
     angle_hysteresis: f64 = 0.0035; "angleHysteresis", Real, "rad", true, [0.0, 0.1], "Hysteresis on the segment thresholds, for the hard switch and the smooth blend (a play operator on |delta|: rising, a threshold switches at exactly its value, as printed in the paper, falling at -h); choice: 0.2 deg, 6x the hil delta noise (the paper has none; 0 gives its switch exactly).";
 
-    // --- Validity / excitation gate (method notes 7) ---
+    // --- Validity / excitation gate (docs/method.md#excitation-gate) ---
     min_speed: f64 = 3.0; "minSpeed", Real, "m/s", true, [0.0, 50.0], "Below this speed (or reversing) the estimate is held.";
     min_sensitivity: f64 = 5.0; "minSensitivity", Real, "1", true, [0.0, 1.0e4], "Minimum |dh/dmu| for the AUKF to move mu, as ||R^-1/2 H 1||: how many measurement-noise sigmas a unit change of the road mu moves [a_x, a_y, yaw acc]. Choice: 5 (a 0.2 change of mu is one sigma per sample); straight driving reads below 1.";
     min_tire_utilisation: f64 = 0.5; "minTireUtilisation", Real, "1", true, [0.0, 1.0], "Minimum friction utilisation sqrt(a_x^2 + a_y^2)/(mu_hat g) for the AUKF to move mu: a physical tire hides mu in its linear range. Choice: 0.5 (at 0.33 a peak-scaled plant still read mu 12 % high). Set 0 for a plant whose whole tire curve scales with mu (CarSim-like force mode).";

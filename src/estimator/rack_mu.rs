@@ -1,11 +1,10 @@
 //! The rack path's μ: table inversions averaged over the current quasi-static stretch, and
-//! the 1-σ of that average (method notes §6; docs/method.md, rack tables).
+//! the 1-σ of that average (paper Section 3.3.2).
 //!
-//! Deviation (the paper publishes each sample's inversion): the ESO force error is 27 N
-//! (1-σ, hil sensor noise) but correlated over only ~3 ms, and the force a table stores is
-//! quasi-static, so a mean over `AVERAGING_TIME` keeps ≈ 3 N of it. Measured through the FMU
-//! (force plant, S1 hil, μ 0.32, 11.11°): rack μ mean |error| 6.0 % → 0.8 % (it was noise,
-//! the bias was −0.001), valid samples > 10 % off 1150 → 0.
+//! Deviation (the paper publishes each sample's inversion; docs/method.md#rack-averaging):
+//! the ESO force error is 27 N (1-σ, hil sensor noise) but correlated over only ~3 ms, and
+//! the force a table stores is quasi-static, so a mean over `AVERAGING_TIME` keeps ≈ 3 N of
+//! it. Its 1-σ: docs/method.md#rack-sigma.
 
 use super::params::Params;
 use super::rack_observer::RackForceObserver;

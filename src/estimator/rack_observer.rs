@@ -1,5 +1,4 @@
-//! Rack-force extended state observer on the steer-by-wire actuator (paper Section 3.3.1,
-//! method notes §5).
+//! Rack-force extended state observer on the steer-by-wire actuator (paper Section 3.3.1).
 //!
 //! Plant (Table 1 parameters):
 //!
@@ -10,23 +9,18 @@
 //!
 //! ESO states x = [θ_m, θ̇_m, X_r, Ẋ_r, F_e, Ḟ_e], measurements y = [θ_m, X_r], input
 //! T_m. The observer is eq. 40 derived from the plant above (the printed eq. 40 drops B_r
-//! and several signs): model term + output injection.
+//! and several signs; docs/method.md#eso-model): model term + output injection.
 //!
-//! Deviations, and why:
-//! - Second-order extended state: the paper extends by F_e alone (ẋ5 = 0). Adding Ḟ_e
-//!   (F̈_e ≈ 0) removes the lag on ramps and halves the error on a 2 Hz sine at the same
-//!   noise (measured: 2.5 % instead of 4.8 % RMS of 1 kN at 1 ms under realistic noise).
-//! - Exact discretization: the shaft makes the actuator stiff (coupled mode ≈ 2·10⁵ rad/s),
-//!   so no explicit integrator survives millisecond steps. The model is discretized by zero-
-//!   order hold through the matrix exponential, once per step size, and the observer runs as
-//!   a discrete predictor–corrector. It is exact for piecewise-constant T_m at any step.
-//! - Gains: eq. 41 parameterizes the injection gains by (α_i, β_i, ε) but gives no values;
-//!   gains placed for bandwidth alone read the ~10⁻⁴ rad shaft twist from two noisy
-//!   positions and amplify X_r noise into kilonewtons. The gains are therefore the
-//!   steady-state Kalman gain of the discretized model (discrete Riccati equation solved once
-//!   per step size) for the sensor noise and the rack-force drift intensity given in the
-//!   parameters. [`RackForceObserver::injection_gains`] expresses them as continuous-time
-//!   injection gains in eq. 40's layout (Z_1…Z_6, plus the cross terms eq. 40 omits).
+//! Deviations, each explained at its anchor in docs/method.md:
+//! - a second-order extended state: Ḟ_e as well as F_e, which removes the lag on ramps
+//!   (#eso-extended-state);
+//! - exact zero-order-hold discretization through the matrix exponential, once per step
+//!   size: the shaft makes the actuator too stiff for any explicit integrator at
+//!   millisecond steps (#eso-discretization);
+//! - the gains are the steady-state Kalman gain of the discretized model for the noise in
+//!   the `eso*` parameters, since eq. 41 gives no values and bandwidth-placed gains amplify
+//!   the X_r noise into kilonewtons (#eso-gains). [`RackForceObserver::injection_gains`]
+//!   expresses them in eq. 40's layout (Z_1…Z_6, plus the cross terms eq. 40 omits).
 
 use nalgebra::{SMatrix, SVector};
 
@@ -52,7 +46,7 @@ fn output_matrix() -> SMatrix<f64, 2, NX> {
     c
 }
 
-/// Continuous-time actuator model with F_e as a fifth (constant) state: ẋ = A x + b T_m.
+/// Continuous-time actuator model extended by F_e and Ḟ_e (F̈_e = 0): ẋ = A x + b T_m.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ActuatorModel {
     pub a: StateMatrix,
@@ -215,7 +209,7 @@ impl ObserverDesign {
     /// covariance is A^l P_s and the sum P_s + A(I − A)⁻¹P_s + its transpose. A mean of the
     /// force over n samples then has variance ≈ this / n; P⁺ / n would under-read it by the
     /// error's correlation (a few samples). The design's force drift is left out: a constant
-    /// (quasi-static) force has none, and with it the sum over-read the measured 3.5×.
+    /// (quasi-static) force has none (docs/method.md#rack-sigma).
     fn sensor_long_run_variance(&self, noise: &NoiseModel) -> f64 {
         let c = output_matrix();
         let ikc = StateMatrix::identity() - self.gain * c;
@@ -261,9 +255,8 @@ const SETTLE_TIME_CONSTANTS: f64 = 5.0;
 
 /// Innovations beyond this many steady-state 1-σ are a measurement jump (a dropout
 /// ending, a glitch), which no steering motion explains: with the default noise that is
-/// 0.2 rad of motor angle or 2 mm of rack in one sample. Found by
-/// tests/hardening_signals.rs: without it the ESO rang through ±1e6 N after a dropout
-/// while the estimate stayed flagged valid.
+/// 0.2 rad of motor angle or 2 mm of rack in one sample. Without the restart the ESO rings
+/// through ±1e6 N after a dropout (docs/method.md#eso-hostile-samples).
 const JUMP_SIGMAS: f64 = 1000.0;
 
 /// The rack-force ESO with its design cached for the current step size.

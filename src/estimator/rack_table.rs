@@ -1,17 +1,14 @@
-//! Rack-force tables F_μ(δ; v) and their inversion to μ (paper Section 3.3.2, method
-//! notes §6). JSON format and validation rules: `resources/README.md`.
+//! Rack-force tables F_μ(δ; v) and their inversion to μ (paper Section 3.3.2). JSON format
+//! and validation rules: `resources/README.md`.
 //!
 //! Deviations from the paper, both improvements it leaves open:
-//! - speed: linear interpolation between the two bracketing speeds (the paper takes the
-//!   nearest speed's table);
-//! - μ: continuous (the paper maps a bracket to a discrete value, e.g. between F_0.4 and
-//!   F_0.6 → 0.5). F(μ) at the query (δ, v) is the monotone piecewise cubic (PCHIP,
-//!   Fritsch–Carlson) through the curves, inverted exactly; dμ/dF is its local slope.
-//!   Against extra calibrated curves of the force plant (μ 0.3…0.9 at 30/50/80 km/h) the
-//!   inversion error fell from RMS 0.0066 / max 0.024 (linear) to 0.0021 / 0.0098 at 50 km/h,
-//!   and from 0.012 / 0.027 to 0.0074 / 0.018 at 30 and 80 km/h (docs/method.md). Beyond the
-//!   outermost curves μ is extrapolated along the outermost bracket's secant; the caller
-//!   clamps it to [muMin, muMax].
+//! - speed: linear interpolation between the two bracketing speeds, not the nearest speed's
+//!   table (docs/method.md#table-speed-interpolation);
+//! - μ: continuous, not the bracket's discrete value (docs/method.md#table-continuous-mu).
+//!   F(μ) at the query (δ, v) is the monotone piecewise cubic (PCHIP, Fritsch–Carlson)
+//!   through the curves, inverted exactly; dμ/dF is its local slope. Beyond the outermost
+//!   curves μ is extrapolated along the outermost bracket's secant; the caller clamps it to
+//!   [muMin, muMax].
 //!
 //! Where the bracketing curves are closer than the force resolution (below ~2.2° they
 //! coincide), or outside the table's angle or speed range, μ is reported not identifiable.
@@ -270,8 +267,8 @@ impl RackTable {
 /// Every slope lies in [0, 3·secant] of its brackets, which makes each cubic monotone.
 ///
 /// Why not linear: F_μ(δ) at a fixed δ is far from linear in μ (convex below μ ≈ 0.6 at
-/// large δ, where the trail recovers with μ, concave above), and the secant between two
-/// curves biased μ by −0.022 at μ = 0.32, 3.89° (docs/method.md, rack tables).
+/// large δ, where the trail recovers with μ, concave above), so the secant between two
+/// curves biases μ (docs/method.md#table-continuous-mu).
 fn pchip_slope(x: &[f64], y: &[f64], k: usize) -> f64 {
     let n = x.len();
     let secant = |i: usize| (y[i + 1] - y[i]) / (x[i + 1] - x[i]);

@@ -7,7 +7,7 @@
 /// Walks a component's dynamic fields in their serialized order. The writer reads each
 /// field; the reader overwrites it with the next word.
 pub trait StateVisitor {
-    /// True while loading: checks that only a loaded state needs run then.
+    /// True for the reader: the reachability checks of a loaded state run only then.
     const LOADING: bool;
     fn f64(&mut self, v: &mut f64) -> Result<(), String>;
     fn u64(&mut self, v: &mut u64) -> Result<(), String>;

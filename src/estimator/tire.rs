@@ -1,4 +1,4 @@
-//! The normalized Dugoff tire model (paper Section 2.1, method notes §2).
+//! The normalized Dugoff tire model (paper Section 2.1).
 //!
 //! Standard Dugoff, per wheel:
 //!
@@ -8,8 +8,9 @@
 //! F_x  = C_x λ/(1 − λ) f(L),   F_y = C_y tan α/(1 − λ) f(L)
 //! ```
 //!
-//! Deviation (read as): the paper prints `F_x = μ F_z C_x λ/(1−λ) f(L)`, which is not
-//! dimensionally a force; the standard Dugoff form above is used. The "normalized" forces
+//! Deviation (read as; docs/method.md#dugoff-formula): the paper prints
+//! `F_x = μ F_z C_x λ/(1−λ) f(L)`, which is not a force; the standard Dugoff form above is
+//! used. The "normalized" forces
 //! are `F_x0 = F_x(μ = 1)` and `F_y0 = F_y(μ = 1)`, so the estimator's measurement model is
 //! exactly linear in μ (`F = μ F0`), the paper's eq. 5–6 form (see [`normalized`]).
 
@@ -55,11 +56,11 @@ pub fn dugoff(mu: f64, fz: f64, c_x: f64, c_y: f64, lambda: f64, alpha: f64) -> 
 
 /// The normalized forces F_x0, F_y0 of the paper: Dugoff evaluated at μ = 1.
 ///
-/// Decision (method notes §2 and §7): F0 is evaluated at μ = 1, not at μ̂. With F0 at μ̂,
+/// F0 is evaluated at μ = 1, not at μ̂ (docs/method.md#normalized-forces). With F0 at μ̂,
 /// ∂F/∂μ is exactly zero in the linear range (L ≥ 1) and the filter learns nothing; with
 /// F0 at μ = 1 the model is `F = μ F0`, whose stiffness scales with μ. A physical tire's
-/// stiffness does not, so the estimator's excitation gate (fusion.rs) refuses to move μ
-/// while the tires are far from saturation.
+/// stiffness does not, so the excitation gate (`validity::aukf_excitation`) refuses to move
+/// μ while the tires are far from saturation.
 pub fn normalized(fz: f64, c_x: f64, c_y: f64, lambda: f64, alpha: f64) -> TireForce {
     dugoff(1.0, fz, c_x, c_y, lambda, alpha)
 }

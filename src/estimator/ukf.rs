@@ -1,7 +1,7 @@
-//! Unscented Kalman filter with the paper's adaptive features (Section 3.1, method notes
-//! §4), written in filterpy's shape: [`Ukf::predict`] then [`Ukf::update`], each step a
-//! named method in the textbook's symbols. With `Adaptive::enabled = false` it is the plain
-//! UKF the paper compares against; with it on it is the AUKF:
+//! Unscented Kalman filter with the paper's adaptive features (Section 3.1), written in
+//! filterpy's shape: [`Ukf::predict`] then [`Ukf::update`], each step a named method in the
+//! textbook's symbols. With `Adaptive::enabled = false` it is the plain UKF the paper
+//! compares against; with it on it is the AUKF:
 //!
 //! - [`Ukf::detect_divergence`]: covariance matching, `ỹᵀỹ > ζ·tr(P_yy)`;
 //! - [`Ukf::adaptive_weight`]: `ρ_k = max(1, ρ_0)`, `ρ_0 = tr(N_k − R)/tr(P_yy − R)`, with
@@ -11,27 +11,11 @@
 //!   `q̂_k = (1 − d_k) q̂_{k−1} + d_k (x̂_{k|k} − Σ W^(m) χ_{k|k−1})`,
 //!   `Q̂_k = (1 − d_k) Q̂_{k−1} + d_k (K ỹỹᵀ Kᵀ + P_{k|k} − (P_{k|k−1} − Q̂_{k−1}))`.
 //!
-//! Deviations (read as), each because the literal reading fails:
-//! - the divergence test compares with the predicted innovation covariance P_yy (the
-//!   paper's E[ỹỹᵀ]), and tests ỹᵀỹ / tr(P_yy) averaged over `Adaptive::detect_window`
-//!   samples, not one sample: the estimator's innovations are coloured (derivative-filtered
-//!   yaw rate, H at a low-passed operating point), and their 10–40 ms bursts of model error
-//!   fired the single-sample test, whose ρ = 100 then pulled μ̂ into the burst (S2 HIL,
-//!   μ 0.85, large angle: muAukf 4.0 % off against the plain UKF's 1.8 %);
-//! - ρ is capped at `rho_max`, and the update redraws the sigma points from P_{k|k−1} so
-//!   that Q and ρ reach P_yy (filterpy reuses the propagated points, which drops Q from P_yy);
-//! - in Q̂ the predicted covariance enters without Q̂ (Sage & Husa's original Φ P Φᵀ); with
-//!   Q̂ inside, E[Q̂] decays to zero on consistent data;
-//! - Q̂ keeps the nominal Q's shape, Q̂ = s·Q, and the recursion above runs on the scale s
-//!   (the least-squares fit of the bracket to Q). The full matrix is not identifiable from
-//!   3 measurements: in the wheel-split directions, which the measurements barely see, the
-//!   bracket is dominated by coloured model error, and on the HIL preset it drove those
-//!   eigenvalues of Q̂ from 0.01·q_μ to the 100·q_μ cap, the wheel μ's to their clamps and
-//!   muAukf 10.3 % off against the plain UKF's 5.2 % (S2, μ 0.85, small angle). The scaled
-//!   form is SPD by construction (the full one needed eigenvalue clipping);
-//! - q̂ is estimated but not added to the prediction: μ is a zero-mean random walk, and fed
-//!   back q̂ integrates K ỹ into a drift that 3 measurements cannot correct in the direction
-//!   of H's null space (4 wheel μ's).
+//! Deviations from the paper, each explained at its anchor in docs/method.md:
+//! - the divergence test uses P_yy, averaged over `detect_window` samples (#divergence-test);
+//! - ρ is capped; the update redraws its sigma points from P_{k|k−1} (#adaptive-weight);
+//! - Q̂ omits Q̂ from the predicted covariance and keeps Q's shape; q̂ is not fed back
+//!   (#sage-husa).
 //!
 //! Everything is fixed-size (`S = 2N + 1` sigma points, checked at compile time), so the
 //! filter never allocates.
@@ -213,7 +197,7 @@ impl<const N: usize, const M: usize, const S: usize> Ukf<N, M, S> {
     }
 
     /// Time update through the process model `fx`:
-    /// x̂_{k|k−1} = Σ W^(m) f(χ) (+ q̂ for the AUKF), P_{k|k−1} = Σ W^(c)(χ − x̂)(χ − x̂)ᵀ + Q.
+    /// x̂_{k|k−1} = Σ W^(m) f(χ), P_{k|k−1} = Σ W^(c)(χ − x̂)(χ − x̂)ᵀ + Q (Q̂ for the AUKF).
     pub fn predict(&mut self, fx: impl Fn(&SVector<f64, N>) -> SVector<f64, N>) {
         let chi = self.sigma_points(&self.x, &self.p).map(|c| fx(&c));
         let mut mean = SVector::<f64, N>::zeros();

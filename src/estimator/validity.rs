@@ -7,7 +7,8 @@ use super::signals::Inputs;
 
 /// Limits beyond which an input is treated as garbage, not as a driving state: |δ| > 1 rad,
 /// |v| > 100 m/s, |a| > 50 m/s², |r| > 10 rad/s, |β| > 1 rad, |ω| > 1000 rad/s,
-/// |θ_m| > 10⁴ rad, |X_r| > 1 m, |T_m| > 10³ N·m. Each is several times the physical range.
+/// |θ_m| > 10⁴ rad, |X_r| > 1 m, |T_m| > 10³ N·m. Each is several times the physical range
+/// (docs/method.md#hostile-input).
 const ANGLE_LIMIT: f64 = 1.0;
 const SPEED_LIMIT: f64 = 100.0;
 const ACCEL_LIMIT: f64 = 50.0;
@@ -40,14 +41,15 @@ pub fn inputs_are_sane(u: &Inputs) -> bool {
 pub enum Hold {
     /// v_x below `minSpeed`, standstill or reversing: slip quantities are undefined.
     Speed,
-    /// max column norm of H below `minSensitivity`: the measurement barely depends on μ.
+    /// ‖R^{-1/2} H 1‖ below `minSensitivity`: the measurement barely depends on μ.
     Sensitivity,
     /// Friction utilisation below `minTireUtilisation`: a physical tire is in its linear
     /// range, where the force does not depend on μ at all.
     Utilisation,
 }
 
-/// The AUKF's excitation gate. Friction utilisation is measured at the vehicle level,
+/// The AUKF's excitation gate (the paper has none: docs/method.md#excitation-gate).
+/// Friction utilisation is measured at the vehicle level,
 /// sqrt(a_x² + a_y²)/(μ̂ g) with μ̂ the current mean estimate: it needs no tire model, and
 /// it is exactly what a μ-scaled plant ("force" mode, set minTireUtilisation = 0) does not
 /// need. Using μ̂ means a μ over-estimate under-reads utilisation, so the gate errs on the
@@ -92,12 +94,11 @@ impl RecoveryTimer {
 /// When the ESO force is the quasi-static force a rack table stores (the `rackQuasiStatic*`
 /// parameters, already converted to rack units).
 ///
-/// Deviation (the paper inverts the table whenever |δ| is large): the tables are calibrated
-/// by slow δ sweeps, F_μ(δ; v) at Ẍ_r ≈ 0, and the ESO lags the true force by up to 1.7 kN
-/// while the actuator accelerates or stops the rack (docs/experiments.md finding 5). The
-/// force counts only while |Ẋ_r| and the running ESO innovation are small, and only after
-/// that has held for the observer's own settling allowance (the transient's force error
-/// must decay first).
+/// Deviation (the paper inverts the table whenever |δ| is large; docs/method.md#rack-quasi-static):
+/// the tables are calibrated by slow δ sweeps, F_μ(δ; v) at Ẍ_r ≈ 0, and the ESO lags the
+/// true force while the actuator accelerates or stops the rack. The force counts only while
+/// |Ẋ_r| and the running ESO innovation are small, and only after that has held for the
+/// observer's own settling allowance (the transient's force error must decay first).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct QuasiStaticLimits {
     /// Largest |Ẋ_r| [m/s].
@@ -143,7 +144,7 @@ pub fn fused(w_aukf: f64, w_rack: f64, aukf_valid: bool, rack_valid: bool) -> bo
 
 /// The published `valid`: the fused source is valid, the inputs have recovered, and its
 /// 1-σ is inside both limits, absolute and relative to μ̂ (the paper's ±10 % claim needs
-/// 2σ inside it).
+/// 2σ inside it; docs/method.md#validity-limits).
 pub fn published(fused_valid: bool, recovered: bool, mu: f64, std: f64, p: &Params) -> bool {
     fused_valid && recovered && std <= p.max_valid_std && std <= p.max_valid_rel_std * mu
 }

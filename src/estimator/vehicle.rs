@@ -1,6 +1,7 @@
-//! The three-DOF four-wheel vehicle model (paper Section 2.2, method notes §2–3): wheel
-//! loads, slip angles and ratios, the measurement matrix H with `[a_x, a_y, ṙ] = H·μ`,
-//! and the filtered yaw-rate derivative that provides the measured ṙ.
+//! The three-DOF four-wheel vehicle model (paper Section 2.2): wheel loads, slip angles and
+//! ratios, the measurement matrix H with `[a_x, a_y, ṙ] = H·μ`, and the filtered yaw-rate
+//! derivative that provides the measured ṙ. Deviations: docs/method.md#measurement-matrix,
+//! #operating-point, #slip-ratio-error and #yaw-acceleration.
 //!
 //! Frame: x forward, y left, yaw counter-clockwise. Wheel order FL, FR, RL, RR; the left
 //! wheels sit at y = +t/2. Only the front wheels steer (δ positive to the left).
@@ -191,10 +192,10 @@ pub const SLIP_RESOLVED_SIGMAS: f64 = 3.0;
 /// `cov`, by positive-part James–Stein (empirical Bayes) shrinkage toward free rolling:
 /// per wheel the prior variance is s² = max(0, λ̂² − (kσ)²) with k = [`SLIP_RESOLVED_SIGMAS`],
 /// the posterior mean λ̂ s²/(s² + σ²) and 1-σ σ s/√(s² + σ²); the cross terms scale with
-/// the 1-σ's. At constant speed the true slip (drag only, ~10⁻⁵) is far below the noise: without the
-/// prior, E[F0] over λ̂ ± σ averages the noise twice and, through Dugoff's combined slip,
-/// lowers F0_y and raises μ (+0.10 at μ = 0.85, hil preset). A resolved slip (|λ̂| ≫ σ)
-/// passes unchanged.
+/// the 1-σ's. At constant speed the true slip (drag only, ~10⁻⁵) is far below the noise:
+/// without the prior, E[F0] over λ̂ ± σ averages the noise twice and, through Dugoff's
+/// combined slip, lowers F0_y and raises μ (docs/method.md#slip-ratio-error). A resolved slip
+/// (|λ̂| ≫ σ) passes unchanged.
 pub fn shrink_slip_ratios(
     lambda: &[f64; 4],
     cov: &SMatrix<f64, 4, 4>,
@@ -218,7 +219,7 @@ pub fn shrink_slip_ratios(
 }
 
 /// Measurement matrix H of eq. 33, derived from the force and moment sums (the printed
-/// h(3,·) entries have garbled signs and a wrong wheel index):
+/// h(3,·) entries have garbled signs and a wrong wheel index; docs/method.md#measurement-matrix):
 /// column i = [F_X,i/m, F_Y,i/m, (x_i F_Y,i − y_i F_X,i)/I_z], with the wheel force
 /// rotated into the body frame by the wheel's steer angle.
 pub fn measurement_matrix(p: &Params, delta: f64, f0: &[TireForce; 4]) -> MeasurementMatrix {
@@ -265,7 +266,7 @@ pub fn operating_point_signals(u: &Inputs) -> [f64; 8] {
 /// signals the same noise would sit in H and in y, and their correlation drives the weakly
 /// observed left/right μ split (errors in variables). δ and β stay raw: a lagging δ in a
 /// steering step makes α too small while a_y already responds, which throws μ to its upper
-/// clamp.
+/// clamp (docs/method.md#operating-point).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Slips {
     pub delta: f64,

@@ -56,7 +56,7 @@ fn dispatch(
     }
 }
 
-/// A C array of `n` elements; NULL is fine only when `n == 0` (checklist 13).
+/// A C array of `n` elements; NULL is fine only when `n == 0` (hosts pass NULL for empty arrays).
 unsafe fn array<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
     if n == 0 {
         Ok(&[])
@@ -547,7 +547,7 @@ mod tests {
     }
 
     /// A panic inside a call becomes fmi2Fatal with a log line, and the instance then
-    /// refuses everything but fmi2FreeInstance (checklist 12).
+    /// refuses everything but fmi2FreeInstance.
     #[test]
     fn a_panic_is_caught_and_becomes_fatal() {
         let functions = fmi2CallbackFunctions {

@@ -1,5 +1,5 @@
-//! The serialized FMU state: a self-contained, versioned, GUID-tagged byte format
-//! (checklist 17), never a memory image.
+//! The serialized FMU state: a self-contained, versioned, GUID-tagged byte format, never a
+//! memory image (a host may store it and restore it in another process).
 //!
 //! ```text
 //! magic "RAEFMUST" | format u32 | guid len u32 | guid | payload len u64 | payload | SHA-256

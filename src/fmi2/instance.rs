@@ -71,7 +71,7 @@ const TIME_ROUND_OFF: f64 = 1e-9;
 const TICK_ROUND_OFF: f64 = 1e-6;
 /// Most internal ticks one `fmi2DoStep` may run: 1000 s at 1 ms, a few seconds of CPU.
 /// A larger step (1e300 s, or an hour at 0.1 ms) is refused rather than left to run
-/// for hours with the host blocked (found by tests/hardening_call_sequences.rs).
+/// for hours with the host blocked.
 const MAX_TICKS_PER_STEP: f64 = 1.0e6;
 
 pub struct Instance {
@@ -271,8 +271,8 @@ impl Instance {
     /// Runs every internal tick whose time `start + k Ts` falls in `(t, t + h]`, inputs
     /// held constant; the outputs are those of the last tick (zero-order hold).
     ///
-    /// Deviation (README, "Method and deviations"): the paper states no sampling scheme; a fixed
-    /// ECU-like rate makes the estimate independent of the host's communication step.
+    /// Deviation (docs/method.md#fixed-rate-sampling): the paper states no sampling scheme; a
+    /// fixed ECU-like rate makes the estimate independent of the host's communication step.
     pub fn do_step(&mut self, t: f64, h: f64) -> CallResult {
         if !t.is_finite() || !h.is_finite() || h <= 0.0 {
             return Err(format!(

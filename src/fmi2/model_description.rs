@@ -150,7 +150,7 @@ fn write_document(w: &mut Xml, guid: &str) -> io::Result<()> {
     })
 }
 
-/// Capability flags, each true only where the implementation does it (checklist 9).
+/// Capability flags, each true only where the implementation does it (a host relies on them).
 fn write_cosimulation(w: &mut Xml) -> io::Result<()> {
     let flags = attrs(&[
         ("modelIdentifier", MODEL_IDENTIFIER),

@@ -83,7 +83,7 @@ pub struct Variable {
     pub ty: VarType,
     pub causality: Causality,
     pub variability: Variability,
-    /// `None`: no `initial` attribute (inputs must not carry one, checklist 2).
+    /// `None`: no `initial` attribute (FMI 2.0 forbids one on inputs).
     pub initial: Option<Initial>,
     pub unit: &'static str,
     pub display_unit: &'static str,
@@ -95,7 +95,7 @@ pub struct Variable {
 }
 
 impl Variable {
-    /// Hosts may set it after initialization (checklist: only inputs and tunables).
+    /// Hosts may set it after initialization (FMI 2.0: only inputs and tunables).
     pub fn settable_while_stepping(&self) -> bool {
         self.causality == Causality::Input || self.variability == Variability::Tunable
     }
@@ -458,7 +458,7 @@ pub struct BaseUnits {
 }
 
 /// SI decomposition of every unit the table uses; `None` means an unknown unit, which
-/// the model-description test reports (checklist 6: every unit declared).
+/// the model-description test reports (every unit a variable uses must be declared).
 pub fn base_units(unit: &str) -> Option<BaseUnits> {
     let (kg, m, s, rad) = match unit {
         "1" => (0, 0, 0, 0),
