@@ -48,16 +48,24 @@ fn committed_model_description_is_the_generated_one() {
 
 #[test]
 fn docs_interface_tables_are_the_generated_ones() {
-    for page in ["docs/fmi.md", "README.md"] {
-        let doc = std::fs::read_to_string(root().join(page)).unwrap();
-        let spliced = interface_doc::splice(&doc)
-            .unwrap_or_else(|| panic!("{page} has the generated-table markers"));
-        assert!(
-            spliced == doc,
-            "{page} interface tables are stale ({}): {REGENERATE}",
-            first_difference(&doc, &spliced)
-        );
-    }
+    let doc = std::fs::read_to_string(root().join("docs/fmi.md")).unwrap();
+    let spliced =
+        interface_doc::splice(&doc).expect("docs/fmi.md has the generated-table markers");
+    assert!(
+        spliced == doc,
+        "docs/fmi.md interface tables are stale ({}): {REGENERATE}",
+        first_difference(&doc, &spliced)
+    );
+}
+
+#[test]
+fn readme_carries_no_generated_tables() {
+    // docs/fmi.md is the tables' one home; `make fmu` must leave the tracked README alone.
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    assert!(
+        !readme.contains(interface_doc::BEGIN_MARKER) && !readme.contains("| `muInitial` |"),
+        "README.md holds generated interface rows; link docs/fmi.md instead"
+    );
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //!
 //! 1. checks the rack-force table (`resources/rack_table.json`, or `--rack-table`);
 //! 2. regenerates `modelDescription/modelDescription.xml` and the interface tables of
-//!    `docs/fmi.md` and `README.md` from the variable table;
+//!    `docs/fmi.md` from the variable table (the only page that carries them);
 //! 3. builds the release cdylib;
 //! 4. zips modelDescription.xml, binaries/linux64/, resources/ and
 //!    documentation/index.html (rendered from `docs/fmi.md`).
@@ -32,8 +32,8 @@ struct Args {
     sync_only: bool,
 }
 
-/// Pages that carry the generated interface tables; the first is rendered as documentation/index.html.
-const INTERFACE_PAGES: [&str; 2] = ["docs/fmi.md", "README.md"];
+/// The one page that carries the generated interface tables, rendered as documentation/index.html.
+const INTERFACE_PAGE: &str = "docs/fmi.md";
 
 fn parse_args() -> Result<Args, String> {
     let mut out = None;
@@ -174,18 +174,12 @@ fn run() -> Result<(), String> {
     let root = root();
     let xml = model_description_xml();
     write_if_changed(&root.join("modelDescription/modelDescription.xml"), &xml)?;
-    let mut doc = String::new();
-    for page in INTERFACE_PAGES {
-        let path = root.join(page);
-        let text = fs::read_to_string(&path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let text = interface_doc::splice(&text)
-            .ok_or_else(|| format!("{} lacks the generated-table markers", path.display()))?;
-        write_if_changed(&path, &text)?;
-        if doc.is_empty() {
-            doc = text;
-        }
-    }
+    let path = root.join(INTERFACE_PAGE);
+    let text =
+        fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let doc = interface_doc::splice(&text)
+        .ok_or_else(|| format!("{} lacks the generated-table markers", path.display()))?;
+    write_if_changed(&path, &doc)?;
     if args.sync_only {
         return Ok(());
     }

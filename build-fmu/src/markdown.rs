@@ -1,7 +1,7 @@
 //! The subset of Markdown that `docs/fmi.md` uses, to HTML: headings, paragraphs,
 //! lists, pipe tables, fenced code and inline code/bold/links. Enough to render the
-//! FMU's `documentation/index.html` from the same file README links to, so the two
-//! never disagree.
+//! FMU's `documentation/index.html` from the repository's `docs/fmi.md`, so the two
+//! never disagree. Headings get GitHub's anchor ids, so `#section` links work in both.
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -81,6 +81,28 @@ fn list_item(line: &str) -> Option<(&'static str, &str)> {
     None
 }
 
+/// GitHub's anchor for a heading: lower case, spaces to `-`, punctuation other than
+/// `-` and `_` dropped; a repeated anchor gets `-1`, `-2`, … in order.
+fn anchor(heading: &str, seen: &mut Vec<String>) -> String {
+    let base: String = heading
+        .chars()
+        .filter_map(|c| match c {
+            ' ' => Some('-'),
+            '-' | '_' => Some(c),
+            c if c.is_alphanumeric() => Some(c),
+            _ => None,
+        })
+        .flat_map(char::to_lowercase)
+        .collect();
+    let repeats = seen.iter().filter(|s| **s == base).count();
+    seen.push(base.clone());
+    if repeats == 0 {
+        base
+    } else {
+        format!("{base}-{repeats}")
+    }
+}
+
 fn indent(line: &str) -> usize {
     line.len() - line.trim_start().len()
 }
@@ -120,6 +142,7 @@ fn list(lines: &[&str], mut i: usize, body: &mut String) -> usize {
 /// A complete HTML page titled `title` from Markdown `md`.
 pub fn to_html(title: &str, md: &str) -> String {
     let mut body = String::new();
+    let mut anchors = Vec::new();
     let lines: Vec<&str> = md.lines().collect();
     let mut i = 0;
     while i < lines.len() {
@@ -146,9 +169,12 @@ pub fn to_html(title: &str, md: &str) -> String {
             ));
         } else if t.starts_with('#') {
             let level = t.chars().take_while(|&c| c == '#').count().min(6);
+            let text = t[level..].trim();
+            let id = anchor(text, &mut anchors);
             body.push_str(&format!(
-                "<h{level}>{}</h{level}>\n",
-                inline(t[level..].trim())
+                "<h{level} id=\"{}\">{}</h{level}>\n",
+                escape(&id),
+                inline(text)
             ));
             i += 1;
         } else if t.starts_with('|') {
@@ -206,7 +232,7 @@ mod tests {
     #[test]
     fn renders_each_construct() {
         let html = to_html("t", "# Title\n\nSome `a<b` and **bold** [x](y.html).\n\n| a | b \\| c |\n|---|---|\n| 1 | 2 |\n\n- one\n  more\n- two\n  - nested\n- three\n\n```\nx < y\n```\n");
-        assert!(html.contains("<h1>Title</h1>"));
+        assert!(html.contains("<h1 id=\"title\">Title</h1>"));
         assert!(html.contains("<code>a&lt;b</code>"));
         assert!(html.contains("<strong>bold</strong>"));
         assert!(html.contains("<a href=\"y.html\">x</a>"));
@@ -218,5 +244,13 @@ mod tests {
             "{html}"
         );
         assert!(html.contains("<pre><code>x &lt; y</code></pre>"));
+    }
+
+    #[test]
+    fn headings_get_github_anchors() {
+        let html = to_html("t", "## How it runs\n\n### Rack-force ESO (`rack_observer.rs`)\n\n## How it runs\n");
+        assert!(html.contains("<h2 id=\"how-it-runs\">"), "{html}");
+        assert!(html.contains("<h3 id=\"rack-force-eso-rack_observerrs\">"), "{html}");
+        assert!(html.contains("<h2 id=\"how-it-runs-1\">"), "{html}");
     }
 }
