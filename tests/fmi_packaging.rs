@@ -49,8 +49,7 @@ fn committed_model_description_is_the_generated_one() {
 #[test]
 fn docs_interface_tables_are_the_generated_ones() {
     let doc = std::fs::read_to_string(root().join("docs/fmi.md")).unwrap();
-    let spliced =
-        interface_doc::splice(&doc).expect("docs/fmi.md has the generated-table markers");
+    let spliced = interface_doc::splice(&doc).expect("docs/fmi.md has the generated-table markers");
     assert!(
         spliced == doc,
         "docs/fmi.md interface tables are stale ({}): {REGENERATE}",

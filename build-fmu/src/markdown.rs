@@ -248,9 +248,15 @@ mod tests {
 
     #[test]
     fn headings_get_github_anchors() {
-        let html = to_html("t", "## How it runs\n\n### Rack-force ESO (`rack_observer.rs`)\n\n## How it runs\n");
+        let html = to_html(
+            "t",
+            "## How it runs\n\n### Rack-force ESO (`rack_observer.rs`)\n\n## How it runs\n",
+        );
         assert!(html.contains("<h2 id=\"how-it-runs\">"), "{html}");
-        assert!(html.contains("<h3 id=\"rack-force-eso-rack_observerrs\">"), "{html}");
+        assert!(
+            html.contains("<h3 id=\"rack-force-eso-rack_observerrs\">"),
+            "{html}"
+        );
         assert!(html.contains("<h2 id=\"how-it-runs-1\">"), "{html}");
     }
 }

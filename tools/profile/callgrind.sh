@@ -20,7 +20,7 @@ bin=target/release/examples/step_profile
 count() { # steps -> total instructions of the run
   local file="$out/callgrind.out.$1.$delta.$filter.$noise"
   valgrind --tool=callgrind --callgrind-out-file="$file" "$bin" "$1" "$delta" "$filter" "$noise" >/dev/null 2>"$out/valgrind.log"
-  callgrind_annotate "$file" 2>/dev/null | awk '/PROGRAM TOTALS/ {gsub(",", "", $1); print $1; exit}'
+  callgrind_annotate "$file" 2>/dev/null | awk '/PROGRAM TOTALS/ && !n++ {gsub(",", "", $1); print $1}'
 }
 i1=$(count $n1)
 i2=$(count $n2)
