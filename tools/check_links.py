@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Every relative link in the repository's Markdown resolves to a file, and every
-`#anchor` to a heading of its target (GitHub's anchor rule, as build-fmu renders it).
+`#anchor` to a heading of its target (GitHub's anchor rule, as build-fmu renders it) or to
+an explicit `<a id="...">` in it.
 
     python3 tools/check_links.py [FILE.md ...]   (default: every tracked *.md)
 
@@ -26,7 +27,8 @@ def anchor(heading: str) -> str:
 
 
 def anchors(path: Path) -> set[str]:
-    """The anchors of every heading in `path`, with GitHub's -1, -2 suffixes for repeats."""
+    """The anchors of every heading in `path`, with GitHub's -1, -2 suffixes for repeats,
+    and every explicit `<a id="...">`."""
     seen: dict[str, int] = {}
     out = set()
     fenced = False
@@ -34,8 +36,11 @@ def anchors(path: Path) -> set[str]:
         if FENCE.match(line):
             fenced = not fenced
             continue
+        if fenced:
+            continue
+        out.update(re.findall(r'<a id="([^"]+)"', line))
         m = re.match(r"^(#{1,6})\s+(.*?)\s*#*\s*$", line)
-        if fenced or not m:
+        if not m:
             continue
         base = anchor(m.group(2))
         n = seen.get(base, 0)
@@ -66,13 +71,15 @@ def broken_links(md: Path) -> list[str]:
     return problems
 
 
+def tracked_markdown() -> list[Path]:
+    """Every Markdown file git tracks in the repository."""
+    listed = subprocess.run(["git", "ls-files", "*.md"], cwd=ROOT, capture_output=True,
+                            text=True, check=True).stdout.split()
+    return [ROOT / f for f in listed]
+
+
 def main(argv: list[str]) -> int:
-    if argv:
-        files = [Path(a).resolve() for a in argv]
-    else:
-        listed = subprocess.run(["git", "ls-files", "*.md"], cwd=ROOT, capture_output=True,
-                                text=True, check=True).stdout.split()
-        files = [ROOT / f for f in listed]
+    files = [Path(a).resolve() for a in argv] if argv else tracked_markdown()
     problems = [p for f in files for p in broken_links(f)]
     print("\n".join(problems) if problems else f"{len(files)} Markdown files: every link resolves")
     return 1 if problems else 0
