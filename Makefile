@@ -5,14 +5,20 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 FMU    := dist/RoadAdhesionEstimator.fmu
 CARGO  ?= cargo
+# Platforms packed by `make fmu`; `make dist` adds win64 (needs the cross toolchain, docs/windows.md).
+FMU_PLATFORMS ?= linux64
 
-.PHONY: all fmu venv paper test test-rust test-python lint calibrate bench clean
+.PHONY: all fmu dist venv paper test test-rust test-python lint calibrate bench clean
 
 all: fmu
 
 # Package the FMU (release cdylib + modelDescription.xml + resources + documentation).
 fmu:
-	$(CARGO) run --release -p build-fmu -- --out $(FMU)
+	$(CARGO) run --release -p build-fmu -- --out $(FMU) --platforms $(FMU_PLATFORMS)
+
+# The same FMU with linux64 and win64 binaries.
+dist:
+	$(MAKE) fmu FMU_PLATFORMS=linux64,win64
 
 $(VENV)/.installed: requirements.txt pyproject.toml
 	python3 -m venv $(VENV)

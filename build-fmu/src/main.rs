@@ -3,12 +3,14 @@
 //! 1. checks the rack-force table (`resources/rack_table.json`, or `--rack-table`);
 //! 2. regenerates `modelDescription/modelDescription.xml` and the interface tables of
 //!    `docs/fmi.md` from the variable table (the only page that carries them);
-//! 3. builds the release cdylib;
-//! 4. zips modelDescription.xml, binaries/linux64/, resources/ and
+//! 3. builds the release library for each platform (`--platforms`, default linux64;
+//!    win64 is cross-built with Debian's toolchain, see docs/windows.md);
+//! 4. zips modelDescription.xml, binaries/<platform>/, resources/ and
 //!    documentation/index.html (rendered from `docs/fmi.md`).
 //!
 //! Usage: `cargo run --release -p build-fmu -- --out dist/RoadAdhesionEstimator.fmu
-//! [--rack-table PATH]`; `--sync-only` does steps 2 only (no build, no archive). `--rack-table` packages another table as
+//! [--rack-table PATH] [--platforms linux64,win64]`; `--sync-only` does step 2 only (no
+//! build, no archive). `--rack-table` packages another table as
 //! `resources/rack_table.json`, e.g. the synthetic test fixture to bootstrap the first
 //! calibration run (which itself needs an FMU).
 
@@ -28,8 +30,56 @@ use RoadAdhesionEstimator::fmi2::model_description::{model_description_xml, MODE
 struct Args {
     out: PathBuf,
     rack_table: Option<PathBuf>,
+    platforms: Vec<Platform>,
     /// Only regenerate the committed model description and docs tables.
     sync_only: bool,
+}
+
+/// An FMI 2.0 platform folder (`binaries/<folder>/`) this tool can build for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Platform {
+    Linux64,
+    Win64,
+}
+
+impl Platform {
+    fn parse(name: &str) -> Result<Platform, String> {
+        match name {
+            "linux64" => Ok(Platform::Linux64),
+            "win64" => Ok(Platform::Win64),
+            _ => Err(format!("unknown platform {name:?} (known: linux64, win64)")),
+        }
+    }
+
+    fn folder(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "linux64",
+            Platform::Win64 => "win64",
+        }
+    }
+
+    /// The binary's name inside `binaries/<folder>/`, as FMI 2.0 prescribes.
+    fn file_name(self) -> String {
+        match self {
+            Platform::Linux64 => format!("{MODEL_IDENTIFIER}.so"),
+            Platform::Win64 => format!("{MODEL_IDENTIFIER}.dll"),
+        }
+    }
+}
+
+/// `linux64,win64` into platforms, in order, each once.
+fn parse_platforms(list: &str) -> Result<Vec<Platform>, String> {
+    let mut out = Vec::new();
+    for name in list.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+        let p = Platform::parse(name)?;
+        if !out.contains(&p) {
+            out.push(p);
+        }
+    }
+    if out.is_empty() {
+        return Err("--platforms needs at least one platform".into());
+    }
+    Ok(out)
 }
 
 /// The one page that carries the generated interface tables, rendered as documentation/index.html.
@@ -39,14 +89,24 @@ fn parse_args() -> Result<Args, String> {
     let mut out = None;
     let mut rack_table = None;
     let mut sync_only = false;
+    let mut platforms = vec![Platform::Linux64];
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
             "--out" => out = Some(PathBuf::from(it.next().ok_or("--out needs a path")?)),
-            "--rack-table" => rack_table = Some(PathBuf::from(it.next().ok_or("--rack-table needs a path")?)),
+            "--rack-table" => {
+                rack_table = Some(PathBuf::from(it.next().ok_or("--rack-table needs a path")?))
+            }
+            "--platforms" => {
+                platforms = parse_platforms(&it.next().ok_or("--platforms needs a list")?)?
+            }
             "--sync-only" => sync_only = true,
             "-h" | "--help" => {
-                return Err("usage: build-fmu [--out dist/RoadAdhesionEstimator.fmu] [--rack-table PATH] [--sync-only]".into())
+                return Err(
+                    "usage: build-fmu [--out dist/RoadAdhesionEstimator.fmu] [--rack-table PATH] \
+                     [--platforms linux64[,win64]] [--sync-only]"
+                        .into(),
+                )
             }
             other => return Err(format!("unknown argument {other:?} (try --help)")),
         }
@@ -55,6 +115,7 @@ fn parse_args() -> Result<Args, String> {
     Ok(Args {
         out,
         rack_table,
+        platforms,
         sync_only,
     })
 }
@@ -97,32 +158,127 @@ fn rack_table(root: &Path, arg: Option<&Path>) -> Result<Vec<u8>, String> {
     Ok(bytes)
 }
 
-fn build_library(root: &Path) -> Result<PathBuf, String> {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let status = Command::new(cargo)
-        .args([
-            "build",
-            "--release",
-            "--lib",
-            "-p",
-            "road_adhesion_estimator",
-        ])
-        .current_dir(root)
-        .status()
-        .map_err(|e| format!("cannot run cargo: {e}"))?;
-    if !status.success() {
-        return Err(format!("cargo build of the library failed ({status})"));
-    }
-    let target = std::env::var_os("CARGO_TARGET_DIR")
+fn target_dir(root: &Path) -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("target"));
-    let lib = target
-        .join("release")
-        .join(format!("lib{MODEL_IDENTIFIER}.so"));
+        .unwrap_or_else(|| root.join("target"))
+}
+
+fn run_cargo(mut cmd: Command, what: &str) -> Result<(), String> {
+    let status = cmd
+        .status()
+        .map_err(|e| format!("cannot run cargo for {what}: {e}"))?;
+    if !status.success() {
+        return Err(format!(
+            "cargo build of the {what} library failed ({status})"
+        ));
+    }
+    Ok(())
+}
+
+fn built(lib: PathBuf) -> Result<PathBuf, String> {
     if !lib.is_file() {
         return Err(format!("{} not found after the build", lib.display()));
     }
     Ok(lib)
+}
+
+/// The release library for `platform`, built if needed.
+fn build_library(root: &Path, platform: Platform) -> Result<PathBuf, String> {
+    match platform {
+        Platform::Linux64 => build_linux64(root),
+        Platform::Win64 => build_win64(root),
+    }
+}
+
+fn build_linux64(root: &Path) -> Result<PathBuf, String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.args([
+        "build",
+        "--release",
+        "--lib",
+        "-p",
+        "road_adhesion_estimator",
+    ])
+    .current_dir(root);
+    run_cargo(cmd, "linux64")?;
+    built(
+        target_dir(root)
+            .join("release")
+            .join(format!("lib{MODEL_IDENTIFIER}.so")),
+    )
+}
+
+/// Debian's cross route to `x86_64-pc-windows-gnu`: its own rustc/cargo (rustup's stay
+/// first on PATH and lack the target), the std sources for `-Zbuild-std`, and mingw's
+/// linker. See docs/windows.md.
+const WIN64_PACKAGES: &str = "rustc-web cargo-web rust-web-src gcc-mingw-w64-x86-64";
+const WIN64_CARGO: &str = "/usr/bin/cargo";
+const WIN64_RUSTC: &str = "/usr/bin/rustc";
+const WIN64_STD_SOURCES: &str = "/usr/lib/rustlib/src/rust/library";
+const WIN64_LINKER: &str = "x86_64-w64-mingw32-gcc";
+const WIN64_TARGET: &str = "x86_64-pc-windows-gnu";
+
+fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH")
+        .is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join(program).is_file()))
+}
+
+/// Why the win64 build cannot run here, if it cannot.
+fn win64_missing() -> Option<String> {
+    let mut missing: Vec<&str> = [WIN64_CARGO, WIN64_RUSTC, WIN64_STD_SOURCES]
+        .into_iter()
+        .filter(|p| !Path::new(p).exists())
+        .collect();
+    if !on_path(WIN64_LINKER) {
+        missing.push(WIN64_LINKER);
+    }
+    (!missing.is_empty()).then(|| {
+        format!(
+            "win64 needs the Debian cross toolchain, and {} is missing. Install it with \
+             `apt-get install {WIN64_PACKAGES}` (docs/windows.md), or build linux64 alone \
+             (`make fmu`).",
+            missing.join(", ")
+        )
+    })
+}
+
+fn build_win64(root: &Path) -> Result<PathBuf, String> {
+    if let Some(why) = win64_missing() {
+        return Err(why);
+    }
+    // Its own target dir: std is rebuilt for the target, by another compiler.
+    let target = target_dir(root).join("win");
+    println!(
+        "build-fmu: building win64 with {WIN64_CARGO} into {} (a clean build takes minutes)",
+        target.display()
+    );
+    let mut cmd = Command::new(WIN64_CARGO);
+    cmd.args([
+        "build",
+        "-Zbuild-std=std,panic_abort",
+        "--target",
+        WIN64_TARGET,
+        "--release",
+        "--lib",
+        "-p",
+        "road_adhesion_estimator",
+    ])
+    .current_dir(root)
+    .env("RUSTC", WIN64_RUSTC)
+    .env("RUSTDOC", "/usr/bin/rustdoc")
+    // -Zbuild-std is unstable; Debian's stable compiler allows it with this.
+    .env("RUSTC_BOOTSTRAP", "1")
+    .env("CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER", WIN64_LINKER)
+    .env("CARGO_TARGET_DIR", &target);
+    run_cargo(cmd, "win64")?;
+    built(
+        target
+            .join(WIN64_TARGET)
+            .join("release")
+            .join(format!("{MODEL_IDENTIFIER}.dll")),
+    )
 }
 
 /// `resources/` of the FMU: the chosen table as rack_table.json, other shipped
@@ -185,14 +341,20 @@ fn run() -> Result<(), String> {
     }
     let table = rack_table(&root, args.rack_table.as_deref())?;
 
-    let lib = build_library(&root)?;
-    let mut entries = vec![
-        ("modelDescription.xml".to_string(), xml.into_bytes()),
-        (
-            format!("binaries/linux64/{MODEL_IDENTIFIER}.so"),
+    // Check every platform's toolchain before the first (slow) build.
+    if args.platforms.contains(&Platform::Win64) {
+        if let Some(why) = win64_missing() {
+            return Err(why);
+        }
+    }
+    let mut entries = vec![("modelDescription.xml".to_string(), xml.into_bytes())];
+    for &platform in &args.platforms {
+        let lib = build_library(&root, platform)?;
+        entries.push((
+            format!("binaries/{}/{}", platform.folder(), platform.file_name()),
             read(&lib)?,
-        ),
-    ];
+        ));
+    }
     entries.extend(resource_files(&root, table)?);
     entries.push((
         "documentation/index.html".into(),
@@ -246,6 +408,25 @@ mod tests {
         let e = rack_table(Path::new("/"), Some(&path)).unwrap_err();
         fs::remove_file(&path).unwrap();
         assert!(e.starts_with(&path.display().to_string()), "{e}");
+    }
+
+    #[test]
+    fn platform_lists_parse_in_order_without_repeats() {
+        assert_eq!(
+            parse_platforms("linux64, win64,linux64"),
+            Ok(vec![Platform::Linux64, Platform::Win64])
+        );
+        assert_eq!(parse_platforms("win64"), Ok(vec![Platform::Win64]));
+        let e = parse_platforms("linux64,darwin64").unwrap_err();
+        assert!(
+            e.contains("darwin64") && e.contains("known: linux64, win64"),
+            "{e}"
+        );
+        assert!(parse_platforms(" , ").is_err());
+        assert_eq!(
+            Platform::Win64.file_name(),
+            format!("{MODEL_IDENTIFIER}.dll")
+        );
     }
 
     #[test]

@@ -39,39 +39,108 @@ fn percent_decode(s: &str) -> Result<String, String> {
     String::from_utf8(out).map_err(|_| format!("\"{s}\" does not decode to UTF-8"))
 }
 
+/// How a platform spells an absolute path: `/…` on Unix; `C:\…`, `C:/…` or UNC
+/// `\\server\share\…` on Windows. A parameter rather than `cfg`, so that both are
+/// tested on every platform.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PathStyle {
+    Unix,
+    Windows,
+}
+
+impl PathStyle {
+    /// The style of the platform this library is built for.
+    pub const NATIVE: PathStyle = if cfg!(windows) {
+        PathStyle::Windows
+    } else {
+        PathStyle::Unix
+    };
+
+    pub fn is_absolute(self, path: &str) -> bool {
+        match self {
+            PathStyle::Unix => path.starts_with('/'),
+            PathStyle::Windows => {
+                drive_of(path, false).is_some_and(|rest| rest.starts_with(SEPARATORS))
+                    || is_unc(path)
+            }
+        }
+    }
+}
+
+const SEPARATORS: [char; 2] = ['/', '\\'];
+
+/// What follows a drive letter `C:` (or, in a URI, the legacy form `C|`), if `path`
+/// starts with one.
+fn drive_of(path: &str, in_uri: bool) -> Option<&str> {
+    let b = path.as_bytes();
+    let colon = b
+        .get(1)
+        .is_some_and(|&c| c == b':' || (in_uri && c == b'|'));
+    (b.first().is_some_and(u8::is_ascii_alphabetic) && colon).then(|| &path[2..])
+}
+
+/// `\\server\share…` or `//server/share…`: two separators, then a host name.
+fn is_unc(path: &str) -> bool {
+    let mut chars = path.chars();
+    chars.by_ref().take(2).all(|c| SEPARATORS.contains(&c))
+        && chars.next().is_some_and(|c| !SEPARATORS.contains(&c))
+}
+
 /// A `file:` URI (`file:/p`, `file:///p`, `file://localhost/p`, percent-encoded) or an
 /// absolute path, as some hosts pass one (taken literally), to a local path.
 pub fn uri_to_path(uri: &str) -> Result<PathBuf, String> {
+    local_path(uri, PathStyle::NATIVE).map(PathBuf::from)
+}
+
+/// [`uri_to_path`] under a given style. On Windows `file:///C:/dir` is `C:/dir`, and
+/// `file://server/share/dir` is the UNC path `//server/share/dir`.
+pub fn local_path(uri: &str, style: PathStyle) -> Result<String, String> {
     let Some(rest) = uri.strip_prefix("file:") else {
         if uri.contains("://") {
             return Err(format!("URI \"{uri}\" is not a file: URI"));
         }
-        if !uri.starts_with('/') {
+        if !style.is_absolute(uri) {
             return Err(format!("\"{uri}\" is not an absolute path"));
         }
-        return Ok(PathBuf::from(uri));
+        return Ok(uri.to_string());
     };
-    let path = match rest.strip_prefix("//") {
-        Some(after) => {
-            let (host, path) = after.split_at(after.find('/').unwrap_or(after.len()));
-            if !(host.is_empty() || host.eq_ignore_ascii_case("localhost")) {
-                return Err(format!("URI \"{uri}\" names remote host \"{host}\""));
-            }
-            path
+    let (host, path) = match rest.strip_prefix("//") {
+        Some(after) => after.split_at(after.find('/').unwrap_or(after.len())),
+        None => ("", rest),
+    };
+    let path = percent_decode(path)?;
+    let local = host.is_empty() || host.eq_ignore_ascii_case("localhost");
+    match style {
+        PathStyle::Unix if !local => Err(format!("URI \"{uri}\" names remote host \"{host}\"")),
+        PathStyle::Unix if !path.starts_with('/') => {
+            Err(format!("URI \"{uri}\" has no absolute path"))
         }
-        None => rest,
-    };
-    if !path.starts_with('/') {
-        return Err(format!("URI \"{uri}\" has no absolute path"));
+        PathStyle::Unix => Ok(path),
+        PathStyle::Windows if !local => {
+            if path.len() < 2 {
+                return Err(format!("URI \"{uri}\" names host \"{host}\" but no share"));
+            }
+            Ok(format!("//{}{path}", percent_decode(host)?))
+        }
+        PathStyle::Windows => {
+            let unslashed = path.strip_prefix('/').unwrap_or(&path);
+            match drive_of(unslashed, true) {
+                Some(tail) if tail.is_empty() || tail.starts_with(SEPARATORS) => {
+                    let tail = if tail.is_empty() { "/" } else { tail };
+                    Ok(format!("{}:{tail}", &unslashed[..1]))
+                }
+                _ if is_unc(&path) => Ok(path),
+                _ => Err(format!("URI \"{uri}\" has no drive letter or UNC path")),
+            }
+        }
     }
-    Ok(PathBuf::from(percent_decode(path)?))
 }
 
-/// `<dir of this shared library>/../../resources`, the FMU layout's fallback
-/// (checklist 15).
-pub fn resources_beside_library() -> Option<PathBuf> {
+/// The path of this shared library, asked of the dynamic loader.
+#[cfg(unix)]
+fn library_path() -> Option<PathBuf> {
     let mut info: libc::Dl_info = unsafe { std::mem::zeroed() };
-    let addr = resources_beside_library as *const libc::c_void;
+    let addr = library_path as *const libc::c_void;
     // SAFETY: dladdr only reads the address and fills `info`.
     if unsafe { libc::dladdr(addr, &mut info) } == 0 || info.dli_fname.is_null() {
         return None;
@@ -80,7 +149,55 @@ pub fn resources_beside_library() -> Option<PathBuf> {
     let lib = unsafe { std::ffi::CStr::from_ptr(info.dli_fname) }
         .to_str()
         .ok()?;
-    let lib = std::fs::canonicalize(lib).ok()?;
+    std::fs::canonicalize(lib).ok()
+}
+
+/// The path of this DLL: the module that contains this function's address.
+#[cfg(windows)]
+fn library_path() -> Option<PathBuf> {
+    use std::ffi::{c_void, OsString};
+    use std::os::windows::ffi::OsStringExt;
+
+    type Hmodule = *mut c_void;
+    const FROM_ADDRESS: u32 = 0x4;
+    const UNCHANGED_REFCOUNT: u32 = 0x2;
+    // Longest path GetModuleFileNameW can return, in UTF-16 units.
+    const MAX_UNITS: usize = 32_768;
+    #[link(name = "kernel32")]
+    extern "system" {
+        fn GetModuleHandleExW(flags: u32, name: *const u16, module: *mut Hmodule) -> i32;
+        fn GetModuleFileNameW(module: Hmodule, file_name: *mut u16, size: u32) -> u32;
+    }
+    let mut module: Hmodule = std::ptr::null_mut();
+    let addr = library_path as *const u16;
+    // SAFETY: with FROM_ADDRESS the name is an address inside this module, and
+    // UNCHANGED_REFCOUNT takes no reference that would need releasing.
+    if unsafe { GetModuleHandleExW(FROM_ADDRESS | UNCHANGED_REFCOUNT, addr, &mut module) } == 0 {
+        return None;
+    }
+    let mut buf = vec![0u16; 512];
+    loop {
+        // SAFETY: the call writes at most `buf.len()` units into `buf`.
+        let n = unsafe { GetModuleFileNameW(module, buf.as_mut_ptr(), buf.len() as u32) } as usize;
+        match n {
+            0 => return None,
+            // n == len means the path was truncated: retry with a larger buffer.
+            n if n < buf.len() => return Some(PathBuf::from(OsString::from_wide(&buf[..n]))),
+            _ if buf.len() >= MAX_UNITS => return None,
+            _ => buf.resize((buf.len() * 4).min(MAX_UNITS), 0),
+        }
+    }
+}
+
+#[cfg(not(any(unix, windows)))]
+fn library_path() -> Option<PathBuf> {
+    None
+}
+
+/// `<dir of this shared library>/../../resources`, where the FMU layout puts the
+/// resources beside `binaries/<platform>/`.
+pub fn resources_beside_library() -> Option<PathBuf> {
+    let lib = library_path()?;
     Some(lib.parent()?.parent()?.parent()?.join("resources"))
 }
 
@@ -117,12 +234,27 @@ pub fn resolve_resources_dir(
 /// the resources folder (so alternative tables can ship inside the FMU).
 pub fn table_path(resources: &Path, setting: &str) -> Result<PathBuf, String> {
     if setting.is_empty() {
-        Ok(resources.join(TABLE_FILE))
-    } else if setting.starts_with("file:") || setting.starts_with('/') {
-        uri_to_path(setting)
-    } else {
-        Ok(resources.join(setting))
+        return Ok(resources.join(TABLE_FILE));
     }
+    Ok(match absolute_table_path(setting, PathStyle::NATIVE)? {
+        Some(path) => PathBuf::from(path),
+        None => resources.join(setting),
+    })
+}
+
+/// A `rackTableFile` setting that names a file outside the resources folder, as a local
+/// path; `None` for a relative setting.
+pub fn absolute_table_path(setting: &str, style: PathStyle) -> Result<Option<String>, String> {
+    if setting.starts_with("file:") || style.is_absolute(setting) {
+        return local_path(setting, style).map(Some);
+    }
+    // `C:table.json` is relative to drive C's current folder, which a host does not control.
+    if style == PathStyle::Windows && drive_of(setting, false).is_some() {
+        return Err(format!(
+            "rackTableFile \"{setting}\" is relative to a drive's current folder; give C:\\... or a path inside resources"
+        ));
+    }
+    Ok(None)
 }
 
 /// A parsed table with where it came from and the SHA-256 of its bytes (the FMU state
@@ -165,4 +297,95 @@ pub fn load_table(path: &Path) -> Result<LoadedTable, String> {
         digest: Sha256::digest(&bytes).into(),
         table,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::PathStyle::{Unix, Windows};
+    use super::*;
+
+    #[test]
+    fn windows_file_uris_become_drive_or_unc_paths() {
+        for (uri, want) in [
+            ("file:///C:/dir", "C:/dir"),
+            ("file:/C:/dir", "C:/dir"),
+            ("file://localhost/C:/dir/", "C:/dir/"),
+            ("file:///c:/Program%20Files/x%25y", "c:/Program Files/x%y"),
+            ("file:///C|/dir", "C:/dir"),
+            ("file:///C:", "C:/"),
+            ("file:///Z:\\tmp\\r", "Z:\\tmp\\r"),
+            ("file://server/share/dir", "//server/share/dir"),
+            ("file:////server/share/dir", "//server/share/dir"),
+            ("C:\\fmu\\resources", "C:\\fmu\\resources"),
+            ("C:/fmu/resources", "C:/fmu/resources"),
+            (
+                "\\\\server\\share\\resources",
+                "\\\\server\\share\\resources",
+            ),
+        ] {
+            assert_eq!(local_path(uri, Windows).as_deref(), Ok(want), "{uri}");
+        }
+    }
+
+    #[test]
+    fn windows_refuses_uris_without_drive_or_share() {
+        for (uri, reason) in [
+            ("file:///dir", "no drive letter"),
+            ("file:///C:dir", "no drive letter"),
+            ("file://server", "no share"),
+            ("C:relative", "not an absolute path"),
+            ("\\dir", "not an absolute path"),
+            ("/dir", "not an absolute path"),
+            ("http://example.com/r", "not a file: URI"),
+            ("file:///C:/%zz", "bad percent escape"),
+        ] {
+            let e = local_path(uri, Windows).unwrap_err();
+            assert!(e.contains(reason), "{uri}: {e}");
+        }
+    }
+
+    #[test]
+    fn unix_file_uris_keep_their_rules() {
+        for (uri, want) in [
+            ("file:/tmp/r", "/tmp/r"),
+            ("file:///tmp/a%20b", "/tmp/a b"),
+            ("file://localhost/tmp/r", "/tmp/r"),
+            ("/tmp/r", "/tmp/r"),
+        ] {
+            assert_eq!(local_path(uri, Unix).as_deref(), Ok(want), "{uri}");
+        }
+        for (uri, reason) in [
+            ("file:C:/dir", "no absolute path"),
+            ("file://server/share", "remote host"),
+            ("C:\\dir", "not an absolute path"),
+        ] {
+            let e = local_path(uri, Unix).unwrap_err();
+            assert!(e.contains(reason), "{uri}: {e}");
+        }
+    }
+
+    #[test]
+    fn rack_table_settings_split_into_absolute_and_relative() {
+        for setting in [
+            "C:\\t\\table.json",
+            "C:/t/table.json",
+            "\\\\srv\\share\\t.json",
+            "file:///C:/t.json",
+        ] {
+            assert!(
+                matches!(absolute_table_path(setting, Windows), Ok(Some(_))),
+                "{setting}"
+            );
+        }
+        for setting in ["rack_table_force.json", "sub\\t.json", "sub/t.json"] {
+            assert_eq!(absolute_table_path(setting, Windows), Ok(None), "{setting}");
+        }
+        let e = absolute_table_path("C:t.json", Windows).unwrap_err();
+        assert!(e.contains("current folder"), "{e}");
+        assert_eq!(absolute_table_path("C:\\t.json", Unix), Ok(None));
+        assert_eq!(
+            absolute_table_path("/t/table.json", Unix),
+            Ok(Some("/t/table.json".to_string()))
+        );
+    }
 }
