@@ -75,8 +75,9 @@ def fmu_dir(fmu_path, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def wine(tmp_path_factory):
-    """A fresh wine prefix, initialised once (the slow part), and the env to run in it."""
+def wine(fmu_dir, tmp_path_factory):
+    """A fresh wine prefix, initialised once (the slow part), and the env to run in it.
+    Asks for fmu_dir first, so that an FMU without win64 skips before the slow part."""
     missing = [t for t in ("wine", "wineboot", "wineserver", MINGW_GCC, MINGW_OBJDUMP, "gcc", "nm")
                if shutil.which(t) is None]
     require(not missing, f"{', '.join(missing)} not found (apt-get install wine64 gcc-mingw-w64-x86-64 gcc binutils)")
