@@ -304,64 +304,79 @@ mod tests {
     use super::PathStyle::{Unix, Windows};
     use super::*;
 
+    fn assert_parses(style: PathStyle, cases: &[(&str, &str)]) {
+        for (uri, want) in cases {
+            assert_eq!(local_path(uri, style).as_deref(), Ok(*want), "{uri}");
+        }
+    }
+
+    fn assert_refused(style: PathStyle, cases: &[(&str, &str)]) {
+        for (uri, reason) in cases {
+            let e = local_path(uri, style).unwrap_err();
+            assert!(e.contains(reason), "{uri}: {e}");
+        }
+    }
+
     #[test]
     fn windows_file_uris_become_drive_or_unc_paths() {
-        for (uri, want) in [
-            ("file:///C:/dir", "C:/dir"),
-            ("file:/C:/dir", "C:/dir"),
-            ("file://localhost/C:/dir/", "C:/dir/"),
-            ("file:///c:/Program%20Files/x%25y", "c:/Program Files/x%y"),
-            ("file:///C|/dir", "C:/dir"),
-            ("file:///C:", "C:/"),
-            ("file:///Z:\\tmp\\r", "Z:\\tmp\\r"),
-            ("file://server/share/dir", "//server/share/dir"),
-            ("file:////server/share/dir", "//server/share/dir"),
-            ("C:\\fmu\\resources", "C:\\fmu\\resources"),
-            ("C:/fmu/resources", "C:/fmu/resources"),
-            (
-                "\\\\server\\share\\resources",
-                "\\\\server\\share\\resources",
-            ),
-        ] {
-            assert_eq!(local_path(uri, Windows).as_deref(), Ok(want), "{uri}");
-        }
+        assert_parses(
+            Windows,
+            &[
+                ("file:///C:/dir", "C:/dir"),
+                ("file:/C:/dir", "C:/dir"),
+                ("file://localhost/C:/dir/", "C:/dir/"),
+                ("file:///c:/Program%20Files/x%25y", "c:/Program Files/x%y"),
+                ("file:///C|/dir", "C:/dir"),
+                ("file:///C:", "C:/"),
+                ("file:///Z:\\tmp\\r", "Z:\\tmp\\r"),
+                ("file://server/share/dir", "//server/share/dir"),
+                ("file:////server/share/dir", "//server/share/dir"),
+                ("C:\\fmu\\resources", "C:\\fmu\\resources"),
+                ("C:/fmu/resources", "C:/fmu/resources"),
+                (
+                    "\\\\server\\share\\resources",
+                    "\\\\server\\share\\resources",
+                ),
+            ],
+        );
     }
 
     #[test]
     fn windows_refuses_uris_without_drive_or_share() {
-        for (uri, reason) in [
-            ("file:///dir", "no drive letter"),
-            ("file:///C:dir", "no drive letter"),
-            ("file://server", "no share"),
-            ("C:relative", "not an absolute path"),
-            ("\\dir", "not an absolute path"),
-            ("/dir", "not an absolute path"),
-            ("http://example.com/r", "not a file: URI"),
-            ("file:///C:/%zz", "bad percent escape"),
-        ] {
-            let e = local_path(uri, Windows).unwrap_err();
-            assert!(e.contains(reason), "{uri}: {e}");
-        }
+        assert_refused(
+            Windows,
+            &[
+                ("file:///dir", "no drive letter"),
+                ("file:///C:dir", "no drive letter"),
+                ("file://server", "no share"),
+                ("C:relative", "not an absolute path"),
+                ("\\dir", "not an absolute path"),
+                ("/dir", "not an absolute path"),
+                ("http://example.com/r", "not a file: URI"),
+                ("file:///C:/%zz", "bad percent escape"),
+            ],
+        );
     }
 
     #[test]
     fn unix_file_uris_keep_their_rules() {
-        for (uri, want) in [
-            ("file:/tmp/r", "/tmp/r"),
-            ("file:///tmp/a%20b", "/tmp/a b"),
-            ("file://localhost/tmp/r", "/tmp/r"),
-            ("/tmp/r", "/tmp/r"),
-        ] {
-            assert_eq!(local_path(uri, Unix).as_deref(), Ok(want), "{uri}");
-        }
-        for (uri, reason) in [
-            ("file:C:/dir", "no absolute path"),
-            ("file://server/share", "remote host"),
-            ("C:\\dir", "not an absolute path"),
-        ] {
-            let e = local_path(uri, Unix).unwrap_err();
-            assert!(e.contains(reason), "{uri}: {e}");
-        }
+        assert_parses(
+            Unix,
+            &[
+                ("file:/tmp/r", "/tmp/r"),
+                ("file:///tmp/a%20b", "/tmp/a b"),
+                ("file://localhost/tmp/r", "/tmp/r"),
+                ("/tmp/r", "/tmp/r"),
+            ],
+        );
+        assert_refused(
+            Unix,
+            &[
+                ("file:C:/dir", "no absolute path"),
+                ("file://server/share", "remote host"),
+                ("C:\\dir", "not an absolute path"),
+            ],
+        );
     }
 
     #[test]

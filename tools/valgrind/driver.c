@@ -4,24 +4,13 @@
  *
  * usage: driver LIBRARY RESOURCE_URI GUID [CYCLES]   (RAE_DLCLOSE=1: dlclose at the end)
  * Exit 0 when every call returned what FMI requires; valgrind judges the memory. */
-#include <dlfcn.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-typedef void *fmi2Component;
-typedef void *fmi2FMUstate;
-typedef unsigned int fmi2ValueReference;
-typedef int fmi2Status; /* 0 OK, 1 Warning, 2 Discard, 3 Error, 4 Fatal */
-typedef struct {
-    void (*logger)(void *, const char *, fmi2Status, const char *, const char *, ...);
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(void *, fmi2Status);
-    void *componentEnvironment;
-} fmi2CallbackFunctions;
+#include "../fmi2_host.h"
 
 static long log_lines, error_lines;
 
@@ -36,31 +25,30 @@ static void logger(void *env, const char *name, fmi2Status status, const char *c
     if (status == 3) error_lines++;
 }
 
-#define SYM(ret, name, args) ret (*name) args = (ret (*) args)dlsym(lib, #name); if (!name) { fprintf(stderr, "missing %s\n", #name); return 2; }
 #define EXPECT(call, want) do { fmi2Status s_ = (call); if (s_ != (want)) { fprintf(stderr, "cycle %d: %s returned %d, expected %d\n", cycle, #call, s_, (want)); return 1; } } while (0)
 
 int main(int argc, char **argv) {
     if (argc < 4) { fprintf(stderr, "usage: %s LIBRARY RESOURCE_URI GUID [CYCLES]\n", argv[0]); return 2; }
     int cycles = argc > 4 ? atoi(argv[4]) : 1000;
-    void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    void *lib = open_library(argv[1]);
     if (!lib) { fprintf(stderr, "dlopen: %s\n", dlerror()); return 2; }
-    SYM(fmi2Component, fmi2Instantiate, (const char *, int, const char *, const char *, const fmi2CallbackFunctions *, int, int));
-    SYM(void, fmi2FreeInstance, (fmi2Component));
-    SYM(fmi2Status, fmi2SetupExperiment, (fmi2Component, int, double, double, int, double));
-    SYM(fmi2Status, fmi2EnterInitializationMode, (fmi2Component));
-    SYM(fmi2Status, fmi2ExitInitializationMode, (fmi2Component));
-    SYM(fmi2Status, fmi2Terminate, (fmi2Component));
-    SYM(fmi2Status, fmi2DoStep, (fmi2Component, double, double, int));
-    SYM(fmi2Status, fmi2SetReal, (fmi2Component, const fmi2ValueReference *, size_t, const double *));
-    SYM(fmi2Status, fmi2GetReal, (fmi2Component, const fmi2ValueReference *, size_t, double *));
-    SYM(fmi2Status, fmi2GetBoolean, (fmi2Component, const fmi2ValueReference *, size_t, int *));
-    SYM(fmi2Status, fmi2SetString, (fmi2Component, const fmi2ValueReference *, size_t, const char **));
-    SYM(fmi2Status, fmi2GetFMUstate, (fmi2Component, fmi2FMUstate *));
-    SYM(fmi2Status, fmi2SetFMUstate, (fmi2Component, fmi2FMUstate));
-    SYM(fmi2Status, fmi2FreeFMUstate, (fmi2Component, fmi2FMUstate *));
-    SYM(fmi2Status, fmi2SerializedFMUstateSize, (fmi2Component, fmi2FMUstate, size_t *));
-    SYM(fmi2Status, fmi2SerializeFMUstate, (fmi2Component, fmi2FMUstate, char *, size_t));
-    SYM(fmi2Status, fmi2DeSerializeFMUstate, (fmi2Component, const char *, size_t, fmi2FMUstate *));
+    SYM(fmi2Instantiate);
+    SYM(fmi2FreeInstance);
+    SYM(fmi2SetupExperiment);
+    SYM(fmi2EnterInitializationMode);
+    SYM(fmi2ExitInitializationMode);
+    SYM(fmi2Terminate);
+    SYM(fmi2DoStep);
+    SYM(fmi2SetReal);
+    SYM(fmi2GetReal);
+    SYM(fmi2GetBoolean);
+    SYM(fmi2SetString);
+    SYM(fmi2GetFMUstate);
+    SYM(fmi2SetFMUstate);
+    SYM(fmi2FreeFMUstate);
+    SYM(fmi2SerializedFMUstateSize);
+    SYM(fmi2SerializeFMUstate);
+    SYM(fmi2DeSerializeFMUstate);
 
     fmi2CallbackFunctions cb = { logger, calloc, free, NULL, NULL };
     const fmi2ValueReference in_vr[13] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};

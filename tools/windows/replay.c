@@ -14,26 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#ifdef _WIN32
-#include <windows.h>
-static void *open_library(const char *path) { return (void *)LoadLibraryA(path); }
-static void *symbol(void *lib, const char *name) { return (void *)GetProcAddress((HMODULE)lib, name); }
-#else
-#include <dlfcn.h>
-static void *open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
-static void *symbol(void *lib, const char *name) { return dlsym(lib, name); }
-#endif
-
-typedef void *fmi2Component;
-typedef unsigned int fmi2ValueReference;
-typedef int fmi2Status; /* 0 OK, 1 Warning, 2 Discard, 3 Error, 4 Fatal */
-typedef struct {
-    void (*logger)(void *, const char *, fmi2Status, const char *, const char *, ...);
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(void *, fmi2Status);
-    void *componentEnvironment;
-} fmi2CallbackFunctions;
+#include "../fmi2_host.h"
 
 static void logger(void *env, const char *name, fmi2Status status, const char *category, const char *message, ...) {
     char buf[4096];
@@ -58,7 +39,6 @@ static size_t parse_vrs(const char *s, fmi2ValueReference *vrs, size_t max) {
 }
 
 #define MAXV 64
-#define SYM(ret, name, args) ret (*name) args = (ret (*) args)symbol(lib, #name); if (!name) { fprintf(stderr, "missing %s\n", #name); return 2; }
 #define CALL(call) do { fmi2Status s_ = (call); if (s_ != 0) { fprintf(stderr, "step %ld: %s returned %d\n", k, #call, s_); return 1; } } while (0)
 
 int main(int argc, char **argv) {
@@ -68,20 +48,20 @@ int main(int argc, char **argv) {
     }
     void *lib = open_library(argv[1]);
     if (!lib) { fprintf(stderr, "cannot load %s\n", argv[1]); return 2; }
-    SYM(fmi2Component, fmi2Instantiate, (const char *, int, const char *, const char *, const fmi2CallbackFunctions *, int, int));
-    SYM(void, fmi2FreeInstance, (fmi2Component));
-    SYM(fmi2Status, fmi2SetupExperiment, (fmi2Component, int, double, double, int, double));
-    SYM(fmi2Status, fmi2EnterInitializationMode, (fmi2Component));
-    SYM(fmi2Status, fmi2ExitInitializationMode, (fmi2Component));
-    SYM(fmi2Status, fmi2Terminate, (fmi2Component));
-    SYM(fmi2Status, fmi2DoStep, (fmi2Component, double, double, int));
-    SYM(fmi2Status, fmi2SetReal, (fmi2Component, const fmi2ValueReference *, size_t, const double *));
-    SYM(fmi2Status, fmi2SetInteger, (fmi2Component, const fmi2ValueReference *, size_t, const int *));
-    SYM(fmi2Status, fmi2SetBoolean, (fmi2Component, const fmi2ValueReference *, size_t, const int *));
-    SYM(fmi2Status, fmi2SetString, (fmi2Component, const fmi2ValueReference *, size_t, const char **));
-    SYM(fmi2Status, fmi2GetReal, (fmi2Component, const fmi2ValueReference *, size_t, double *));
-    SYM(fmi2Status, fmi2GetInteger, (fmi2Component, const fmi2ValueReference *, size_t, int *));
-    SYM(fmi2Status, fmi2GetBoolean, (fmi2Component, const fmi2ValueReference *, size_t, int *));
+    SYM(fmi2Instantiate);
+    SYM(fmi2FreeInstance);
+    SYM(fmi2SetupExperiment);
+    SYM(fmi2EnterInitializationMode);
+    SYM(fmi2ExitInitializationMode);
+    SYM(fmi2Terminate);
+    SYM(fmi2DoStep);
+    SYM(fmi2SetReal);
+    SYM(fmi2SetInteger);
+    SYM(fmi2SetBoolean);
+    SYM(fmi2SetString);
+    SYM(fmi2GetReal);
+    SYM(fmi2GetInteger);
+    SYM(fmi2GetBoolean);
 
     fmi2ValueReference in_vr[MAXV], real_vr[MAXV], int_vr[MAXV], bool_vr[MAXV];
     size_t n_in = parse_vrs(argv[7], in_vr, MAXV), n_real = parse_vrs(argv[8], real_vr, MAXV);
