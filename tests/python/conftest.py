@@ -1,8 +1,13 @@
-"""Shared pytest options: every Python test runs against one built FMU."""
+"""Shared pytest options and fixtures: every Python test runs against one built FMU, and each
+paper case runs at most once per session however many tests read it."""
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+
+from roadsim import paper
+from roadsim.driver import Results
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -21,3 +26,16 @@ def fmu_path(request) -> str:
     if not os.path.isfile(path):
         pytest.fail(f"FMU not found at {path}; run `make fmu` first")
     return path
+
+
+@pytest.fixture(scope="session")
+def paper_run(fmu_path) -> Callable[[paper.Case], Results]:
+    """`paper.run_case` on the session's FMU, memoised per case (the runs are deterministic)."""
+    runs: dict[paper.Case, Results] = {}
+
+    def run(case: paper.Case) -> Results:
+        if case not in runs:
+            runs[case] = paper.run_case(fmu_path, case)
+        return runs[case]
+
+    return run

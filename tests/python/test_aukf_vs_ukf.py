@@ -12,16 +12,16 @@ from roadsim import paper
 from roadsim.metrics import scenario_metrics
 
 
-def aukf_error(fmu_path, mu, filter_type):
-    res = paper.run_case(fmu_path, paper.Case("S2", mu, "hil", filter_type, "force"))
+def aukf_error(paper_run, mu, filter_type):
+    res = paper_run(paper.Case("S2", mu, "hil", filter_type, "force"))
     m = scenario_metrics(res, paper.segments("S2"), signal="muAukf")
     return m["small"].abs_err + m["large"].abs_err
 
 
 @pytest.mark.parametrize("mu", paper.MUS)
-def test_aukf_is_no_worse_than_plain_ukf_on_hil_noise(fmu_path, mu):
+def test_aukf_is_no_worse_than_plain_ukf_on_hil_noise(paper_run, mu):
     # Measured: AUKF/UKF = 0.99 (μ 0.85) and 1.00 (μ 0.32); at μ 0.85 the paper's form
     # gives 2.03 and each fix alone 1.10 (averaged test) / 1.16 (scaled Q̂). 5 % separates
     # these and leaves room for platform rounding.
-    aukf, ukf = aukf_error(fmu_path, mu, 1), aukf_error(fmu_path, mu, 0)
+    aukf, ukf = aukf_error(paper_run, mu, 1), aukf_error(paper_run, mu, 0)
     assert aukf <= 1.05 * ukf, (aukf, ukf)

@@ -25,22 +25,24 @@ from fmpy.fmi2 import (
 )
 from fmpy.validation import validate_fmu
 
-from roadsim import model_description
+from roadsim import PlantParams, model_description
 
 INPUT_NAMES = list(model_description.inputs())
 REAL_OUTPUTS = list(model_description.outputs(type="Real"))
 
 
-def cornering(speed, delta):
-    """Kinematically consistent steady cornering for the default vehicle (wheelbase 2.6 m,
-    r = 0.354 m, rack ratio 8 rad/m, pinion 7.8 mm, gearbox 16.5), as in tests/fmi_support."""
-    yaw_rate = speed * delta / 2.6
-    omega = speed / 0.354
-    rack = delta / 8.0
+def cornering(speed: float, delta: float) -> dict[str, float]:
+    """Kinematically consistent steady cornering of the default vehicle (the modelDescription's
+    geometry and gear ratios): yaw rate v·δ/L, a_y = v·r, free-rolling wheels, the rack at
+    δ/rackToWheelRatio, and a steady rack force of 60 kN per rad of δ on the motor."""
+    p = PlantParams.from_estimator()
+    yaw_rate = speed * delta / p.wheelbase
+    omega = speed / p.wheel_radius
+    rack = delta / p.rack_to_wheel
     return dict(zip(INPUT_NAMES, [
         delta, speed, 0.0, speed * yaw_rate, yaw_rate, 0.0, omega, omega, omega, omega,
-        rack / 0.0078 * 16.5, rack, 60_000.0 * delta * 0.0078 / 16.5,
-    ]))
+        rack * p.rack_gain, rack, 60_000.0 * delta / p.rack_gain,
+    ], strict=True))
 
 
 @pytest.fixture(scope="module")
@@ -116,7 +118,7 @@ def test_archive_layout(fmu_path, md):
     for required in ["modelDescription.xml", "binaries/linux64/RoadAdhesionEstimator.so",
                      "resources/rack_table.json", "resources/README.md", "documentation/index.html"]:
         assert required in names
-    # Checklist 19: no leading ./ or /, no backslashes.
+    # FMI archive paths: no leading ./ or /, no backslashes.
     assert not [n for n in names if n.startswith(("/", "./")) or "\\" in n]
     assert table["format"] == "road-adhesion-rack-table"
     # The documentation lists every variable of the interface.

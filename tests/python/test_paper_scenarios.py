@@ -11,13 +11,9 @@ import pytest
 from roadsim import paper
 from roadsim.metrics import scenario_metrics, valid_violations
 
-_CACHE = {}
 
-
-def run(fmu_path, case, signal="mu"):
-    if case not in _CACHE:
-        _CACHE[case] = paper.run_case(fmu_path, case)
-    res = _CACHE[case]
+def run(paper_run, case, signal="mu"):
+    res = paper_run(case)
     return res, scenario_metrics(res, paper.segments(case.scenario), signal=signal)
 
 
@@ -26,8 +22,8 @@ TABLE3 = {0.85: (0.029, 0.059), 0.32: (0.053, 0.0625)}
 
 
 @pytest.mark.parametrize("mu", paper.MUS)
-def test_s1_large_angle_matches_paper_table3(fmu_path, mu):
-    _, m = run(fmu_path, paper.Case("S1", mu, "sim", 1, "force"))
+def test_s1_large_angle_matches_paper_table3(paper_run, mu):
+    _, m = run(paper_run, paper.Case("S1", mu, "sim", 1, "force"))
     assert m["large"].rel_err <= TABLE3[mu][1], m["large"]
 
 
@@ -37,8 +33,8 @@ def test_s1_large_angle_matches_paper_table3(fmu_path, mu):
     "4.1 % / 5.8 % vs the paper's 2.9 % / 5.3 %. The same runs on a Dugoff-curve plant read "
     "0.7 % / 0.2 % (tests/python/test_tire_attribution.py)"))
 @pytest.mark.parametrize("mu", paper.MUS)
-def test_s1_small_angle_matches_paper_table3(fmu_path, mu):
-    _, m = run(fmu_path, paper.Case("S1", mu, "sim", 1, "force"))
+def test_s1_small_angle_matches_paper_table3(paper_run, mu):
+    _, m = run(paper_run, paper.Case("S1", mu, "sim", 1, "force"))
     assert m["small"].rel_err <= TABLE3[mu][0], m["small"]
 
 
@@ -48,8 +44,8 @@ SMALL_GUARD = {0.85: 0.06, 0.32: 0.073}
 
 
 @pytest.mark.parametrize("mu", paper.MUS)
-def test_s1_small_angle_regression_guard(fmu_path, mu):
-    _, m = run(fmu_path, paper.Case("S1", mu, "sim", 1, "force"))
+def test_s1_small_angle_regression_guard(paper_run, mu):
+    _, m = run(paper_run, paper.Case("S1", mu, "sim", 1, "force"))
     assert m["small"].rel_err <= SMALL_GUARD[mu], m["small"]
     if mu == 0.85:  # supported through the level; on 0.32 the AUKF's σ (tire-model bound at
         # utilisation 0.8: 9.7 % of μ) cannot put 2σ inside ±10 %, so it is not flagged valid
@@ -62,27 +58,27 @@ TABLE4 = {0.85: (0.023, 0.059), 0.32: (0.053, 0.0625)}
 
 
 @pytest.mark.parametrize("mu", paper.MUS)
-def test_s2_hil_matches_paper_table4(fmu_path, mu):
-    _, m = run(fmu_path, paper.Case("S2", mu, "hil", 1, "force"))
+def test_s2_hil_matches_paper_table4(paper_run, mu):
+    _, m = run(paper_run, paper.Case("S2", mu, "hil", 1, "force"))
     assert m["small"].rel_err <= TABLE4[mu][0], m["small"]
     assert m["large"].rel_err <= TABLE4[mu][1], m["large"]
 
 
 @pytest.mark.parametrize("preset", paper.PRESETS)
 @pytest.mark.parametrize("mu", paper.MUS)
-def test_s2_segmented_estimate_beats_plain_ukf(fmu_path, preset, mu):
-    _, ours = run(fmu_path, paper.Case("S2", mu, preset, 1, "force"))
+def test_s2_segmented_estimate_beats_plain_ukf(paper_run, preset, mu):
+    _, ours = run(paper_run, paper.Case("S2", mu, preset, 1, "force"))
     # The paper's "UKF algorithm" is the plain filter alone over the whole range: the filter
     # output (muAukf) of a filterType = 0 run.
-    _, ukf = run(fmu_path, paper.Case("S2", mu, preset, 0, "force"), signal="muAukf")
+    _, ukf = run(paper_run, paper.Case("S2", mu, preset, 0, "force"), signal="muAukf")
     # Figs. 9 / 14: at each steering level the AUKF + rack estimate is closer to the truth.
     for level in ("small", "large"):
         assert ours[level].abs_err < ukf[level].abs_err, (level, ours[level], ukf[level])
 
 
 @pytest.mark.parametrize("mu", paper.MUS)
-def test_rack_force_observer_tracks_the_plant(fmu_path, mu):
-    res, _ = run(fmu_path, paper.Case("S1", mu, "sim", 1, "force"))
+def test_rack_force_observer_tracks_the_plant(paper_run, mu):
+    res, _ = run(paper_run, paper.Case("S1", mu, "sim", 1, "force"))
     t = res.time
     for t0, t1 in ((5.0, 7.0), (11.0, 13.0)):
         w = (t >= t0) & (t < t1)
@@ -95,10 +91,10 @@ def test_rack_force_observer_tracks_the_plant(fmu_path, mu):
 @pytest.mark.parametrize("preset", paper.PRESETS)
 @pytest.mark.parametrize("scenario", ["S1", "S2"])
 @pytest.mark.parametrize("mu", paper.MUS)
-def test_peak_mode_valid_estimates_are_within_ten_percent(fmu_path, scenario, mu, preset):
+def test_peak_mode_valid_estimates_are_within_ten_percent(paper_run, scenario, mu, preset):
     # Physical tires: μ is invisible in the linear range. Wherever the FMU claims `valid`, the
     # fused μ must be within 10 % of the truth; elsewhere it must say it does not know.
-    res = paper.run_case(fmu_path, paper.Case(scenario, mu, preset, 1, "peak"))
+    res = paper_run(paper.Case(scenario, mu, preset, 1, "peak"))
     v = valid_violations(res, 0.10)
     assert v["violations"] == 0, v
     assert np.all(np.isfinite(res.outputs["mu"]))
@@ -112,18 +108,18 @@ VALID_BAD_SHARE = 0.05
 
 @pytest.mark.parametrize("scenario,preset,mu", [
     (sc, pr, mu) for sc in ("S1", "S2") for pr in paper.PRESETS for mu in paper.MUS])
-def test_force_mode_valid_estimates_are_within_ten_percent(fmu_path, scenario, preset, mu):
-    res, _ = run(fmu_path, paper.Case(scenario, mu, preset, 1, "force"))
+def test_force_mode_valid_estimates_are_within_ten_percent(paper_run, scenario, preset, mu):
+    res, _ = run(paper_run, paper.Case(scenario, mu, preset, 1, "force"))
     v = valid_violations(res, 0.10)
     share = v["violations"] / max(v["valid_samples"], 1)
     assert share <= VALID_BAD_SHARE, v
 
 
 @pytest.mark.parametrize("preset", paper.PRESETS)
-def test_force_mode_valid_where_sigma_supports_it(fmu_path, preset):
+def test_force_mode_valid_where_sigma_supports_it(paper_run, preset):
     # A flag that is never true is useless too. On μ = 0.85 in S1 both sources' σ sit below 5 % of
     # μ (AUKF 4.0 % at 2.22°, rack 2.7 % at 11.11°) and their errors below 6 %: the levels must be
     # valid for at least 90 % of their 6 s (0.2 s recovery and ≤ 0.4 s convergence leave ≥ 93 %).
-    _, m = run(fmu_path, paper.Case("S1", 0.85, preset, 1, "force"))
+    _, m = run(paper_run, paper.Case("S1", 0.85, preset, 1, "force"))
     for level in ("small", "large"):
         assert m[level].valid_share >= 0.9, m[level]

@@ -17,8 +17,8 @@ TABLE3_SMALL = {0.85: 0.029, 0.32: 0.053}
 
 
 @pytest.mark.parametrize("mu", paper.MUS)
-def test_small_angle_aukf_meets_table3_on_a_dugoff_curve_plant(fmu_path, mu):
+def test_small_angle_aukf_meets_table3_on_a_dugoff_curve_plant(paper_run, mu):
     case = paper.Case("S1", mu, "sim", 1, "force", "dugoff")
-    res = paper.run_case(fmu_path, case)
+    res = paper_run(case)
     m = scenario_metrics(res, paper.segments("S1"), signal="muAukf")["small"]
     assert m.rel_err <= TABLE3_SMALL[mu], m
