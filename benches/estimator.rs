@@ -1,12 +1,13 @@
-//! Criterion benches of one 1 ms estimator sample and of its parts (issue 6).
+//! Criterion benches of one 1 ms estimator sample and of its parts.
 //!
 //! `cargo bench --bench estimator` (or `make bench`). Each bench runs on the synthetic
-//! cornering drive of `support` (μ = 0.8, 50 km/h, `sim` sensor noise) after a 1 s warm-up, cycling through 1000 noisy samples so
-//! that the data-dependent code sees varying data:
+//! cornering drive of `test_kit::bench` (μ = 0.8, 50 km/h, `sim` sensor noise) after a 1 s
+//! warm-up, cycling through 1000 noisy samples so that the data-dependent code sees varying
+//! data:
 //! - `aukf_step` / `ukf_step`: predict + update of the 4-wheel μ filter (filterType 1 / 0),
 //!   measurement matrix precomputed;
-//! - `measurement_model`: the estimator's `vehicle::Measurement` (operating point, loads,
-//!   slips, slip-noise estimate, shrinkage, 3-point F0, H and R) for one sample;
+//! - `measurement_model`: the estimator's measurement model (operating point, loads, slips,
+//!   slip-noise estimate, shrinkage, 3-point F0, H and R) for one sample;
 //! - `eso_step`: the rack-force observer's corrector + predictor;
 //! - `table_inversion`: rack force → μ through the 25-speed table;
 //! - `estimator_step/{aukf,rack}`: the full `Estimator::step` at 2.3° (AUKF segment) and
@@ -14,7 +15,8 @@
 //! - `fmi2_do_step`: setReal of all 13 inputs + fmi2DoStep(1 ms) + getReal of all 9 Real
 //!   outputs, through the exported C functions.
 
-mod support;
+use test_kit::bench;
+use test_kit::host;
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
@@ -28,12 +30,9 @@ const DELTA_RACK: f64 = 0.1;
 
 /// A warmed-up estimator and the samples to cycle through.
 fn setup(filter_type: i32, delta: f64) -> (Estimator, Vec<Inputs>) {
-    let mut est = support::estimator(filter_type);
-    support::warm_up(
-        &mut est,
-        &support::drive(delta, support::SIM_NOISE, CYCLE, 1),
-    );
-    (est, support::drive(delta, support::SIM_NOISE, CYCLE, 2))
+    let mut est = bench::estimator(filter_type);
+    bench::warm_up(&mut est, &bench::drive(delta, bench::SIM_NOISE, CYCLE, 1));
+    (est, bench::drive(delta, bench::SIM_NOISE, CYCLE, 2))
 }
 
 /// The estimator's measurement model with the state it carries between samples.
@@ -48,11 +47,10 @@ impl Model {
         let p = est.params();
         let point = self.operating_point.update(
             vehicle::operating_point_signals(u),
-            support::DT,
+            bench::DT,
             p.load_transfer_filter_time,
         );
-        self.slip_noise
-            .update_and_measure(p, u, &point, support::DT)
+        self.slip_noise.update_and_measure(p, u, &point, bench::DT)
     }
 }
 
@@ -72,7 +70,7 @@ fn measurements(
                 Vector3::new(
                     u.longitudinal_acceleration,
                     u.lateral_acceleration,
-                    yaw.update(u.yaw_rate, support::DT, p.yaw_acc_filter_time),
+                    yaw.update(u.yaw_rate, bench::DT, p.yaw_acc_filter_time),
                 ),
             )
         })
@@ -129,7 +127,7 @@ fn bench_eso(c: &mut Criterion) {
         b.iter(|| {
             let u = black_box(&inputs[i % CYCLE]);
             i += 1;
-            eso.step(u.motor_angle, u.rack_position, u.motor_torque, support::DT)
+            eso.step(u.motor_angle, u.rack_position, u.motor_torque, bench::DT)
         })
     });
 }
@@ -164,7 +162,7 @@ fn bench_full_step(c: &mut Criterion) {
             b.iter(|| {
                 let u = black_box(&inputs[i % CYCLE]);
                 i += 1;
-                est.step(u, support::DT)
+                est.step(u, bench::DT)
             })
         });
     }
@@ -172,24 +170,24 @@ fn bench_full_step(c: &mut Criterion) {
 }
 
 fn bench_fmi(c: &mut Criterion) {
-    let inputs: Vec<[f64; 13]> = support::drive(DELTA_AUKF, support::SIM_NOISE, CYCLE, 2)
+    let inputs: Vec<[f64; 13]> = bench::drive(DELTA_AUKF, bench::SIM_NOISE, CYCLE, 2)
         .iter()
-        .map(support::fmu::input_values)
+        .map(host::input_values)
         .collect();
-    let mut fmu = support::fmu::Fmu::new(&[]);
+    let mut fmu = host::Fmu::new(&[]);
     let mut out = vec![0.0; fmu.real_outputs()];
-    for u in support::drive(DELTA_AUKF, support::SIM_NOISE, CYCLE, 1)
+    for u in bench::drive(DELTA_AUKF, bench::SIM_NOISE, CYCLE, 1)
         .iter()
-        .map(support::fmu::input_values)
+        .map(host::input_values)
     {
-        fmu.step(&u, support::DT, &mut out);
+        fmu.step(&u, bench::DT, &mut out);
     }
     let mut i = 0;
     c.bench_function("fmi2_do_step", |b| {
         b.iter(|| {
             let u = black_box(&inputs[i % CYCLE]);
             i += 1;
-            fmu.step(u, support::DT, &mut out)
+            fmu.step(u, bench::DT, &mut out)
         })
     });
 }

@@ -13,8 +13,7 @@
 
 use std::error::Error;
 
-#[path = "support/input_csv.rs"]
-mod input_csv;
+use test_kit::input_csv;
 
 use RoadAdhesionEstimator::estimator::{Estimator, Inputs, Params, RackTable, PARAMS};
 

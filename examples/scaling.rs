@@ -1,4 +1,4 @@
-//! Scaling of the FMU's cost per simulated second (issue 6), through the exported C API
+//! Scaling of the FMU's cost per simulated second, through the exported C API
 //! (setReal of all inputs + fmi2DoStep + getReal of all Real outputs per communication step):
 //!
 //! 1. against the communication step h = 0.1 … 50 ms, with the default internalStepSize
@@ -15,12 +15,11 @@
 //! once, for `tools/profile/scaling_instructions.sh`, which counts its instructions under
 //! callgrind: a load-independent view of the same sweep.
 
-#[path = "../benches/support/mod.rs"]
-mod support;
+use test_kit::bench;
 
 use std::time::Instant;
 
-use support::fmu::{input_values, Fmu};
+use test_kit::host::{input_values, Fmu};
 
 /// Communication steps [s] of the sweep.
 const STEPS: [f64; 9] = [1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2];
@@ -61,7 +60,7 @@ fn drive_timed(fmu: &mut Fmu, h: f64, sim_seconds: f64, inputs: &[[f64; 13]]) ->
     let t0 = Instant::now();
     for k in 0..calls {
         // The input sample of the current millisecond (inputs are 1 ms samples).
-        let sample = ((k as f64 * h) / support::DT) as usize % inputs.len();
+        let sample = ((k as f64 * h) / bench::DT) as usize % inputs.len();
         fmu.step(std::hint::black_box(&inputs[sample]), h, &mut out);
     }
     std::hint::black_box(&out);
@@ -82,7 +81,7 @@ fn parallel(n: usize, sim_seconds: f64, inputs: &[[f64; 13]]) -> (f64, f64) {
                 s.spawn(|| {
                     let mut fmu = instance(None);
                     start.wait();
-                    drive_timed(&mut fmu, support::DT, sim_seconds, inputs)
+                    drive_timed(&mut fmu, bench::DT, sim_seconds, inputs)
                 })
             })
             .collect();
@@ -104,7 +103,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 fn main() {
     let argv: Vec<String> = std::env::args().collect();
-    let inputs: Vec<[f64; 13]> = support::drive(0.04, support::SIM_NOISE, 1000, 2)
+    let inputs: Vec<[f64; 13]> = bench::drive(0.04, bench::SIM_NOISE, 1000, 2)
         .iter()
         .map(input_values)
         .collect();

@@ -3,10 +3,9 @@
 //! with different step counts is the cost of the steps alone, set-up and warm-up cancel.
 //!
 //! `cargo run --release --example step_profile -- STEPS [DELTA_RAD] [FILTER_TYPE] [NOISE]`
-//! (defaults 10000, 0.04 rad, 1 = AUKF, 0.1 = the `sim` sensor preset; see benches/support).
+//! (defaults 10000, 0.04 rad, 1 = AUKF, 0.1 = the `sim` sensor preset; see `test_kit::bench`).
 
-#[path = "../benches/support/mod.rs"]
-mod support;
+use test_kit::bench;
 
 use std::hint::black_box;
 
@@ -18,15 +17,15 @@ fn main() {
     let noise: f64 = args
         .next()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(support::SIM_NOISE);
-    let mut est = support::estimator(filter_type);
-    support::warm_up(&mut est, &support::drive(delta, noise, 1000, 1));
-    let inputs = support::drive(delta, noise, 1000, 2);
+        .unwrap_or(bench::SIM_NOISE);
+    let mut est = bench::estimator(filter_type);
+    bench::warm_up(&mut est, &bench::drive(delta, noise, 1000, 1));
+    let inputs = bench::drive(delta, noise, 1000, 2);
     let updates_before = est.filter().k;
     let mut mu = 0.0;
     let mut valid = 0;
     for k in 0..steps {
-        let o = black_box(est.step(black_box(&inputs[k % inputs.len()]), support::DT));
+        let o = black_box(est.step(black_box(&inputs[k % inputs.len()]), bench::DT));
         mu += o.mu;
         valid += o.valid as usize;
     }

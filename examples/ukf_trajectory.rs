@@ -20,9 +20,8 @@
 
 use std::error::Error;
 
-#[path = "support/input_csv.rs"]
-mod input_csv;
 use std::time::Instant;
+use test_kit::input_csv;
 
 use nalgebra::{Matrix3, Vector3};
 use RoadAdhesionEstimator::estimator::{vehicle, Estimator, Inputs, MuFilter, Params, RackTable};

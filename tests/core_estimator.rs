@@ -1,15 +1,14 @@
 //! The whole estimator: convergence in each segment, the excitation gate, robustness to
 //! hostile input with a stated recovery time, and a bit-exact save/load round trip.
 
-mod core_support;
-
-use core_support::{synthetic_table, Scenario};
+use test_kit::rack::core_table;
+use test_kit::scenario::Scenario;
 use RoadAdhesionEstimator::estimator::{Estimator, Inputs, Outputs, Params, Segment};
 
 const DT: f64 = 1.0e-3;
 
 fn estimator(p: Params) -> Estimator {
-    Estimator::new(p, synthetic_table()).expect("valid parameters and table")
+    Estimator::new(p, core_table()).expect("valid parameters and table")
 }
 
 fn run(e: &mut Estimator, s: &Scenario, from: f64, seconds: f64) -> Vec<(f64, Outputs)> {

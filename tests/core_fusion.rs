@@ -186,7 +186,7 @@ fn hysteresis_stops_chatter_and_shifts_the_switching_points() {
 
 #[test]
 fn hard_switch_hysteresis_stops_chatter_on_a_threshold() {
-    // S2's first level sits on θ_low (finding 6). Approached from below and then dithered
+    // S2's first level sits on θ_low (docs/method.md#segment-hysteresis). Approached from below and then dithered
     // by ±3·10⁻⁴ rad (the hil preset's 1-σ δ noise, as a worst-case square wave of 3 σ),
     // the hard switch must stay in one segment; with hysteresis 0 it alternates.
     let p = Params::default();

@@ -2,13 +2,12 @@
 //! 2·10⁴ steps through every branch (AUKF, blend, rack, held on hostile input, recovery,
 //! a step-size change that re-derives the observer design).
 
-mod core_support;
-
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use core_support::{synthetic_table, Scenario};
+use test_kit::rack::core_table;
+use test_kit::scenario::Scenario;
 use RoadAdhesionEstimator::estimator::{Estimator, Params};
 
 struct Counting;
@@ -50,7 +49,7 @@ fn step_never_allocates() {
         smooth_blend: true,
         ..Params::default()
     };
-    let mut e = Estimator::new(p, synthetic_table()).unwrap();
+    let mut e = Estimator::new(p, core_table()).unwrap();
     let angles = [0.04, 0.052, 0.09];
     // Inputs are prepared before counting so that only `step` is measured.
     let inputs: Vec<_> = angles

@@ -2,11 +2,10 @@
 //! away, and its 1-σ covers what remains (hil preset noise: θ_m 2e-4 rad, X_r 2 µm,
 //! T_m 0.02 N·m, the ESO's design noise).
 
-mod core_support;
-
-use core_support::{synthetic_table, Scenario};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
+use test_kit::rack::core_table;
+use test_kit::scenario::Scenario;
 use RoadAdhesionEstimator::estimator::rack_table::TableInversion;
 use RoadAdhesionEstimator::estimator::{Estimator, Params, Segment};
 
@@ -32,7 +31,7 @@ fn noisy_rack_run(mu: f64, seed: u64) -> Stats {
         ..Scenario::cornering(mu)
     }
     .steady(&p);
-    let mut e = Estimator::new(p, synthetic_table()).unwrap();
+    let mut e = Estimator::new(p, core_table()).unwrap();
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let n = Normal::new(0.0, 1.0).unwrap();
     let (mut raw, mut publ, mut stds, mut valid) = (Vec::new(), Vec::new(), Vec::new(), 0usize);

@@ -1,18 +1,16 @@
 //! Rack-force ESO against a synthetic steer-by-wire actuator with a known rack force.
 //!
-//! The plant is simulated exactly: the same ZOH matrix exponential (of the plant itself) at
-//! 10 µs sub-steps, with the known rack force held per sub-step and a position controller
-//! producing T_m at the estimator's sample rate. No explicit integrator touches the stiff
-//! shaft mode (~2·10⁵ rad/s).
+//! The plant is `test_kit::actuator`: simulated exactly (the ZOH matrix exponential of the
+//! plant itself at 10 µs sub-steps) with the known rack force held per sub-step and a
+//! position controller producing T_m at the estimator's sample rate.
 
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
+use test_kit::actuator::{Actuator, SUB_STEP};
 use RoadAdhesionEstimator::estimator::rack_observer::{
     ActuatorModel, NoiseModel, ObserverDesign, RackForceObserver,
 };
 use RoadAdhesionEstimator::estimator::Params;
-
-const SUB_STEP: f64 = 1.0e-5;
 
 #[derive(Clone, Copy)]
 enum Force {
@@ -81,36 +79,24 @@ impl Run {
 }
 
 fn simulate(p: &Params, dt: f64, force: Force, noise: &Noise, duration: f64, seed: u64) -> Run {
-    let model = ActuatorModel::new(p);
-    let (phi, gamma) = model.discretize(SUB_STEP);
+    let mut plant = Actuator::new(p);
     let mut eso = RackForceObserver::new(p, dt);
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let n01 = Normal::new(0.0, 1.0).unwrap();
-    let ratio = p.gearbox_ratio / p.pinion_radius;
-    // Position loop on the motor angle (about 30 rad/s, stable at every dt tested), with a
-    // steering reference: a slow 0.5 Hz, 20 mm rack sine.
-    let (kp, kd) = (
-        p.motor_inertia * 30.0_f64.powi(2),
-        2.0 * 0.7 * 30.0 * p.motor_inertia,
-    );
-    let mut x = nalgebra::SVector::<f64, 6>::zeros();
     let subs = (dt / SUB_STEP).round() as usize;
     let samples = (duration / dt).round() as usize;
     let mut trace = Vec::with_capacity(samples);
     for k in 0..samples {
         let t = k as f64 * dt;
-        let theta_m = x[0] + noise.theta * n01.sample(&mut rng);
-        let x_r = x[2] + noise.xr * n01.sample(&mut rng);
+        let (theta_m, x_r) = plant.sense(noise.theta, noise.xr, &mut rng);
+        // Steering reference: a slow 0.5 Hz, 20 mm rack sine; feed-forward of the force.
         let x_ref = 0.02 * (2.0 * std::f64::consts::PI * 0.5 * t).sin();
-        let t_cmd = kp * (ratio * x_ref - theta_m) - kd * x[1] + force.at(t) / ratio;
+        let t_cmd = plant.command(x_ref, theta_m) + force.at(t) / plant.ratio;
         let f_hat = eso.step(theta_m, x_r, t_cmd, dt);
         trace.push((t, force.at(t), f_hat));
         // The motor delivers the command plus torque noise, held over the sample.
         let t_applied = t_cmd + noise.torque * n01.sample(&mut rng);
-        for j in 0..subs {
-            x[4] = force.at(t + j as f64 * SUB_STEP);
-            x = phi * x + gamma * t_applied;
-        }
+        plant.advance(t_applied, subs, |j, _| force.at(t + j as f64 * SUB_STEP));
     }
     Run { trace }
 }

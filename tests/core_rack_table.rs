@@ -1,9 +1,7 @@
 //! Rack-force table: JSON round trip, rejection of malformed tables with the specific
 //! reason, speed interpolation and continuous μ inversion.
 
-mod core_support;
-
-use core_support::{synthetic_force, synthetic_table, synthetic_table_json};
+use test_kit::rack::{core_table, core_table_json, CurveFamily};
 use RoadAdhesionEstimator::estimator::rack_table::{TableInversion, MAX_CURVES};
 use RoadAdhesionEstimator::estimator::RackTable;
 
@@ -12,7 +10,7 @@ const RES: f64 = 40.0;
 
 #[test]
 fn json_round_trip_is_lossless() {
-    let t = synthetic_table();
+    let t = core_table();
     let again = RackTable::from_json_str(&t.to_json_string()).unwrap();
     assert_eq!(t, again);
 }
@@ -20,10 +18,10 @@ fn json_round_trip_is_lossless() {
 #[test]
 fn inversion_returns_the_grid_mu_on_a_grid_curve() {
     // On a grid speed and angle, a force read off curve μ_j inverts to μ_j to rounding.
-    let t = synthetic_table();
+    let t = core_table();
     let (v, a) = (t.speeds()[10], t.angles()[60]);
     for &mu in t.mu_values() {
-        match t.invert(synthetic_force(mu, v, a), a, v, RES) {
+        match t.invert(CurveFamily::CORE.force(mu, v, a), a, v, RES) {
             TableInversion::Identified { mu: m, .. } => {
                 assert!((m - mu).abs() < 1e-12, "{mu} → {m}")
             }
@@ -52,12 +50,12 @@ fn inversion_between_curves_beats_the_secant_on_a_nonlinear_table() {
     // the cubic's error is O(h³ F‴/F′) per bracket, and 0.01 is under half the secant's
     // error, which a return to linear inversion fails. Near the identifiability edge the
     // high-μ curves are closer than the resolution and inversion rightly declines.
-    let t = synthetic_table();
+    let t = core_table();
     let (mut worst, mut worst_secant): (f64, f64) = (0.0, 0.0);
     for &mu in &[0.25, 0.3, 0.32, 0.5, 0.7, 0.9, 0.95] {
         for &v in &[3.0, 13.9, 22.5, 31.0] {
             for &a in &[0.1, 0.1503, 0.2, 0.297] {
-                let f = synthetic_force(mu, v, a);
+                let f = CurveFamily::CORE.force(mu, v, a);
                 match t.invert(f, a, v, RES) {
                     TableInversion::Identified { mu: m, dmu_dforce } => {
                         assert!(dmu_dforce > 0.0);
@@ -85,14 +83,14 @@ fn sensitivity_is_the_local_derivative_and_mu_is_continuous() {
     // difference over ±0.01 N agrees to 1e-5 relative (the cubic's curvature over 0.02 N
     // changes the slope by far less). Across a grid curve μ moves continuously: ±1 mN of
     // force moves μ by at most 1e-5 (dμ/dF < 1e-3 /N here).
-    let t = synthetic_table();
+    let t = core_table();
     let (v, a) = (13.9, 0.1503);
     let inv = |f: f64| match t.invert(f, a, v, RES) {
         TableInversion::Identified { mu, dmu_dforce } => (mu, dmu_dforce),
         TableInversion::NotIdentifiable => panic!("F {f} not identifiable"),
     };
     for &mu in &[0.21, 0.3, 0.45, 0.6, 0.77, 0.99] {
-        let f = synthetic_force(mu, v, a);
+        let f = CurveFamily::CORE.force(mu, v, a);
         let (_, d) = inv(f);
         let numeric = (inv(f + 0.01).0 - inv(f - 0.01).0) / 0.02;
         assert!(
@@ -115,10 +113,10 @@ fn sensitivity_is_the_local_derivative_and_mu_is_continuous() {
 fn small_angles_and_out_of_range_are_not_identifiable() {
     // At 1° the synthetic curves differ by less than 40 N (they coincide as tanh is linear);
     // beyond the table's angle (0.3 rad) or speed (120 km/h) range nothing is claimed.
-    let t = synthetic_table();
+    let t = core_table();
     let a = 1.0_f64.to_radians();
     assert_eq!(
-        t.invert(synthetic_force(0.5, 20.0, a), a, 20.0, RES),
+        t.invert(CurveFamily::CORE.force(0.5, 20.0, a), a, 20.0, RES),
         TableInversion::NotIdentifiable
     );
     assert_eq!(
@@ -135,7 +133,7 @@ fn small_angles_and_out_of_range_are_not_identifiable() {
     );
     // A coarser resolution widens the unidentifiable band.
     let a = 0.05;
-    let f = synthetic_force(0.5, 20.0, a);
+    let f = CurveFamily::CORE.force(0.5, 20.0, a);
     assert!(matches!(
         t.invert(f, a, 20.0, RES),
         TableInversion::Identified { .. }
@@ -145,7 +143,7 @@ fn small_angles_and_out_of_range_are_not_identifiable() {
 
 /// Applies `edit` to the valid synthetic table's JSON and expects rejection naming `reason`.
 fn rejects(edit: impl Fn(&mut serde_json::Value), reason: &str) {
-    let mut v: serde_json::Value = serde_json::from_str(&synthetic_table_json()).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&core_table_json()).unwrap();
     edit(&mut v);
     let err = RackTable::from_json_str(&v.to_string()).expect_err(reason);
     assert!(err.contains(reason), "expected {reason:?} in {err:?}");
@@ -220,7 +218,7 @@ fn malformed_tables_are_rejected_with_the_specific_reason() {
         },
         "missing field `angles`",
     );
-    let inf = synthetic_table_json().replacen("\"force\":[[[0.0", "\"force\":[[[1e400", 1);
+    let inf = core_table_json().replacen("\"force\":[[[0.0", "\"force\":[[[1e400", 1);
     let err = RackTable::from_json_str(&inf).unwrap_err();
     assert!(err.contains("number out of range"), "{err}");
 }

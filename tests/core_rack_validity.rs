@@ -1,14 +1,14 @@
 //! Rack-path validity: the ESO's force counts as the tables' quasi-static force only while
 //! the rack is slow, the innovations small, and the observer has settled after the last
-//! transient (docs/experiments.md finding 5). Plant: the exact ZOH actuator of
+//! transient (docs/method.md#rack-quasi-static). Plant: the exact ZOH actuator of
 //! tests/core_rack_observer.rs, with a position-dependent (tire-like) rack force.
 
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
-use RoadAdhesionEstimator::estimator::rack_observer::{ActuatorModel, RackForceObserver};
+use test_kit::actuator::{Actuator, SUB_STEP};
+use RoadAdhesionEstimator::estimator::rack_observer::RackForceObserver;
 use RoadAdhesionEstimator::estimator::Params;
 
-const SUB_STEP: f64 = 1.0e-5;
 const DT: f64 = 1.0e-3;
 /// Quasi-static rack force per metre of rack: S1's 1.27 kN at 24 mm.
 const RACK_STIFFNESS: f64 = 5.3e4;
@@ -23,24 +23,18 @@ struct Sample {
 /// Rack reference `x_ref(t)` tracked by a motor-angle position loop; realistic sensor noise
 /// (the ESO's design noise).
 fn simulate(p: &Params, x_ref: impl Fn(f64) -> f64, duration: f64) -> Vec<Sample> {
-    let (phi, gamma) = ActuatorModel::new(p).discretize(SUB_STEP);
+    let mut plant = Actuator::new(p);
     let mut eso = RackForceObserver::new(p, DT);
     let mut rng = rand::rngs::StdRng::seed_from_u64(11);
     let n01 = Normal::new(0.0, 1.0).unwrap();
-    let ratio = p.gearbox_ratio / p.pinion_radius;
-    let (kp, kd) = (
-        p.motor_inertia * 30.0_f64.powi(2),
-        2.0 * 0.7 * 30.0 * p.motor_inertia,
-    );
-    let mut x = nalgebra::SVector::<f64, 6>::zeros();
     let mut out = Vec::new();
     for k in 0..(duration / DT).round() as usize {
         let t = k as f64 * DT;
-        let theta_m = x[0] + p.eso_motor_angle_noise * n01.sample(&mut rng);
-        let x_r = x[2] + p.eso_rack_position_noise * n01.sample(&mut rng);
-        let true_force = RACK_STIFFNESS * x[2];
+        let (theta_m, x_r) =
+            plant.sense(p.eso_motor_angle_noise, p.eso_rack_position_noise, &mut rng);
+        let true_force = RACK_STIFFNESS * plant.x[2];
         // Feed-forward of the measured-position force, as a steering controller would.
-        let t_cmd = kp * (ratio * x_ref(t) - theta_m) - kd * x[1] + RACK_STIFFNESS * x_r / ratio;
+        let t_cmd = plant.command(x_ref(t), theta_m) + RACK_STIFFNESS * x_r / plant.ratio;
         let force = eso.step(theta_m, x_r, t_cmd, DT);
         out.push(Sample {
             t,
@@ -49,10 +43,8 @@ fn simulate(p: &Params, x_ref: impl Fn(f64) -> f64, duration: f64) -> Vec<Sample
             quasi_static: eso.quasi_static(),
         });
         let t_applied = t_cmd + p.eso_motor_torque_noise * n01.sample(&mut rng);
-        for _ in 0..(DT / SUB_STEP).round() as usize {
-            x[4] = RACK_STIFFNESS * x[2];
-            x = phi * x + gamma * t_applied;
-        }
+        let subs = (DT / SUB_STEP).round() as usize;
+        plant.advance(t_applied, subs, |_, x| RACK_STIFFNESS * x[2]);
     }
     out
 }
@@ -73,7 +65,7 @@ fn fast_steering_step_is_not_quasi_static_and_supported_forces_are_accurate() {
     // Wherever the force counts, its error must be noise only: within 5 of the ESO's design
     // 1-σ (a 5-σ excursion in 1500 samples has probability below 1e-3). This plant is the
     // ESO's own model, so the transient error is small here; the lag that motivated the gate
-    // comes from the Python plant (finding 5) and is checked through the FMU.
+    // comes from the Python plant (docs/method.md#rack-quasi-static) and is checked through the FMU.
     let worst = run
         .iter()
         .filter(|s| s.t >= 0.5 && s.quasi_static)

@@ -213,7 +213,7 @@ fn null_and_zero_length_arrays() {
     let f = Fmu::initialized();
     let mut v = [0.0; 2];
     unsafe {
-        // Zero-length arrays may arrive as NULL (checklist 13).
+        // Zero-length arrays may arrive as NULL (hosts pass NULL for empty arrays).
         assert_eq!(
             fmi2GetReal(f.c, std::ptr::null(), 0, std::ptr::null_mut()),
             fmi2OK

@@ -83,7 +83,7 @@ fn variable_table_follows_the_host_rules() {
     let mut names: Vec<&str> = vars.iter().map(|v| v.name).collect();
     names.sort();
     names.dedup();
-    assert_eq!(names.len(), vars.len(), "names are unique (checklist 7)");
+    assert_eq!(names.len(), vars.len(), "names are unique");
     let mut vrs: Vec<u32> = vars.iter().map(|v| v.vr).collect();
     vrs.sort();
     vrs.dedup();

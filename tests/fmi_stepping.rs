@@ -51,7 +51,7 @@ fn variable_communication_steps_give_the_same_estimate_as_fixed_ones() {
         let f = Fmu::initialized();
         let mut t = 0.0;
         for &h in steps {
-            assert_eq!(f.set_reals(INPUT_NAMES, &inputs), fmi2OK);
+            assert_eq!(f.set_reals(&input_names(), &inputs), fmi2OK);
             assert_eq!(f.do_step(t, h), fmi2OK);
             t += h;
         }
@@ -83,8 +83,8 @@ fn ticks_fall_in_the_half_open_step_interval() {
     let f = Fmu::initialized();
     let g = Fmu::initialized();
     let inputs = cornering(20.0, 0.07);
-    assert_eq!(f.set_reals(INPUT_NAMES, &inputs), fmi2OK);
-    assert_eq!(g.set_reals(INPUT_NAMES, &inputs), fmi2OK);
+    assert_eq!(f.set_reals(&input_names(), &inputs), fmi2OK);
+    assert_eq!(g.set_reals(&input_names(), &inputs), fmi2OK);
     assert_eq!(g.do_step(0.0, 0.001), fmi2OK);
     let one_tick = g.outputs();
     assert_eq!(f.do_step(0.0, 0.0004), fmi2OK);
@@ -141,7 +141,7 @@ fn a_start_time_other_than_zero_shifts_the_tick_grid() {
     let g = Fmu::initialized();
     let inputs = cornering(20.0, 0.07);
     for (fmu, t0) in [(&f, 100.0), (&g, 0.0)] {
-        assert_eq!(fmu.set_reals(INPUT_NAMES, &inputs), fmi2OK);
+        assert_eq!(fmu.set_reals(&input_names(), &inputs), fmi2OK);
         assert_eq!(fmu.do_step(t0, 0.05), fmi2OK);
     }
     // Both ran 50 ticks with the same inputs.
@@ -158,14 +158,12 @@ fn non_finite_and_absurd_inputs_never_reach_an_output() {
         .into_iter()
         .enumerate()
     {
-        for name in INPUT_NAMES {
+        let names = input_names();
+        for (i, name) in names.iter().enumerate() {
             let mut inputs = manoeuvre(t);
-            inputs[INPUT_NAMES.iter().position(|n| n == name).unwrap()] = bad;
-            assert_eq!(f.set_reals(INPUT_NAMES, &inputs), fmi2OK);
-            let start = t
-                + (k * INPUT_NAMES.len() + INPUT_NAMES.iter().position(|n| n == name).unwrap())
-                    as f64
-                    * 0.01;
+            inputs[i] = bad;
+            assert_eq!(f.set_reals(&names, &inputs), fmi2OK);
+            let start = t + (k * names.len() + i) as f64 * 0.01;
             assert_eq!(f.do_step(start, 0.01), fmi2OK);
             let out = f.outputs();
             assert!(
@@ -355,7 +353,7 @@ fn internal_step_size_sets_the_tick_rate() {
 fn a_tunable_change_takes_effect_at_the_next_tick() {
     let f = Fmu::initialized();
     let inputs = cornering(20.0, 0.05); // between angleLow (2.78 deg) and angleHigh (3.2 deg)
-    assert_eq!(f.set_reals(INPUT_NAMES, &inputs), fmi2OK);
+    assert_eq!(f.set_reals(&input_names(), &inputs), fmi2OK);
     assert_eq!(f.do_step(0.0, 0.01), fmi2OK);
     assert_eq!(
         f.integer("segment"),

@@ -1,4 +1,4 @@
-//! Hostile FMI call sequences (issue 5): proptest drives random sequences of the exported
+//! Hostile FMI call sequences: proptest drives random sequences of the exported
 //! fmi2* functions — wrong order, repeats, after terminate, NULL pointers, random value
 //! references and nvr, step sizes 0 / negative / NaN / huge, FMU states — against a
 //! model of the FMI 2.0 CS state machine.
@@ -473,7 +473,7 @@ impl World {
         if self.state == St::Instantiated {
             return Ok(());
         }
-        let names: Vec<u32> = REAL_OUTPUTS
+        let names: Vec<u32> = real_outputs()
             .iter()
             .chain(["muMin", "muMax"].iter())
             .map(|n| vr(n))

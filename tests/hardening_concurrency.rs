@@ -1,4 +1,4 @@
-//! Concurrency (issue 5): 8 instances on 8 threads, each with its own inputs, parameters
+//! Concurrency: 8 instances on 8 threads, each with its own inputs, parameters
 //! and communication step, stepped N internal ticks each; every instance's full output
 //! trace (a hash over the bits of every output after every step) and final outputs must
 //! be bit-identical to the same instance run alone. Shared mutable state anywhere in the
@@ -46,7 +46,7 @@ fn scenario(i: usize, ticks: usize) -> (u64, Vec<f64>) {
         for x in u.iter_mut() {
             *x += 1e-4 * noise.sample(&mut rng);
         }
-        assert_eq!(f.set_reals(INPUT_NAMES, &u), fmi2OK);
+        assert_eq!(f.set_reals(&input_names(), &u), fmi2OK);
         assert_eq!(
             f.do_step(t, h),
             fmi2OK,

@@ -1,4 +1,4 @@
-//! Hostile rack-table files (issue 5), both ways a table is read:
+//! Hostile rack-table files, both ways a table is read:
 //! - as the shipped `resources/rack_table.json`: `fmi2Instantiate` returns NULL and logs why;
 //! - as `rackTableFile`: `fmi2ExitInitializationMode` returns fmi2Error and logs why, the
 //!   instance stays in initialization mode, takes a corrected value, and frees cleanly.

@@ -1,4 +1,4 @@
-//! Long run (issue 5): a simulated drive of mixed manoeuvres, 1 ms communication steps
+//! Long run: a simulated drive of mixed manoeuvres, 1 ms communication steps
 //! through the C API, with sensor noise at the ESO's design levels.
 //!
 //! Checked: every output finite and μ within its clamp at every step; RSS flat (start,
@@ -16,10 +16,11 @@ mod hardening_support;
 use std::time::Instant;
 
 use fmi_support::*;
-use hardening_support::{core_of, p_trace, rack_cornering, report, rss_kib, size, table_force};
+use hardening_support::{core_of, p_trace, rack_cornering, report, rss_kib, size};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
+use test_kit::rack::CurveFamily;
 
 const TS: f64 = 0.001;
 /// One cycle of the drive: six 10 s manoeuvres.
@@ -42,7 +43,7 @@ fn drive(k: usize) -> (Vec<f64>, Option<f64>) {
         // Rack cornering, μ 0.6, 15 m/s, δ 0.1 rad: known force.
         2 => (
             rack_cornering(15.0, 0.1, 0.6),
-            Some(table_force(0.6, 15.0, 0.1)),
+            Some(CurveFamily::FIXTURE.force(0.6, 15.0, 0.1)),
         ),
         // Braking from 25 to 5 m/s at 2 m/s², slight steer.
         3 => {
@@ -54,7 +55,7 @@ fn drive(k: usize) -> (Vec<f64>, Option<f64>) {
         // Rack cornering to the right, μ 0.4, 12 m/s, δ −0.12 rad: known force.
         4 => (
             rack_cornering(12.0, -0.12, 0.4),
-            Some(-table_force(0.4, 12.0, 0.12)),
+            Some(-CurveFamily::FIXTURE.force(0.4, 12.0, 0.12)),
         ),
         // Parking speed (below minSpeed), full lock inside the table.
         _ => (cornering(2.0, 0.19), None),
@@ -82,7 +83,7 @@ fn an_hour_of_mixed_driving_stays_finite_flat_and_bounded() {
         for (x, s) in u.iter_mut().zip(noise_std) {
             *x += s * normal.sample(&mut rng);
         }
-        assert_eq!(f.set_reals(INPUT_NAMES, &u), fmi2OK);
+        assert_eq!(f.set_reals(&input_names(), &u), fmi2OK);
         assert_eq!(
             f.do_step(k as f64 * TS, TS),
             fmi2OK,

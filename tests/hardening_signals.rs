@@ -1,4 +1,4 @@
-//! Hostile signals (issue 5): one instance, stepped tick by tick (1 ms) through the C
+//! Hostile signals: one instance, stepped tick by tick (1 ms) through the C
 //! API, alternating sane rack-segment driving with garbage episodes — NaN bursts, ±Inf,
 //! sensor dropouts holding a constant, 1e6 spikes, speed sign flips, δ beyond ±45°.
 //!
@@ -17,14 +17,15 @@ mod hardening_support;
 use std::time::Instant;
 
 use fmi_support::*;
-use hardening_support::{core_of, rack_cornering, report, size, table_force};
+use hardening_support::{core_of, rack_cornering, report, size};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use test_kit::rack::CurveFamily;
 
 const TS: f64 = 0.001;
 const MU_MIN: f64 = 0.05;
 const MU_MAX: f64 = 1.2;
-/// Input indices in `INPUT_NAMES` order.
+/// Input indices in `input_names()` order.
 const DELTA: usize = 0;
 const SPEED: usize = 1;
 
@@ -75,7 +76,7 @@ impl Sane {
         rack_cornering(self.speed, self.delta, self.mu)
     }
     fn force(&self) -> f64 {
-        self.delta.signum() * table_force(self.mu, self.speed, self.delta)
+        self.delta.signum() * CurveFamily::FIXTURE.force(self.mu, self.speed, self.delta)
     }
 }
 
@@ -133,7 +134,7 @@ struct Stepper {
 impl Stepper {
     /// One 1 ms tick with inputs `u`; returns the outputs after it.
     fn tick(&mut self, u: &[f64]) -> Vec<f64> {
-        assert_eq!(self.f.set_reals(INPUT_NAMES, u), fmi2OK);
+        assert_eq!(self.f.set_reals(&input_names(), u), fmi2OK);
         assert_eq!(
             self.f.do_step(self.k as f64 * TS, TS),
             fmi2OK,

@@ -1,4 +1,4 @@
-//! Hostile serialized FMU states (issue 5), through fmi2DeSerializeFMUstate +
+//! Hostile serialized FMU states, through fmi2DeSerializeFMUstate +
 //! fmi2SetFMUstate: every truncation, a bit flip in every byte, another GUID, older and
 //! newer format versions, and crafted states whose checksum is valid but whose content is
 //! not (NaN in the estimator state, an unknown machine state, bad parameters).
@@ -216,7 +216,7 @@ fn crafted_states_with_a_valid_checksum_are_refused_or_harmless() {
                 accepted += 1;
                 let t = s.time;
                 for k in 0..20 {
-                    assert_eq!(g.set_reals(INPUT_NAMES, &manoeuvre(t)), fmi2OK);
+                    assert_eq!(g.set_reals(&input_names(), &manoeuvre(t)), fmi2OK);
                     assert_eq!(
                         g.do_step(t + k as f64 * 0.001, 0.001),
                         fmi2OK,

@@ -48,16 +48,8 @@ unsafe extern "C" fn capture(
     });
 }
 
-/// The logger as the variadic type FMI declares. Defining a C-variadic function is not
-/// stable Rust; on x86-64 System V (and AArch64) a variadic call with no extra
-/// arguments passes the five fixed ones exactly like a non-variadic call.
 pub fn test_logger() -> fmi2CallbackLogger {
-    unsafe {
-        std::mem::transmute::<
-            unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String),
-            fmi2CallbackLogger,
-        >(capture)
-    }
+    test_kit::fmi::logger(capture)
 }
 
 pub fn fixtures() -> PathBuf {
@@ -269,7 +261,7 @@ impl Fmu {
 
     /// Every Real/Integer/Boolean output, Integer and Boolean as f64.
     pub fn outputs(&self) -> Vec<f64> {
-        let mut out: Vec<f64> = REAL_OUTPUTS.iter().map(|n| self.real(n)).collect();
+        let mut out: Vec<f64> = real_outputs().iter().map(|n| self.real(n)).collect();
         out.push(self.integer("segment") as f64);
         out.push(if self.boolean("valid") { 1.0 } else { 0.0 });
         out
@@ -317,38 +309,12 @@ impl Fmu {
     }
 }
 
-pub const REAL_OUTPUTS: &[&str] = &[
-    "mu",
-    "muAukf",
-    "muFL",
-    "muFR",
-    "muRL",
-    "muRR",
-    "muRack",
-    "muStd",
-    "rackForce",
-];
-
-/// The input names in the order [`cornering`] returns values.
-pub const INPUT_NAMES: &[&str] = &[
-    "frontWheelAngle",
-    "vehicleSpeed",
-    "longitudinalAcceleration",
-    "lateralAcceleration",
-    "yawRate",
-    "sideslipAngle",
-    "wheelSpeedFL",
-    "wheelSpeedFR",
-    "wheelSpeedRL",
-    "wheelSpeedRR",
-    "motorAngle",
-    "rackPosition",
-    "motorTorque",
-];
+pub use test_kit::fmi::{input_names, real_outputs};
 
 /// Kinematically consistent steady cornering at `speed` [m/s] and front wheel angle
-/// `delta` [rad], for the default vehicle (wheelbase 2.6 m, r = 0.354 m, rack ratio
-/// 8 rad/m, pinion 7.8 mm, gearbox 16.5) and a rack force of 60 kN/rad * delta.
+/// `delta` [rad], in [`input_names`] order, for the default vehicle (wheelbase 2.6 m,
+/// r = 0.354 m, rack ratio 8 rad/m, pinion 7.8 mm, gearbox 16.5) and a rack force of
+/// 60 kN/rad * delta.
 pub fn cornering(speed: f64, delta: f64) -> Vec<f64> {
     let wheelbase = 2.6;
     let yaw_rate = speed * delta / wheelbase;
@@ -388,7 +354,7 @@ pub fn run(f: &Fmu, t0: f64, steps: usize, h: impl Fn(usize) -> f64) -> (Vec<Vec
     let mut t = t0;
     let mut trace = Vec::with_capacity(steps);
     for i in 0..steps {
-        assert_eq!(f.set_reals(INPUT_NAMES, &manoeuvre(t)), fmi2OK);
+        assert_eq!(f.set_reals(&input_names(), &manoeuvre(t)), fmi2OK);
         let hi = h(i);
         assert_eq!(
             f.do_step(t, hi),

@@ -1,6 +1,6 @@
-//! Shared helpers for the hardening tests (issue 5): test sizes, RSS, the filter's
-//! covariance read back from a serialized FMU state, and rack-segment inputs whose rack
-//! force lies on a known curve of the test table. Builds on `fmi_support`.
+//! Shared helpers for the hardening tests: test sizes, RSS, the filter's covariance read
+//! back from a serialized FMU state, and rack-segment inputs whose rack force lies on a
+//! known curve of the test table. Builds on `fmi_support`.
 #![allow(dead_code)]
 
 use std::time::Instant;
@@ -10,6 +10,8 @@ use RoadAdhesionEstimator::estimator::{Estimator, Params, RackTable};
 use RoadAdhesionEstimator::fmi2::fmu_state;
 use RoadAdhesionEstimator::fmi2::model_description::guid;
 use RoadAdhesionEstimator::fmi2::variables::INPUTS;
+
+use test_kit::rack::CurveFamily;
 
 use crate::fmi_support::{cornering, fixtures, Fmu};
 
@@ -41,19 +43,13 @@ pub fn report(start: Instant, what: &str) {
     );
 }
 
-/// Rack force [N] of the test table `tests/fixtures/fmi/rack_table.json` on its curve
-/// `mu` at speed `v` and |δ| = `delta`: F = (1 + v/30) · 3000 · μ · tanh(40 |δ| / μ)
-/// (the formula in tests/fixtures/fmi/README.md).
-pub fn table_force(mu: f64, v: f64, delta: f64) -> f64 {
-    (1.0 + v / 30.0) * 3000.0 * mu * (40.0 * delta.abs() / mu).tanh()
-}
-
 /// Steady cornering at `speed`, `delta` with the actuator in static equilibrium against
-/// the table's rack force for road `mu`: T_m = F r_p / G (pinion 7.8 mm, gearbox 16.5).
+/// the fixture table's rack force for road `mu` ([`CurveFamily::FIXTURE`]):
+/// T_m = F r_p / G (pinion 7.8 mm, gearbox 16.5).
 /// Sign: the rack force resists the steering, so it has the sign of δ.
 pub fn rack_cornering(speed: f64, delta: f64, mu: f64) -> Vec<f64> {
     let mut u = cornering(speed, delta);
-    u[12] = delta.signum() * table_force(mu, speed, delta) * 0.0078 / 16.5;
+    u[12] = delta.signum() * CurveFamily::FIXTURE.force(mu, speed, delta) * 0.0078 / 16.5;
     u
 }
 

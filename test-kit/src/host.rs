@@ -1,6 +1,7 @@
 //! A minimal FMI host for the benches and the scaling example: one Co-Simulation instance
 //! driven through the exported `fmi2*` C functions of the rlib, exactly as an importer
-//! calls them (setReal of all inputs, fmi2DoStep, getReal of all Real outputs).
+//! calls them (setReal of all inputs, fmi2DoStep, getReal of all Real outputs), on the
+//! bench table ([`crate::rack::bench_table`]).
 
 use std::ffi::CString;
 use std::os::raw::c_void;
@@ -23,26 +24,16 @@ unsafe extern "C" fn quiet(
 ) {
 }
 
-fn quiet_logger() -> fmi2CallbackLogger {
-    // SAFETY: on x86-64 System V and AArch64 a variadic call with no variadic arguments
-    // passes the five fixed ones exactly as a non-variadic call (same as tests/fmi_support).
-    unsafe {
-        std::mem::transmute::<
-            unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String),
-            fmi2CallbackLogger,
-        >(quiet)
-    }
-}
-
 /// A resources folder holding the bench rack table, written once per process, atomically
 /// (write + rename), so that concurrent instances and processes never read a partial file.
 fn resources_uri() -> &'static str {
     static URI: OnceLock<String> = OnceLock::new();
     URI.get_or_init(|| {
-        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-resources");
+        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/bench-resources");
         std::fs::create_dir_all(&dir).expect("create target/bench-resources");
         let tmp = dir.join(format!("rack_table.json.{}", std::process::id()));
-        std::fs::write(&tmp, super::rack_table().to_json_string()).expect("write bench table");
+        std::fs::write(&tmp, crate::rack::bench_table().to_json_string())
+            .expect("write bench table");
         std::fs::rename(&tmp, dir.join("rack_table.json")).expect("move bench table in place");
         format!("file://{}", dir.display())
     })
@@ -69,7 +60,7 @@ impl Fmu {
     /// initialisation (e.g. internalStepSize).
     pub fn new(params: &[(&str, f64)]) -> Fmu {
         let functions = Box::new(fmi2CallbackFunctions {
-            logger: Some(quiet_logger()),
+            logger: Some(crate::fmi::logger(quiet)),
             allocateMemory: None,
             freeMemory: None,
             stepFinished: None,

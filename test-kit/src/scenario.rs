@@ -1,60 +1,12 @@
-//! Shared fixtures for the core integration tests: a synthetic rack-force table and
-//! model-consistent input scenarios.
-#![allow(dead_code)]
+//! Steady manoeuvres whose signals follow the estimator's own vehicle model with a true μ.
 
-use RoadAdhesionEstimator::estimator::{tire, vehicle, Inputs, Params, RackTable};
+use RoadAdhesionEstimator::estimator::{tire, vehicle, Inputs, Params};
 
-pub const TABLE_MU: [f64; 5] = [0.2, 0.4, 0.6, 0.8, 1.0];
-
-/// Synthetic rack force [N] at |δ| = `angle`, speed `v`: linear (K δ, the same for every
-/// μ) at small angles, saturating at A μ; the curves separate from about 2° on, like the
-/// paper's Fig. 4. Grows mildly with speed.
-pub fn synthetic_force(mu: f64, v: f64, angle: f64) -> f64 {
-    let k = 40_000.0 * (1.0 + v / 40.0);
-    let a = 10_000.0 * mu;
-    a * (k * angle / a).tanh()
-}
-
-pub fn table_speeds() -> Vec<f64> {
-    (0..=24).map(|i| i as f64 * 5.0 / 3.6).collect()
-}
-
-pub fn table_angles() -> Vec<f64> {
-    (0..=150).map(|i| i as f64 * 0.002).collect()
-}
-
-/// JSON of the synthetic table on the documented grid (μ 0.2…1.0, 0–120 km/h, 0–0.3 rad).
-pub fn synthetic_table_json() -> String {
-    let speeds = table_speeds();
-    let angles = table_angles();
-    let force: Vec<Vec<Vec<f64>>> = speeds
-        .iter()
-        .map(|&v| {
-            TABLE_MU
-                .iter()
-                .map(|&m| angles.iter().map(|&a| synthetic_force(m, v, a)).collect())
-                .collect()
-        })
-        .collect();
-    serde_json::json!({
-        "format": "road-adhesion-rack-table",
-        "version": 1,
-        "description": "synthetic test table",
-        "mu": TABLE_MU,
-        "speeds": speeds,
-        "angles": angles,
-        "force": force,
-    })
-    .to_string()
-}
-
-pub fn synthetic_table() -> RackTable {
-    RackTable::from_json_str(&synthetic_table_json()).expect("synthetic table is valid")
-}
+use crate::rack::CurveFamily;
 
 /// A steady manoeuvre whose accelerations follow the estimator's own model with a true μ
 /// ("force" mode: the whole tire curve scales with μ), and whose actuator sits in static
-/// equilibrium against the synthetic rack force.
+/// equilibrium against a synthetic rack force.
 #[derive(Clone, Copy, Debug)]
 pub struct Scenario {
     pub mu: f64,
@@ -65,6 +17,8 @@ pub struct Scenario {
     pub yaw_rate: f64,
     /// Drive slip of every wheel.
     pub slip: f64,
+    /// The rack-force curves the actuator holds.
+    pub rack: CurveFamily,
 }
 
 impl Scenario {
@@ -78,6 +32,7 @@ impl Scenario {
             sideslip: -0.02,
             yaw_rate: 0.3,
             slip: 2.0e-5,
+            rack: CurveFamily::CORE,
         }
         .steady(&Params::default())
     }
@@ -108,7 +63,7 @@ impl Scenario {
         }
     }
 
-    fn wheel_speeds(&self, p: &Params) -> [f64; 4] {
+    pub fn wheel_speeds(&self, p: &Params) -> [f64; 4] {
         let steer = vehicle::wheel_steer(self.delta);
         std::array::from_fn(|i| {
             let (x, y) = vehicle::wheel_positions(p)[i];
@@ -155,7 +110,7 @@ impl Scenario {
         let acc = self.accelerations(p);
         let yaw_rate = self.yaw_rate;
         let omega = self.wheel_speeds(p);
-        let rack = synthetic_force(self.mu, self.speed, self.delta.abs()) * self.delta.signum();
+        let rack = self.rack.force(self.mu, self.speed, self.delta) * self.delta.signum();
         let x_r = self.delta / p.rack_to_wheel_ratio;
         let torque = rack * p.pinion_radius / p.gearbox_ratio;
         Inputs {
