@@ -18,6 +18,8 @@ typedef struct {
     void *componentEnvironment;
 } fmi2CallbackFunctions;
 
+typedef const char *fmi2GetVersionTYPE(void);
+typedef const char *fmi2GetTypesPlatformTYPE(void);
 typedef fmi2Component fmi2InstantiateTYPE(const char *, int, const char *, const char *, const fmi2CallbackFunctions *, int, int);
 typedef void fmi2FreeInstanceTYPE(fmi2Component);
 typedef fmi2Status fmi2SetupExperimentTYPE(fmi2Component, int, double, double, int, double);

@@ -200,6 +200,8 @@ def test_paper_scenario_agrees_on_linux64_and_win64(drivers, wine, fmu_dir, md, 
         r = replay(drivers, wine, platform, lib, uri, md, inputs, out, settings)
         assert r.returncode == 0, r.stdout + r.stderr[-3000:]
         assert f"replay: {n} steps" in r.stdout, r.stdout
+        # What fmi2GetVersion and fmi2GetTypesPlatform return (FMI 2.0: "2.0", "default").
+        assert "replay: FMI 2.0, types platform default" in r.stdout, r.stdout
         print(f"{platform}: {n} steps in {time.perf_counter() - start:.1f} s")
         outs[platform] = out.read_bytes()
     linux = np.frombuffer(outs["linux64"], dtype="<f8").reshape(n, -1)

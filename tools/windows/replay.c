@@ -48,6 +48,8 @@ int main(int argc, char **argv) {
     }
     void *lib = open_library(argv[1]);
     if (!lib) { fprintf(stderr, "cannot load %s\n", argv[1]); return 2; }
+    SYM(fmi2GetVersion);
+    SYM(fmi2GetTypesPlatform);
     SYM(fmi2Instantiate);
     SYM(fmi2FreeInstance);
     SYM(fmi2SetupExperiment);
@@ -72,6 +74,7 @@ int main(int argc, char **argv) {
 
     FILE *in = fopen(argv[4], "rb"), *out = fopen(argv[5], "wb");
     if (!in || !out) { fprintf(stderr, "cannot open %s or %s\n", argv[4], argv[5]); return 2; }
+    printf("replay: FMI %s, types platform %s\n", fmi2GetVersion(), fmi2GetTypesPlatform());
     fmi2CallbackFunctions cb = { logger, calloc, free, NULL, NULL };
     const char *uri = strcmp(argv[2], "-") == 0 ? NULL : argv[2];
     fmi2Component c = fmi2Instantiate("replay", 1, argv[3], uri, &cb, 0, 1);
