@@ -10,6 +10,7 @@ Without them the tests skip; RAE_REQUIRE_WIN64=1 (set by .ci/run) makes that a f
 
 Run: `.venv/bin/python -m pytest -q tests/python/test_win64.py --fmu dist/RoadAdhesionEstimator.fmu`
 """
+import importlib.util
 import os
 import re
 import shutil
@@ -161,25 +162,18 @@ def replay(drivers, wine, platform, lib, uri, md, inputs, outputs, settings=(), 
 
 @pytest.fixture(scope="module")
 def paper_inputs(tmp_path_factory):
-    """S1 at mu = 0.32, HIL-free 'sim' sensors, CarSim-like plant: the FMU inputs of
-    roadsim.paper.run_case, recorded from the plant alone (it does not use the FMU's
-    outputs), as raw float64 rows, 13 s at 1 ms."""
+    """S1 at mu = 0.32, 'sim' sensors, CarSim-like plant: its 13 FMU inputs at every 1 ms
+    sample for 13 s, recorded by tools/replay (the plant does not read the FMU's outputs),
+    as raw float64 rows for the C driver."""
     from roadsim import paper
-    from roadsim.params import PlantParams
-    from roadsim.plant import VehiclePlant
-    from roadsim.sensors import SIGNALS
 
+    spec = importlib.util.spec_from_file_location("replay_tool", ROOT / "tools" / "replay" / "replay.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
     case = paper.Case("S1", 0.32, "sim", 1, "force")
-    sc = paper.scenario(case)
-    plant = VehiclePlant(PlantParams.from_estimator(tire_shape=case.tire_shape), mode=case.mode)
-    plant.reset(sc, 1e-3)
-    rows = []
-    for _ in range(int(round(sc.duration / 1e-3))):
-        m = plant.sensors()
-        rows.append([m[s] for s in SIGNALS])
-        plant.step(1e-3)
+    rows = tool.record_case(case)
     path = tmp_path_factory.mktemp("paper") / "S1_inputs.f64"
-    np.asarray(rows, dtype="<f8").tofile(path)
+    np.ascontiguousarray(rows, dtype="<f8").tofile(path)
     return path, case, len(rows)
 
 
