@@ -1,4 +1,4 @@
-/* Memcheck driver (issue 5): loads the FMU's shared library with dlopen and runs N
+/* Memcheck driver: loads the FMU's shared library with dlopen and runs N
  * cycles of instantiate -> initialize -> 100 steps -> get/serialize/deserialize/set
  * FMU state -> a few refused calls -> terminate -> free, through the FMI 2.0 C API only.
  *
