@@ -479,3 +479,34 @@ fn validity_needs_sigma_inside_a_share_of_mu() {
     assert_eq!(bounded, 0);
     assert_eq!(lifted, 500);
 }
+
+#[test]
+fn held_ticks_make_one_sample_over_their_interval() {
+    // A host holding each sample over 10 ticks of 1 ms (step + 9 holds) must give what the
+    // core gives for one sample every 10 ms: the observers run once per sample, over its
+    // interval. 1e-9 relative: the two intervals differ only by float summation.
+    let s = Scenario {
+        delta: 5.0_f64.to_radians(),
+        ..Scenario::cornering(0.6)
+    }
+    .steady(&Params::default());
+    let p = Params::default();
+    let (mut held, mut direct) = (estimator(p), estimator(p));
+    let (mut a, mut b) = (Outputs::default(), Outputs::default());
+    for k in 0..100 {
+        let u = s.inputs(&p, k as f64 * 0.01);
+        a = held.step(&u, DT);
+        for _ in 0..9 {
+            assert_eq!(held.hold(DT), a, "a held tick changes no output");
+        }
+        b = direct.step(&u, 0.01);
+    }
+    for (x, y) in [
+        (a.mu, b.mu),
+        (a.rack_force, b.rack_force),
+        (a.mu_std, b.mu_std),
+    ] {
+        assert!((x - y).abs() <= 1e-9 * y.abs().max(1.0), "{a:?} vs {b:?}");
+    }
+    assert_eq!(a.valid, b.valid);
+}

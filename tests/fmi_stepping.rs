@@ -16,7 +16,7 @@ fn outputs_on_50ms_grid(h: f64) -> Vec<Vec<f64>> {
     let f = Fmu::initialized();
     let per_50ms = (0.05 / h).round() as usize;
     let steps = (DURATION / h).round() as usize;
-    let (trace, _) = run(&f, 0.0, steps, |_| h);
+    let (trace, _) = run_sampled(&f, 0.0, steps, |_| h, true);
     trace
         .into_iter()
         .skip(per_50ms - 1)
@@ -37,21 +37,22 @@ fn communication_steps_from_0_1_to_50_ms_give_the_same_estimate() {
     );
     for h in [0.0001, 0.0005, 0.002, 0.005, 0.01, 0.025, 0.05] {
         let other = outputs_on_50ms_grid(h);
-        // Tolerance 0: every step size runs the same ticks with the same held inputs
-        // (inputs change only on the 50 ms grid), so the results are bit-identical.
+        // Tolerance 0: the host sets a sample every 50 ms and holds it, so every step size
+        // processes the same samples at the same ticks: bit-identical.
         assert_eq!(other, reference, "communication step {h} s");
     }
 }
 
 #[test]
 fn variable_communication_steps_give_the_same_estimate_as_fixed_ones() {
-    // Constant inputs, so any step pattern sees the same inputs at every tick.
+    // One constant sample, set once and held by the host: any step pattern runs the same
+    // ticks on it (it is processed again every MAX_INTERVAL of holding).
     let inputs = cornering(20.0, 0.07);
     let step_through = |steps: &[f64]| {
         let f = Fmu::initialized();
+        assert_eq!(f.set_reals(&input_names(), &inputs), fmi2OK);
         let mut t = 0.0;
         for &h in steps {
-            assert_eq!(f.set_reals(&input_names(), &inputs), fmi2OK);
             assert_eq!(f.do_step(t, h), fmi2OK);
             t += h;
         }
@@ -337,13 +338,13 @@ fn internal_step_size_sets_the_tick_rate() {
         let f = new_fmu();
         assert_eq!(f.set_real("internalStepSize", ts), fmi2OK);
         assert_eq!(f.init(), fmi2OK);
-        run(&f, 0.0, (0.5 / h).round() as usize, |_| h)
+        run_sampled(&f, 0.0, (0.5 / h).round() as usize, |_| h, true)
             .0
             .pop()
             .unwrap()
     };
     let half_ms = at_rate(0.0005, 0.0005);
-    // Same rate, other communication step: the same ticks, bit-identical.
+    // Same rate, other communication step, the same held 50 ms samples: bit-identical.
     assert_eq!(at_rate(0.0005, 0.01), half_ms);
     // The parameter is live: another rate gives another trajectory.
     assert_ne!(at_rate(0.001, 0.01), half_ms);

@@ -143,16 +143,21 @@ class Estimator:
 
 
 def run_scenario(fmu_path: str, plant: PlantProtocol, scenario: Scenario, step: float = 1e-3,
-                 parameters: dict | None = None, csv_path: str | None = None) -> Results:
+                 parameters: dict | None = None, csv_path: str | None = None,
+                 host_step: float | None = None) -> Results:
     """Run `scenario` on `plant` with the estimator FMU in the loop; optionally write CSV.
 
     Returns a `Results` whose truth/inputs/outputs are dicts of numpy arrays, one sample per
-    communication step (outputs logged after the doStep that consumed the sample's inputs).
+    plant step (outputs logged after the doStep that consumed the sample's inputs).
+    `host_step` (a multiple of `step`, default `step`): the FMU's communication step. The plant
+    still runs at `step`; the FMU sees every `host_step / step`-th measurement, held by the host
+    in between, like a slower host (Simulink block rate) on the same car.
     """
     import time as _time
 
     t0 = _time.perf_counter()
     n = int(round(scenario.duration / step))
+    every = max(int(round((host_step or step) / step)), 1)
     est = Estimator(fmu_path, parameters)
     try:
         plant.reset(scenario, step)
@@ -160,7 +165,8 @@ def run_scenario(fmu_path: str, plant: PlantProtocol, scenario: Scenario, step: 
         for k in range(n):
             t = k * step
             meas = plant.sensors()
-            reals, ints, bools = est.step(t, step, meas)
+            if k % every == 0:
+                reals, ints, bools = est.step(t, every * step, meas)
             truth_rows.append(plant.truth())
             in_rows.append(meas)
             out_rows.append(list(reals) + [float(i) for i in ints] + [1.0 if b else 0.0 for b in bools])

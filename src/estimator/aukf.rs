@@ -190,6 +190,11 @@ impl Aukf {
         yaw_settled: bool,
         dt: f64,
     ) -> bool {
+        // processNoiseMu is per internal tick; a sample `dt` apart carries dt / Ts of it.
+        self.filter.q = wheel_covariance(
+            p.process_noise_mu * dt / p.internal_step_size,
+            p.wheel_mu_correlation,
+        );
         let (a_x, a_y) = (u.longitudinal_acceleration, u.lateral_acceleration);
         let mu_hat = self.filter.x.mean();
         self.utilisation =

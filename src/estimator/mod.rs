@@ -4,7 +4,8 @@
 //! CONTRACT (used by `fmi2`, do not change signatures without updating it):
 //! - `Inputs`, `Outputs`, `Segment` ([`signals`]);
 //! - `Estimator::new(Params, RackTable) -> Result<Estimator, String>`;
-//! - `Estimator::step(&mut self, &Inputs, dt) -> Outputs` (any dt in [1e-4, 1e-2] s);
+//! - `Estimator::step(&mut self, &Inputs, dt) -> Outputs` (a new sample; any dt in [1e-4, 1e-2] s);
+//! - `Estimator::hold(&mut self, dt) -> Outputs` (a tick on which the host holds the last sample);
 //! - `Estimator::outputs(&self) -> Outputs` (last published outputs);
 //! - `Estimator::params(&self) -> &Params`, `set_params(&mut self, Params) -> Result<(), String>`
 //!   (for tunable changes mid-run; re-derives what depends on them);
@@ -19,6 +20,7 @@ pub mod params;
 pub mod rack_mu;
 pub mod rack_observer;
 pub mod rack_table;
+pub mod sample_hold;
 pub mod signals;
 mod state_io;
 pub mod tire;
@@ -37,6 +39,7 @@ use aukf::Aukf;
 use fusion::{SegmentSelector, Source, Weighting};
 use rack_mu::RackMuAverage;
 use rack_observer::RackForceObserver;
+use sample_hold::SampleInterval;
 use state_io::{StateReader, StateVisitor, StateWriter};
 use validity::RecoveryTimer;
 
@@ -56,6 +59,10 @@ pub struct Estimator {
     recovery: RecoveryTimer,
     /// μ identified from the rack force and its 1-σ (held while not identifiable).
     rack_mu: RackMuAverage,
+    /// Time since the last sample, held ticks included ([`sample_hold`]).
+    interval: SampleInterval,
+    /// The last sample was usable (a held tick extends its recovery time only then).
+    sane: bool,
     outputs: Outputs,
     steps: u64,
 }
@@ -72,6 +79,8 @@ impl Estimator {
                 params.mu_initial.clamp(params.mu_min, params.mu_max),
                 params.mu_initial_variance.sqrt(),
             ),
+            interval: SampleInterval::default(),
+            sane: false,
             outputs: Outputs::default(),
             steps: 0,
             params,
@@ -118,20 +127,25 @@ impl Estimator {
         &self.observer
     }
 
-    /// One sample. Unusable input (non-finite, absurd, or a bad `dt`) never reaches the
-    /// filters or the outputs: the last outputs are held with `valid = false`, and validity
-    /// returns only after `recoveryTime` of sane input.
+    /// One sample, one tick of `dt` after the last tick. Unusable input (non-finite, absurd,
+    /// or a bad `dt`) never reaches the filters or the outputs: the last outputs are held
+    /// with `valid = false`, and validity returns only after `recoveryTime` of sane input.
     pub fn step(&mut self, u: &Inputs, dt: f64) -> Outputs {
         let sane = validity::inputs_are_sane(u) && dt.is_finite() && dt > 0.0;
         let dt = if sane { dt.clamp(1.0e-4, 1.0e-2) } else { 0.0 };
-        self.recovery.observe(sane, dt);
+        self.sane = sane;
         self.steps += 1;
         if !sane {
+            self.recovery.observe(false, 0.0);
             self.observer.hold();
             self.aukf.hold();
+            self.interval.restart();
             self.outputs.valid = false;
             return self.outputs;
         }
+        // Every path runs over the time since the previous sample ([`sample_hold`]).
+        let dt = self.interval.take(dt);
+        self.recovery.observe(true, dt);
         let p = &self.params;
         let force = self
             .observer
@@ -144,6 +158,21 @@ impl Estimator {
             .observe(p, &self.table, &self.observer, u, force, dt);
         let weighting = self.selector.weigh(u.front_wheel_angle.abs(), p);
         self.outputs = self.publish(weighting, aukf_valid, rack_valid);
+        self.outputs
+    }
+
+    /// The held sample is due to be processed again at the next tick ([`sample_hold`]).
+    pub fn sample_due(&self, dt: f64) -> bool {
+        self.interval.due(dt)
+    }
+
+    /// One tick of `dt` without a new sample (the host holds the last one): the outputs are
+    /// held, and the next [`Estimator::step`] runs over the whole time since the last sample.
+    pub fn hold(&mut self, dt: f64) -> Outputs {
+        self.steps += 1;
+        if self.sane && dt.is_finite() && dt > 0.0 {
+            self.interval.hold(dt.clamp(1.0e-4, 1.0e-2));
+        }
         self.outputs
     }
 
@@ -187,6 +216,8 @@ impl Estimator {
         self.selector.visit_state(v)?;
         let (mu_min, mu_max) = (self.params.mu_min, self.params.mu_max);
         self.rack_mu.visit_state(v, mu_min, mu_max)?;
+        self.interval.visit_state(v)?;
+        v.bool(&mut self.sane)?;
         self.outputs.visit_state(v)
     }
 

@@ -18,6 +18,9 @@ use super::validity;
 /// change of road, and the ESO itself needs 46 ms to count as settled after a transient.
 pub const AVERAGING_TIME: f64 = 0.1;
 
+/// Largest σ a loaded state may carry (see `visit_state`).
+const MAX_STD: f64 = 1.0e3;
+
 /// Running mean of the inverted μ since the rack force last became usable: a plain mean
 /// while that is shorter than [`AVERAGING_TIME`] (so the first sample after a gap is not
 /// mixed with a stale μ), exponential after.
@@ -141,8 +144,11 @@ impl RackMuAverage {
                 "estimator state: rack mu {mu} outside [{mu_min}, {mu_max}]"
             ));
         }
+        // σ is at most √muInitialVariance at the start and |dμ/dF| times a force error after;
+        // one of 10³ for a μ inside [muMin, muMax] is unreachable, and its square overflows
+        // the fused variance.
         if !(std >= 0.0
-            && std.is_finite()
+            && std <= MAX_STD
             && weight_sq > 0.0
             && weight_sq <= 1.0
             && since >= 0.0

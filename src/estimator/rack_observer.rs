@@ -27,7 +27,7 @@ use nalgebra::{SMatrix, SVector};
 use super::linalg::expm_balanced;
 use super::params::Params;
 use super::state_io::StateVisitor;
-use super::validity::QuasiStaticLimits;
+use super::validity::{self, QuasiStaticLimits};
 
 /// Observer state count: θ_m, θ̇_m, X_r, Ẋ_r, F_e, Ḟ_e.
 pub const NX: usize = 6;
@@ -259,15 +259,24 @@ const SETTLE_TIME_CONSTANTS: f64 = 5.0;
 /// through ±1e6 N after a dropout (docs/method.md#eso-hostile-samples).
 const JUMP_SIGMAS: f64 = 1000.0;
 
-/// The rack-force ESO with its design cached for the current step size.
+/// Two sampling intervals within this relative distance share a design: tick sums of a
+/// host's step differ in the last bits, the Riccati solution does not.
+const DESIGN_DT_TOLERANCE: f64 = 1.0e-9;
+
+/// The rack-force ESO with its design cached for the current sampling interval.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RackForceObserver {
     model: ActuatorModel,
     noise: NoiseModel,
     limits: QuasiStaticLimits,
     design: ObserverDesign,
-    /// Predicted state x̂⁻ for the next sample.
+    /// The design of the interval used before `design`'s: a host whose samples alternate
+    /// between two intervals (2.5 ms over 1 ms ticks) solves each Riccati equation once.
+    spare: ObserverDesign,
+    /// Predicted state x̂⁻ at the last sample.
     x_prior: StateVector,
+    /// T_m of the last sample, held until the next one (zero-order hold).
+    last_torque: f64,
     /// Filtered state x̂⁺ of the last sample.
     x_post: StateVector,
     synced: bool,
@@ -282,12 +291,15 @@ impl RackForceObserver {
     pub fn new(p: &Params, dt: f64) -> Self {
         let model = ActuatorModel::new(p);
         let noise = NoiseModel::from_params(p);
+        let design = ObserverDesign::new(&model, &noise, dt);
         Self {
-            design: ObserverDesign::new(&model, &noise, dt),
+            spare: design,
+            design,
             model,
             noise,
             limits: QuasiStaticLimits::from_params(p),
             x_prior: StateVector::zeros(),
+            last_torque: 0.0,
             x_post: StateVector::zeros(),
             synced: false,
             since_sync: 0.0,
@@ -305,6 +317,7 @@ impl RackForceObserver {
             self.model = model;
             self.noise = noise;
             self.design = ObserverDesign::new(&self.model, &self.noise, self.design.dt);
+            self.spare = self.design;
             self.since_sync = 0.0;
         }
     }
@@ -313,8 +326,11 @@ impl RackForceObserver {
         &self.design
     }
 
-    /// One sample: corrects with (θ_m, X_r), then predicts to the next sample with T_m held.
-    /// Returns the filtered rack force F̂_e [N].
+    /// One sample, `dt` after the previous one: predicts over `dt` with the previous T_m
+    /// held, then corrects with (θ_m, X_r). Returns the filtered rack force F̂_e [N].
+    ///
+    /// The prediction runs at the sample, not after it, because the time to the next sample
+    /// is only known when it arrives (a host's held samples, docs/method.md).
     pub fn step(
         &mut self,
         motor_angle: f64,
@@ -322,10 +338,10 @@ impl RackForceObserver {
         motor_torque: f64,
         dt: f64,
     ) -> f64 {
-        if dt != self.design.dt {
-            self.design = ObserverDesign::new(&self.model, &self.noise, dt);
-        }
-        if !self.synced {
+        self.use_design(dt);
+        if self.synced {
+            self.x_prior = self.design.phi * self.x_post + self.design.gamma * self.last_torque;
+        } else {
             // Start (or restart after held input) from the measured positions, at rest,
             // keeping the last force so the output does not jump.
             self.x_prior = StateVector::from([
@@ -353,10 +369,23 @@ impl RackForceObserver {
             innovation = nalgebra::Vector2::zeros();
         }
         self.x_post = self.x_prior + self.design.gain * innovation;
-        self.x_prior = self.design.phi * self.x_post + self.design.gamma * motor_torque;
+        self.last_torque = motor_torque;
         self.since_sync += dt;
         self.track_quasi_static(&innovation, dt);
         self.x_post[FORCE]
+    }
+
+    /// Makes `design` the one for sampling interval `dt`: kept, swapped with the spare, or
+    /// solved (the spare keeps the one it replaces).
+    fn use_design(&mut self, dt: f64) {
+        let same = |d: &ObserverDesign| (d.dt - dt).abs() <= DESIGN_DT_TOLERANCE * dt;
+        if same(&self.design) {
+            return;
+        }
+        if !same(&self.spare) {
+            self.spare = ObserverDesign::new(&self.model, &self.noise, dt);
+        }
+        std::mem::swap(&mut self.design, &mut self.spare);
     }
 
     /// Updates the innovation mean and the quasi-static timer. The mean runs over one error
@@ -441,6 +470,15 @@ impl RackForceObserver {
     pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
         v.f64s(self.x_prior.as_mut_slice())?;
         v.f64s(self.x_post.as_mut_slice())?;
+        v.f64(&mut self.last_torque)?;
+        // A held T_m is a sample that passed the input check; anything else is no state
+        // this observer reaches.
+        if V::LOADING && !validity::motor_torque_is_sane(self.last_torque) {
+            return Err(format!(
+                "estimator state: held motor torque {} is not a sane sample",
+                self.last_torque
+            ));
+        }
         v.bool(&mut self.synced)?;
         v.f64(&mut self.since_sync)?;
         v.f64(&mut self.innovation_mean)?;

@@ -22,6 +22,11 @@ fn within(x: f64, limit: f64) -> bool {
     x.abs() <= limit // false for NaN
 }
 
+/// A motor torque sample passes the input check.
+pub fn motor_torque_is_sane(t_m: f64) -> bool {
+    within(t_m, MOTOR_TORQUE_LIMIT)
+}
+
 /// Every input is finite and physically plausible.
 pub fn inputs_are_sane(u: &Inputs) -> bool {
     within(u.front_wheel_angle, ANGLE_LIMIT)
@@ -33,7 +38,7 @@ pub fn inputs_are_sane(u: &Inputs) -> bool {
         && u.wheel_speed.iter().all(|&w| within(w, WHEEL_SPEED_LIMIT))
         && within(u.motor_angle, MOTOR_ANGLE_LIMIT)
         && within(u.rack_position, RACK_POSITION_LIMIT)
-        && within(u.motor_torque, MOTOR_TORQUE_LIMIT)
+        && motor_torque_is_sane(u.motor_torque)
 }
 
 /// Why the AUKF may not move μ this sample.

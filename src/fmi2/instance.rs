@@ -87,6 +87,8 @@ struct Run {
     params: Params,
     rack_table_file: CString,
     inputs: Inputs,
+    /// The host set an input since the last sample was processed.
+    new_sample: bool,
     core: Estimator,
     /// Digest of the table the core was built with.
     active_digest: [u8; 32],
@@ -108,6 +110,7 @@ impl Run {
             params: Params::default(),
             rack_table_file: CString::default(),
             inputs: start_inputs(),
+            new_sample: true,
             core: Estimator::new(Params::default(), shipped.table.clone())?,
             active_digest: shipped.digest,
             core_stale: false,
@@ -268,8 +271,9 @@ impl Instance {
 
     // ---- stepping ----------------------------------------------------------------
 
-    /// Runs every internal tick whose time `start + k Ts` falls in `(t, t + h]`, inputs
-    /// held constant; the outputs are those of the last tick (zero-order hold).
+    /// Runs every internal tick whose time `start + k Ts` falls in `(t, t + h]`: the first
+    /// after the host set inputs processes them, the rest hold them; the outputs are those
+    /// of the last tick (zero-order hold).
     ///
     /// Deviation (docs/method.md#fixed-rate-sampling): the paper states no sampling scheme; a
     /// fixed ECU-like rate makes the estimate independent of the host's communication step.
@@ -303,8 +307,15 @@ impl Instance {
             return Err(format!("step from t = {t} with h = {h} would run more than {MAX_TICKS_PER_STEP:e} internal ticks; use smaller steps"));
         }
         let target = ticks as u64;
+        // Inputs the host set are one sample, however many ticks they are held: the next tick
+        // processes them, later ones hold them (docs/method.md, "Host-step independence").
         while self.run.ticks < target {
-            self.run.core.step(&self.run.inputs, ts);
+            if self.run.new_sample || self.run.core.sample_due(ts) {
+                self.run.core.step(&self.run.inputs, ts);
+                self.run.new_sample = false;
+            } else {
+                self.run.core.hold(ts);
+            }
             self.run.ticks += 1;
         }
         self.run.time = end;
@@ -375,13 +386,17 @@ impl Instance {
         let mut params = self.run.params;
         let mut inputs = self.run.inputs;
         let mut params_changed = false;
+        let mut inputs_set = false;
         for (&vr, &x) in vrs.iter().zip(values) {
             let v = Self::variable(vr, ty)?;
             if let Some(why) = self.refuse_set(v) {
                 return Err(why);
             }
             match v.binding {
-                Binding::Input(i) => (INPUTS[i].set)(&mut inputs, x),
+                Binding::Input(i) => {
+                    (INPUTS[i].set)(&mut inputs, x);
+                    inputs_set = true;
+                }
                 Binding::Param(i) => {
                     let spec = &PARAMS[i];
                     if !(x >= spec.min && x <= spec.max) {
@@ -403,11 +418,16 @@ impl Instance {
                 // Tunables take effect at the next tick; the cross-parameter rules must hold.
                 params.validate()?;
                 self.run.core.set_params(params)?;
+                // The next tick publishes under the new values: it processes the held sample.
+                self.run.new_sample = true;
                 self.event("tunable parameters changed");
             } else {
                 self.run.core_stale = true;
             }
             self.run.params = params;
+        }
+        if inputs_set {
+            self.run.new_sample = true;
         }
         self.run.inputs = inputs;
         Ok(fmi2Status::fmi2OK)
@@ -527,6 +547,7 @@ impl Instance {
         self.run.active_digest = table.digest;
         self.run.params = params;
         self.run.inputs = inputs;
+        self.run.new_sample = true;
         self.run.rack_table_file = rack_table_file;
         self.model_state = model_state;
         self.run.start_time = s.start_time;

@@ -351,10 +351,27 @@ pub fn manoeuvre(t: f64) -> Vec<f64> {
 /// Runs `steps` of the manoeuvre with communication steps `h(i)`, setting the inputs
 /// at the start of each step; returns the outputs after each step and the end time.
 pub fn run(f: &Fmu, t0: f64, steps: usize, h: impl Fn(usize) -> f64) -> (Vec<Vec<f64>>, f64) {
+    run_sampled(f, t0, steps, h, false)
+}
+
+/// As [`run`], but the host sets the inputs only when the manoeuvre's 50 ms sample changed
+/// and holds them in between (`held`), or at every step.
+pub fn run_sampled(
+    f: &Fmu,
+    t0: f64,
+    steps: usize,
+    h: impl Fn(usize) -> f64,
+    held: bool,
+) -> (Vec<Vec<f64>>, f64) {
     let mut t = t0;
     let mut trace = Vec::with_capacity(steps);
+    let mut last: Option<Vec<f64>> = None;
     for i in 0..steps {
-        assert_eq!(f.set_reals(&input_names(), &manoeuvre(t)), fmi2OK);
+        let sample = manoeuvre(t);
+        if !held || last.as_ref() != Some(&sample) {
+            assert_eq!(f.set_reals(&input_names(), &sample), fmi2OK);
+            last = Some(sample);
+        }
         let hi = h(i);
         assert_eq!(
             f.do_step(t, hi),
