@@ -147,8 +147,7 @@ impl RackMuAverage {
         // σ is at most √muInitialVariance at the start and |dμ/dF| times a force error after;
         // one of 10³ for a μ inside [muMin, muMax] is unreachable, and its square overflows
         // the fused variance.
-        if !(std >= 0.0
-            && std <= MAX_STD
+        if !((0.0..=MAX_STD).contains(&std)
             && weight_sq > 0.0
             && weight_sq <= 1.0
             && since >= 0.0
