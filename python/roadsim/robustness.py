@@ -15,13 +15,19 @@ from __future__ import annotations
 import math
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .params import ROOT, PlantParams
 from .scenario import KMH, Scenario
 from .sensors import ACTUATOR, PRESETS, SensorSpec
+
+if TYPE_CHECKING:
+    from .driver import Results
+    from .plant import PlantProtocol
 
 SPEEDS = (30, 50, 80, 110)  # km/h
 MUS = (0.2, 0.5, 0.85, 1.0)
@@ -48,6 +54,8 @@ SENSORS = {"sim": "sim", "hil": "hil", "hil3x": _hil_actuator_noise(3.0)}
 
 @dataclass(frozen=True)
 class Case:
+    """One run of the campaign: plant, speed, road, manoeuvre, sensor set, host step, table."""
+
     plant: str  # "ours" | "brush"
     speed: float  # km/h
     road: str  # "0.2", ..., "drop", "rise"
@@ -58,16 +66,19 @@ class Case:
 
     @property
     def name(self) -> str:
+        """File-name-safe identifier of the case."""
         t = "" if self.table in (None, self.plant) else f"_table-{self.table}"
         return (f"{self.plant}_{self.speed:g}kmh_mu-{self.road}_{self.manoeuvre}_{self.sensors}"
                 f"_h{self.host_step * 1e3:g}ms{t}")
 
     @property
     def wrong_table(self) -> bool:
+        """True when the FMU is given another plant's rack table."""
         return self.table not in (None, self.plant)
 
 
-def road(case: Case):
+def road(case: Case) -> Callable[[float], float]:
+    """Road μ(t): constant, or the μ step of `MU_STEPS` at `MU_STEP_TIME`."""
     if case.road in MU_STEPS:
         hi, lo = MU_STEPS[case.road]
         return lambda t: hi if t < MU_STEP_TIME else lo
@@ -75,7 +86,7 @@ def road(case: Case):
     return lambda t: mu
 
 
-def steering(manoeuvre: str, speed: float, wheelbase: float):
+def steering(manoeuvre: str, speed: float, wheelbase: float) -> tuple[Callable[[float], float], float]:
     """δ(t) [rad] and the duration [s] for a target-a_y profile."""
     k = wheelbase / speed ** 2  # δ per unit a_y (neutral steer)
 
@@ -105,7 +116,8 @@ def _brush():
     return brush
 
 
-def available_plants() -> tuple:
+def available_plants() -> tuple[str, ...]:
+    """The plants this checkout has: ours, and the brush plant where `roadsim.plants` exists."""
     return ("ours", "brush") if _brush() is not None else ("ours",)
 
 
@@ -115,7 +127,8 @@ TABLES = {
 }
 
 
-def make_plant(name: str):
+def make_plant(name: str) -> PlantProtocol:
+    """A fresh plant by campaign name (`ours`: the peak-mode VehiclePlant, `brush`)."""
     if name == "ours":
         from .plant import VehiclePlant
 
@@ -123,14 +136,16 @@ def make_plant(name: str):
     return _brush().make()
 
 
-def wheelbase(plant) -> float:
+def wheelbase(plant: PlantProtocol) -> float:
+    """The plant's wheelbase [m], from its `wheelbase` or its params' a + b."""
     w = getattr(plant, "wheelbase", None)
     if w is not None:
         return float(w)
     return float(plant.p.a + plant.p.b)
 
 
-def fmu_parameters(case: Case, plant) -> dict:
+def fmu_parameters(case: Case, plant: PlantProtocol) -> dict:
+    """FMU parameters for the case: the plant's own estimator parameters and the case's table."""
     params = dict(plant.estimator_parameters()) if hasattr(plant, "estimator_parameters") else {}
     table = TABLES[case.table or case.plant]
     if (case.table or case.plant) != "ours":
@@ -138,7 +153,8 @@ def fmu_parameters(case: Case, plant) -> dict:
     return params
 
 
-def scenario(case: Case, plant) -> Scenario:
+def scenario(case: Case, plant: PlantProtocol) -> Scenario:
+    """The Scenario of a case on a plant (δ from the target a_y with the plant's wheelbase)."""
     delta, duration = steering(case.manoeuvre, case.speed * KMH, wheelbase(plant))
     return Scenario(name=case.name, duration=duration, speed=case.speed * KMH, delta=delta,
                     mu=road(case), preset=SENSORS[case.sensors], seed=11)
@@ -146,7 +162,8 @@ def scenario(case: Case, plant) -> Scenario:
 
 # --- metrics ---------------------------------------------------------------------------------
 
-def evaluate(case: Case, res) -> dict:
+def evaluate(case: Case, res: Results) -> dict:
+    """The metrics row of one run (see the module docstring)."""
     t = res.time
     mu_true = res.truth["mu"]
     mu = res.outputs["mu"]
@@ -176,6 +193,7 @@ def evaluate(case: Case, res) -> dict:
 
 
 def run(case: Case, fmu_path: str) -> dict:
+    """Run one case through the FMU and return its metrics row."""
     from .driver import run_scenario
 
     plant = make_plant(case.plant)
@@ -190,7 +208,7 @@ def run(case: Case, fmu_path: str) -> dict:
 ROADS = tuple(f"{m:g}" for m in MUS) + tuple(MU_STEPS)
 
 
-def cases(plants=None, full: bool = False) -> list:
+def cases(plants: tuple[str, ...] | None = None, full: bool = False) -> list[Case]:
     """The campaign. Per plant: the whole grid (speed × road × manoeuvre) with `hil` sensors at
     1 ms; the other sensor sets and host steps on the grid with every second speed (all four
     with `full`); the wrong-table runs on the constant roads, steps manoeuvre."""
@@ -211,7 +229,8 @@ def cases(plants=None, full: bool = False) -> list:
     return out
 
 
-def run_all(case_list, fmu_path: str, workers: int = 2) -> list:
+def run_all(case_list: list[Case], fmu_path: str, workers: int = 2) -> list[dict]:
+    """Metrics rows of every case, in order, on `workers` processes (niced)."""
     if workers <= 1:
         return [run(c, fmu_path) for c in case_list]
     from multiprocessing import get_context
@@ -238,6 +257,7 @@ def host_step_agreement(rows: list) -> list:
 
 
 def summary(rows: list) -> dict:
+    """Totals over the rows: runs, samples, sample-weighted valid share, violations."""
     n = sum(r["samples"] for r in rows)
     return dict(runs=len(rows), samples=n,
                 valid_share=sum(r["valid_share"] * r["samples"] for r in rows) / max(n, 1),
@@ -246,4 +266,5 @@ def summary(rows: list) -> dict:
 
 
 def timestamp() -> str:
+    """The current UTC time, to the minute, for report headers."""
     return time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
