@@ -17,7 +17,7 @@ import numpy as np
 from . import model_description
 from .model_description import ROOT
 
-__all__ = ["ROOT", "PlantParams", "estimator_defaults", "fmu_defaults"]
+__all__ = ["ROOT", "DerivedQuantities", "PlantParams", "estimator_defaults", "fmu_defaults"]
 
 
 def estimator_defaults(source: str | Path = model_description.COMMITTED) -> dict[str, float]:
@@ -30,8 +30,38 @@ def fmu_defaults(fmu_path: str) -> dict[str, float]:
     return model_description.parameter_defaults(fmu_path)
 
 
+class DerivedQuantities:
+    """Quantities every plant's parameter set derives from its fields the same way (mass, a, b,
+    gravity, g_m, r_p, m_r, j_m, b_r, b_m)."""
+
+    @property
+    def wheelbase(self) -> float:
+        """a + b [m]."""
+        return self.a + self.b
+
+    @property
+    def rack_gain(self) -> float:
+        """G_m / r_p: motor angle per rack metre [rad/m]."""
+        return self.g_m / self.r_p
+
+    @property
+    def rack_mass_eq(self) -> float:
+        """Motor and rack seen rigidly from the rack (quasi-static shaft) [kg]."""
+        return self.m_r + self.j_m * self.rack_gain**2
+
+    @property
+    def rack_damping_eq(self) -> float:
+        """Motor and rack damping seen rigidly from the rack [N s/m]."""
+        return self.b_r + self.b_m * self.rack_gain**2
+
+    @property
+    def nominal_load(self) -> float:
+        """Static load of one wheel of an evenly loaded car, m g / 4 [N] (the tire's F_z,nom)."""
+        return self.mass * self.gravity / 4.0
+
+
 @dataclass(frozen=True)
-class PlantParams:
+class PlantParams(DerivedQuantities):
     """Every number of the plant. Shared ones come from the estimator's table (`from_estimator`)."""
 
     # --- shared with the estimator (Table 1, Table 2, I_z, kinematic ratio) ---
@@ -89,31 +119,6 @@ class PlantParams:
     speed_kp: float = 2.0  # [1/s] (times m·R)
     speed_ki: float = 1.0  # [1/s²] (times m·R)
     drive_torque_max: float = 1500.0  # per wheel [N m]
-
-    @property
-    def wheelbase(self) -> float:
-        """a + b [m]."""
-        return self.a + self.b
-
-    @property
-    def rack_gain(self) -> float:
-        """G_m / r_p: motor angle per rack metre [rad/m]."""
-        return self.g_m / self.r_p
-
-    @property
-    def rack_mass_eq(self) -> float:
-        """Motor and rack seen rigidly from the rack (quasi-static shaft) [kg]."""
-        return self.m_r + self.j_m * self.rack_gain**2
-
-    @property
-    def rack_damping_eq(self) -> float:
-        """Motor and rack damping seen rigidly from the rack [N s/m]."""
-        return self.b_r + self.b_m * self.rack_gain**2
-
-    @property
-    def nominal_load(self) -> float:
-        """Static load of one wheel of an evenly loaded car, m g / 4 [N] (the tire's F_z,nom)."""
-        return self.mass * self.gravity / 4.0
 
     def packed(self, mode: str) -> np.ndarray:
         """Every number as a one-element structured array, the form the compiled kernels take.

@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+from ..params import DerivedQuantities
 from ..sensors import Sensors
 
 # State vector indices.
@@ -40,7 +41,7 @@ N_STATE = 12
 
 
 @dataclass(frozen=True)
-class BrushParams:
+class BrushParams(DerivedQuantities):
     """Every number of the brush plant (SI units)."""
 
     mass: float = 1390.0
@@ -87,26 +88,6 @@ class BrushParams:
     speed_ki: float = 0.6
     drive_lag: float = 0.05
     drive_force_max: float = 9000.0
-
-    @property
-    def wheelbase(self) -> float:
-        return self.a + self.b
-
-    @property
-    def rack_gain(self) -> float:
-        return self.g_m / self.r_p
-
-    @property
-    def rack_mass_eq(self) -> float:
-        return self.m_r + self.j_m * self.rack_gain**2
-
-    @property
-    def rack_damping_eq(self) -> float:
-        return self.b_r + self.b_m * self.rack_gain**2
-
-    @property
-    def nominal_load(self) -> float:
-        return self.mass * self.gravity / 4.0
 
 
 def brush_lateral(c_alpha: float, d: float, a_c: float, tan_alpha: float):
