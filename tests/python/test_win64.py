@@ -208,8 +208,8 @@ def test_paper_scenario_agrees_on_linux64_and_win64(drivers, wine, fmu_dir, md, 
     assert np.array_equal(linux[:, k:], win[:, k:])
     # Reals: not bit for bit. glibc's and mingw/msvcrt's sin, cos, tan, atan, exp, log, pow,
     # hypot differ by 1-2 ulp on some arguments (tools/windows/libm_compare.sh), and the AUKF
-    # carries that (measured: <= 5e-15 of the output's range, not growing over 13 s;
-    # docs/windows.md). 1e-12 leaves 200x margin and is 1e9 below the 1e-3 that matters for mu.
+    # carries that (measured: <= 7e-15 of the output's range, bounded over 13 s;
+    # docs/windows.md). 1e-12 leaves 140x margin and is 1e9 below the 1e-3 that matters for mu.
     scale = np.max(np.abs(linux[:, :k]), axis=0)
     worst = np.max(np.abs(linux[:, :k] - win[:, :k]), axis=0) / scale
     print("max |linux64 - win64| / max |output|:", dict(zip(REAL_OUTPUTS, worst.round(18))))
