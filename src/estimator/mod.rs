@@ -16,6 +16,7 @@
 pub mod aukf;
 pub mod fusion;
 pub mod linalg;
+pub mod magic_formula;
 pub mod params;
 pub mod rack_mu;
 pub mod rack_observer;
@@ -23,6 +24,7 @@ pub mod rack_table;
 pub mod sample_hold;
 pub mod signals;
 mod state_io;
+pub mod tir;
 pub mod tire;
 pub mod ukf;
 pub mod validity;
