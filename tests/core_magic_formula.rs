@@ -29,7 +29,10 @@ fn rows(path: &Path) -> Vec<[f64; 5]> {
 fn reference_tables_match_the_model() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     for (tir, table) in [
-        ("resources/paper_car.tir", "tests/fixtures/tir/paper_car_f0.csv"),
+        (
+            "resources/paper_car.tir",
+            "tests/fixtures/tir/paper_car_f0.csv",
+        ),
         (
             "tests/fixtures/tir/load_dependent.tir",
             "tests/fixtures/tir/load_dependent_f0.csv",

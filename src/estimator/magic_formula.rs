@@ -27,6 +27,7 @@
 
 use super::tir::{in_range, TirError, TirFile};
 use super::tire::{TireForce, MAX_SLIP_RATIO};
+use super::trig;
 
 /// Loads up to this multiple of FNOMIN must keep positive friction and stiffness: a cornering
 /// car's outer wheels carry up to about twice their static load.
@@ -201,7 +202,14 @@ impl MagicFormula {
 
     fn k_y(&self, fz: f64) -> f64 {
         let [k1, k2, k4] = self.pky;
-        k1 * self.fz0 * (k4 * (fz / (k2 * self.fz0)).atan()).sin()
+        let u = fz / (k2 * self.fz0);
+        // MF 5.2's PKY4 = 2: sin(2 atan u) = 2u/(1 + u²) without the trigonometry.
+        let shape = if k4 == 2.0 {
+            2.0 * u / (1.0 + u * u)
+        } else {
+            trig::sin(k4 * trig::atan(u))
+        };
+        k1 * self.fz0 * shape
     }
 
     fn e_x(&self, dfz: f64, sign: f64) -> f64 {
@@ -225,6 +233,7 @@ impl MagicFormula {
 
     /// Everything of one wheel that depends on its load and slip angle only, so that
     /// several slip ratios at the same load (the 3-point rule of `vehicle`) share it.
+    #[inline]
     pub fn at(&self, fz: f64, alpha: f64) -> WheelCurve {
         let fz = fz.max(0.0);
         let dfz = (fz - self.fz0) / self.fz0;
@@ -233,10 +242,16 @@ impl MagicFormula {
         let k_y = self.k_y(fz);
         let fy0 = magic(k_y, self.c_y, d_y, self.e_y(dfz), tan_a);
         let b_yk = self.rby[0] / (1.0 + (self.rby[1] * tan_a).powi(2)).sqrt();
+        let d_x = self.mu_x(dfz).max(0.0) * fz;
+        let k_x = self.k_x(fz, dfz).max(0.0);
         WheelCurve {
-            d_x: self.mu_x(dfz).max(0.0) * fz,
+            d_x,
             c_x: self.c_x,
-            k_x: self.k_x(fz, dfz).max(0.0),
+            b_x: if d_x > 0.0 {
+                k_x / (self.c_x * d_x)
+            } else {
+                0.0
+            },
             e_drive: self.e_x(dfz, 1.0),
             e_brake: self.e_x(dfz, -1.0),
             fy0,
@@ -262,7 +277,8 @@ impl MagicFormula {
 pub struct WheelCurve {
     d_x: f64,
     c_x: f64,
-    k_x: f64,
+    /// B_x = K_x/(C_x D_x), 0 without load.
+    b_x: f64,
     e_drive: f64,
     e_brake: f64,
     fy0: f64,
@@ -278,6 +294,7 @@ pub struct WheelCurve {
 impl WheelCurve {
     /// F0 at the estimator's slip ratio λ = (ωR − v)/max(ωR, v), converted to the MF's
     /// κ = (ωR − v)/v: κ = λ/(1 − λ) when driving, λ when braking.
+    #[inline]
     pub fn force(&self, lambda: f64) -> TireForce {
         let lambda = lambda.clamp(-MAX_SLIP_RATIO, MAX_SLIP_RATIO);
         let kappa = if lambda > 0.0 {
@@ -290,7 +307,7 @@ impl WheelCurve {
         } else {
             self.e_brake
         };
-        let fx0 = magic(self.k_x, self.c_x, self.d_x, e_x, kappa);
+        let fx0 = self.d_x * trig::sin(self.c_x * trig::atan(shaped(self.b_x * kappa, e_x)));
         let b_xa = self.rbx[0] / (1.0 + (self.rbx[1] * kappa).powi(2)).sqrt();
         TireForce {
             fx: fx0 * weight(b_xa, self.c_xa, self.e_xa, self.tan_a),
@@ -299,21 +316,36 @@ impl WheelCurve {
     }
 }
 
+/// B x − E (B x − atan B x), the Magic Formula's curvature-shaped slip (`bx` = B x).
+#[inline(always)]
+fn shaped(bx: f64, e: f64) -> f64 {
+    if e == 0.0 {
+        bx
+    } else {
+        bx - e * (bx - trig::atan(bx))
+    }
+}
+
 /// D sin(C atan(B x − E (B x − atan B x))) with B = K/(C D): slope K at x = 0. Zero when
 /// D or K vanish (no load).
+#[inline(always)]
 fn magic(k: f64, c: f64, d: f64, e: f64, x: f64) -> f64 {
     if d <= 0.0 || k <= 0.0 {
         return 0.0;
     }
-    let bx = k / (c * d) * x;
-    d * (c * (bx - e * (bx - bx.atan())).atan()).sin()
+    d * trig::sin(c * trig::atan(shaped(k / (c * d) * x, e)))
 }
 
 /// The combined-slip weighting cos(C atan(B x − E (B x − atan B x))), kept ≥ 0: with C > 1
 /// the cosine turns negative at large x, which would reverse the force.
+#[inline(always)]
 fn weight(b: f64, c: f64, e: f64, x: f64) -> f64 {
-    let bx = b * x;
-    (c * (bx - e * (bx - bx.atan())).atan()).cos().max(0.0)
+    let y = shaped(b * x, e);
+    if c == 1.0 {
+        // cos(atan y) = 1/√(1 + y²).
+        return 1.0 / (1.0 + y * y).sqrt();
+    }
+    trig::cos(c * trig::atan(y)).max(0.0)
 }
 
 #[cfg(test)]

@@ -26,6 +26,7 @@ pub mod signals;
 mod state_io;
 pub mod tir;
 pub mod tire;
+mod trig;
 pub mod ukf;
 pub mod validity;
 pub mod vehicle;
