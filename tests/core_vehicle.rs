@@ -2,6 +2,7 @@
 
 use nalgebra::{Rotation2, Vector2, Vector3};
 use rand::{Rng, SeedableRng};
+use RoadAdhesionEstimator::estimator::tire::TireModel;
 use RoadAdhesionEstimator::estimator::{tire, vehicle, Params};
 
 #[test]
@@ -130,9 +131,21 @@ fn uncertain_forces_are_the_expectation_over_the_slip_error() {
         lambda,
         alpha,
     );
-    let exact = vehicle::uncertain_forces(&p, &[fz; 4], &[lambda; 4], &[alpha; 4], &[0.0; 4])[0];
+    let exact = vehicle::uncertain_forces(
+        &TireModel::dugoff(&p),
+        &[fz; 4],
+        &[lambda; 4],
+        &[alpha; 4],
+        &[0.0; 4],
+    )[0];
     assert_eq!(exact.mean, point);
-    let u = vehicle::uncertain_forces(&p, &[fz; 4], &[lambda; 4], &[alpha; 4], &[sigma; 4])[0];
+    let u = vehicle::uncertain_forces(
+        &TireModel::dugoff(&p),
+        &[fz; 4],
+        &[lambda; 4],
+        &[alpha; 4],
+        &[sigma; 4],
+    )[0];
     let mut rng = rand::rngs::StdRng::seed_from_u64(9);
     let n = Normal::new(lambda, sigma).unwrap();
     let samples: Vec<f64> = (0..200_000)

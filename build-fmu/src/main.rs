@@ -282,14 +282,17 @@ fn build_win64(root: &Path) -> Result<PathBuf, String> {
 }
 
 /// `resources/` of the FMU: the chosen table as rack_table.json, other shipped
-/// rack_table*.json variants, and the format README.
+/// rack_table*.json variants, the `.tir` tire files, and the format README.
 fn resource_files(root: &Path, table: Vec<u8>) -> Result<Vec<(String, Vec<u8>)>, String> {
     let dir = root.join("resources");
     let mut files = vec![("resources/rack_table.json".to_string(), table)];
     let mut names: Vec<String> = fs::read_dir(&dir)
         .map_err(|e| format!("cannot list {}: {e}", dir.display()))?
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
-        .filter(|n| n.starts_with("rack_table") && n.ends_with(".json") && n != "rack_table.json")
+        .filter(|n| {
+            (n.starts_with("rack_table") && n.ends_with(".json") && n != "rack_table.json")
+                || n.ends_with(".tir")
+        })
         .collect();
     names.sort();
     names.push("README.md".into());

@@ -7,6 +7,7 @@ use super::fusion::Source;
 use super::params::Params;
 use super::signals::Inputs;
 use super::state_io::StateVisitor;
+use super::tire::TireModel;
 use super::ukf::{Adaptive, Bounds, SigmaSpread, Ukf};
 use super::validity::{self, RecoveryTimer};
 use super::vehicle::{self, LowPass, SlipNoiseEstimator, YawAccelerationFilter};
@@ -110,6 +111,8 @@ fn sensitivity(h: &vehicle::MeasurementMatrix, r: &SMatrix<f64, 3, 3>) -> f64 {
 #[derive(Clone, Debug)]
 pub struct Aukf {
     pub(super) filter: MuFilter,
+    /// The F0 model (`tireModel`), fixed for the instance's life.
+    tire: TireModel,
     pub(super) yaw_acc: YawAccelerationFilter,
     /// Low-passed (a_x, a_y, r, v_x, ω_fl, ω_fr, ω_rl, ω_rr): the operating point at which
     /// loads, slips and H are evaluated ([`vehicle::Slips`]).
@@ -128,12 +131,13 @@ pub struct Aukf {
 }
 
 impl Aukf {
-    pub fn new(p: &Params) -> Self {
+    pub fn new(p: &Params, tire: TireModel) -> Self {
         let s = FilterSettings::from_params(p);
         let x0 = SVector::<f64, 4>::repeat(p.mu_initial);
         let p0 = wheel_covariance(p.mu_initial_variance, p.wheel_mu_correlation);
         Self {
             filter: Ukf::new(x0, p0, s.q, s.r, s.spread, s.adaptive, s.bounds),
+            tire,
             yaw_acc: YawAccelerationFilter::default(),
             operating_point: LowPass::default(),
             slip_noise: SlipNoiseEstimator::default(),
@@ -199,7 +203,7 @@ impl Aukf {
         let mu_hat = self.filter.x.mean();
         self.utilisation =
             (op[0].hypot(op[1]) / (mu_hat.max(p.mu_min) * p.gravity)).clamp(0.0, 1.0);
-        let model = self.slip_noise.update_and_measure(p, u, op, dt);
+        let model = self.slip_noise.update_and_measure(p, &self.tire, u, op, dt);
         let (h, r) = (
             model.h,
             model.noise(&nominal_measurement_noise(p), &self.filter.x),

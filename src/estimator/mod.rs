@@ -3,7 +3,8 @@
 //!
 //! CONTRACT (used by `fmi2`, do not change signatures without updating it):
 //! - `Inputs`, `Outputs`, `Segment` ([`signals`]);
-//! - `Estimator::new(Params, RackTable) -> Result<Estimator, String>`;
+//! - `Estimator::new(Params, RackTable) -> Result<Estimator, String>` (Dugoff tires), and
+//!   `Estimator::with_tire(Params, RackTable, Option<MagicFormula>)` (the `tireModel` choice);
 //! - `Estimator::step(&mut self, &Inputs, dt) -> Outputs` (a new sample; any dt in [1e-4, 1e-2] s);
 //! - `Estimator::hold(&mut self, dt) -> Outputs` (a tick on which the host holds the last sample);
 //! - `Estimator::outputs(&self) -> Outputs` (last published outputs);
@@ -40,10 +41,12 @@ use std::sync::Arc;
 
 use aukf::Aukf;
 use fusion::{SegmentSelector, Source, Weighting};
+use magic_formula::MagicFormula;
 use rack_mu::RackMuAverage;
 use rack_observer::RackForceObserver;
 use sample_hold::SampleInterval;
 use state_io::{StateReader, StateVisitor, StateWriter};
+use tire::TireModel;
 use validity::RecoveryTimer;
 
 /// Marks the start of a saved estimator state ("RAESTAT1", little-endian).
@@ -71,10 +74,26 @@ pub struct Estimator {
 }
 
 impl Estimator {
+    /// An estimator with the paper's Dugoff tire model (`tireModel` must be 0).
     pub fn new(params: Params, table: RackTable) -> Result<Estimator, String> {
+        Self::with_tire(params, table, None)
+    }
+
+    /// An estimator with the tire model `tireModel` selects: Dugoff (0), or the Magic
+    /// Formula `magic_formula` read from `tireFile` (1, which then must be given).
+    pub fn with_tire(
+        params: Params,
+        table: RackTable,
+        magic_formula: Option<MagicFormula>,
+    ) -> Result<Estimator, String> {
         params.validate()?;
+        let tire = match (params.tire_model, magic_formula) {
+            (0, _) => TireModel::dugoff(&params),
+            (_, Some(mf)) => TireModel::MagicFormula(mf),
+            (_, None) => return Err("tireModel = 1 needs a Magic Formula tire (tireFile)".into()),
+        };
         let mut e = Estimator {
-            aukf: Aukf::new(&params),
+            aukf: Aukf::new(&params, tire),
             observer: RackForceObserver::new(&params, params.internal_step_size),
             selector: SegmentSelector::default(),
             recovery: RecoveryTimer::default(),
@@ -108,6 +127,9 @@ impl Estimator {
     /// filter settings and the observer design; the dynamic state is kept.
     pub fn set_params(&mut self, params: Params) -> Result<(), String> {
         params.validate()?;
+        if params.tire_model != self.params.tire_model {
+            return Err("tireModel is fixed once the estimator is built".into());
+        }
         self.aukf.set_params(&params);
         self.observer.set_params(&params);
         self.params = params;

@@ -158,6 +158,9 @@ params! {
 
     // --- Rack-path honesty (appended: earlier value references stay stable) ---
     rack_table_force_error: f64 = 15.0; "rackTableForceError", Real, "N", true, [0.0, 1.0e5], "1-sigma of a calibrated table's force against the held quasi-static rack force (calibration sweep and interpolation between the curves); enters the rack muStd, where no averaging reduces it. rackForceResolution stays the identifiability limit. Choice: 15 N, the calibration's measured sweep-versus-hold error with margin (docs/experiments.md).";
+
+    // --- Tire model option (appended: earlier value references stay stable) ---
+    tire_model: i32 = 0; "tireModel", Integer, "", false, [0.0, 1.0], "Tire model of the AUKF's normalized forces F0: 0 Dugoff with cornering/longitudinalStiffness (the paper's), 1 Magic Formula (MF 5.2 / PAC2002 pure and combined slip) read from tireFile. A .tir file that cannot be read fails fmi2ExitInitializationMode with the reason.";
 }
 
 impl Params {

@@ -11,7 +11,7 @@ use nalgebra::{SMatrix, SVector};
 use super::params::Params;
 use super::signals::Inputs;
 use super::state_io::StateVisitor;
-use super::tire::{self, TireForce, MAX_SLIP_RATIO};
+use super::tire::{self, TireForce, TireModel, MAX_SLIP_RATIO};
 
 /// H: rows a_x, a_y, ṙ; columns the wheel μ's FL, FR, RL, RR.
 pub type MeasurementMatrix = SMatrix<f64, 3, 4>;
@@ -138,7 +138,7 @@ pub struct UncertainForce {
 /// saturated range, the point secant would claim a small spread for a force that is mostly
 /// noise.
 pub fn uncertain_forces(
-    p: &Params,
+    tire: &TireModel,
     loads: &[f64; 4],
     slip_ratio: &[f64; 4],
     slip_angle: &[f64; 4],
@@ -146,15 +146,8 @@ pub fn uncertain_forces(
 ) -> [UncertainForce; 4] {
     let root3 = 3.0_f64.sqrt();
     std::array::from_fn(|i| {
-        let at = |l: f64| {
-            tire::normalized(
-                loads[i],
-                p.longitudinal_stiffness,
-                p.cornering_stiffness,
-                l.clamp(-MAX_SLIP_RATIO, MAX_SLIP_RATIO),
-                slip_angle[i],
-            )
-        };
+        let wheel = tire.wheel(loads[i], slip_angle[i]);
+        let at = |l: f64| wheel.normalized(l.clamp(-MAX_SLIP_RATIO, MAX_SLIP_RATIO));
         let h = root3 * sigma[i].max(0.0);
         let (c, hi, lo) = (
             at(slip_ratio[i]),
@@ -329,13 +322,18 @@ impl Measurement {
     /// common error the signals' noise cannot reveal (speed-sensor scale, rolling-radius
     /// error). The noise left in the slip ratios enters R (see [`Measurement::noise`]), so a
     /// slip that is mostly noise cannot steer the wheel μ's.
-    pub fn new(p: &Params, slips: &Slips, online_cov: &SMatrix<f64, 4, 4>) -> Self {
+    pub fn new(
+        p: &Params,
+        tire: &TireModel,
+        slips: &Slips,
+        online_cov: &SMatrix<f64, 4, 4>,
+    ) -> Self {
         let d = slips.delta;
         let cov =
             online_cov + SMatrix::<f64, 4, 4>::repeat(p.slip_ratio_noise * p.slip_ratio_noise);
         let (lambda, cov) = shrink_slip_ratios(&slips.slip_ratio, &cov);
         let sigma: [f64; 4] = std::array::from_fn(|i| cov[(i, i)].max(0.0).sqrt());
-        let forces = uncertain_forces(p, &slips.loads, &lambda, &slips.slip_angle, &sigma);
+        let forces = uncertain_forces(tire, &slips.loads, &lambda, &slips.slip_angle, &sigma);
         Self {
             h: measurement_matrix(p, d, &forces.map(|f| f.mean)),
             slip: Some(SlipTerms {
@@ -473,6 +471,7 @@ impl SlipNoiseEstimator {
     pub fn update_and_measure(
         &mut self,
         p: &Params,
+        tire: &TireModel,
         u: &Inputs,
         op: &[f64; 8],
         dt: f64,
@@ -485,7 +484,7 @@ impl SlipNoiseEstimator {
                     SLIP_NOISE_WINDOW,
                     p.load_transfer_filter_time,
                 );
-                Measurement::new(p, &slips, &online)
+                Measurement::new(p, tire, &slips, &online)
             }
             None => Measurement::unexcited(),
         }

@@ -5,6 +5,7 @@
 //! magic "RAEFMUST" | format u32 | guid len u32 | guid | payload len u64 | payload | SHA-256
 //! payload: model_state u8 | start time f64 | ticks u64 | time f64 | last successful time f64
 //!          | n params u32 | params f64.. | table file len u32 | table file | table SHA-256
+//!          | tire file len u32 | tire file | tire SHA-256 (zeros with tireModel 0)
 //!          | n inputs u32 | inputs f64.. | core len u64 | core state bytes
 //! ```
 //! All integers and floats little-endian; the checksum covers every byte before it.
@@ -26,6 +27,8 @@ pub struct Snapshot {
     pub params: Vec<f64>,
     pub rack_table_file: String,
     pub table_digest: [u8; 32],
+    pub tire_file: String,
+    pub tire_digest: [u8; 32],
     pub inputs: Vec<f64>,
     pub core: Vec<u8>,
 }
@@ -52,6 +55,9 @@ pub fn encode(guid: &str, s: &Snapshot) -> Vec<u8> {
     put_u32(&mut payload, s.rack_table_file.len() as u32);
     payload.extend_from_slice(s.rack_table_file.as_bytes());
     payload.extend_from_slice(&s.table_digest);
+    put_u32(&mut payload, s.tire_file.len() as u32);
+    payload.extend_from_slice(s.tire_file.as_bytes());
+    payload.extend_from_slice(&s.tire_digest);
     put_u32(&mut payload, s.inputs.len() as u32);
     s.inputs.iter().for_each(|&v| put_f64(&mut payload, v));
     put_u64(&mut payload, s.core.len() as u64);
@@ -171,6 +177,10 @@ pub fn decode(
         .take(32, "the table digest")?
         .try_into()
         .expect("32 bytes");
+    let tire_len = p.u32("the tire file name")? as usize;
+    let tire_file = String::from_utf8(p.take(tire_len, "the tire file name")?.to_vec())
+        .map_err(|_| "FMU state: tire file name is not UTF-8".to_string())?;
+    let tire_digest = p.take(32, "the tire digest")?.try_into().expect("32 bytes");
     let inputs = p.f64s(n_inputs, "inputs")?;
     let core_len = p.len("the estimator state")?;
     let core = p.take(core_len, "the estimator state")?.to_vec();
@@ -189,6 +199,8 @@ pub fn decode(
         params,
         rack_table_file,
         table_digest,
+        tire_file,
+        tire_digest,
         inputs,
         core,
     })
@@ -208,6 +220,8 @@ mod tests {
             params: vec![1.0, -2.5, f64::MIN_POSITIVE],
             rack_table_file: "wet.json".into(),
             table_digest: [7; 32],
+            tire_file: "winter.tir".into(),
+            tire_digest: [9; 32],
             inputs: vec![0.1, 13.9],
             core: (0..=255).collect(),
         }

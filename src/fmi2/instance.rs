@@ -11,6 +11,7 @@ use super::model_description::guid;
 use super::resources::{self, LoadedTable};
 use super::types::{fmi2CoSimulation, fmi2Status, fmi2Type};
 use super::variables::{by_vr, Binding, Causality, VarType, Variable, INPUTS, OUTPUTS};
+use crate::estimator::magic_formula::MagicFormula;
 use crate::estimator::{Estimator, Inputs, Params, PARAMS};
 
 /// The FMI 2.0 CS states (FMI 2.0.x figure 6), without the asynchronous ones.
@@ -86,12 +87,15 @@ pub struct Instance {
 struct Run {
     params: Params,
     rack_table_file: CString,
+    tire_file: CString,
     inputs: Inputs,
     /// The host set an input since the last sample was processed.
     new_sample: bool,
     core: Estimator,
     /// Digest of the table the core was built with.
     active_digest: [u8; 32],
+    /// Digest of the `.tir` file the core was built with (zeros for Dugoff).
+    active_tire_digest: [u8; 32],
     /// Parameters or the table changed before initialization ended; rebuild on use.
     core_stale: bool,
     start_time: f64,
@@ -109,10 +113,12 @@ impl Run {
         Ok(Run {
             params: Params::default(),
             rack_table_file: CString::default(),
+            tire_file: CString::default(),
             inputs: start_inputs(),
             new_sample: true,
             core: Estimator::new(Params::default(), shipped.table.clone())?,
             active_digest: shipped.digest,
+            active_tire_digest: [0; 32],
             core_stale: false,
             start_time: 0.0,
             ticks: 0,
@@ -245,12 +251,23 @@ impl Instance {
         self.run.time = self.run.start_time;
         self.run.last_successful_time = self.run.start_time;
         self.model_state = ModelState::StepComplete;
-        self.event(&format!(
-            "initialized: internalStepSize {} s, rack table {}",
-            self.run.params.internal_step_size,
-            self.table_path(&self.run.rack_table_file)
-                .map(|p| p.display().to_string())
+        let tire = if self.run.params.tire_model == 1 {
+            self.file_path(&self.run.tire_file, "tireFile", resources::TIRE_FILE)
+                .map(|p| format!("Magic Formula from {}", p.display()))
                 .unwrap_or_default()
+        } else {
+            "Dugoff".to_string()
+        };
+        self.event(&format!(
+            "initialized: internalStepSize {} s, rack table {}, tire model {tire}",
+            self.run.params.internal_step_size,
+            self.file_path(
+                &self.run.rack_table_file,
+                "rackTableFile",
+                resources::TABLE_FILE
+            )
+            .map(|p| p.display().to_string())
+            .unwrap_or_default()
         ));
         Ok(fmi2Status::fmi2OK)
     }
@@ -357,14 +374,18 @@ impl Instance {
                 self.ensure_core()?;
                 (OUTPUTS[i].get)(&self.run.core.outputs())
             }
-            Binding::RackTableFile => unreachable!("a String variable is not a number"),
+            Binding::RackTableFile | Binding::TireFile => {
+                unreachable!("a String variable is not a number")
+            }
         })
     }
 
     pub fn get_string(&self, vr: u32) -> Result<&CStr, String> {
         let v = Self::variable(vr, VarType::String)?;
-        debug_assert_eq!(v.binding, Binding::RackTableFile);
-        Ok(&self.run.rack_table_file)
+        Ok(match v.binding {
+            Binding::TireFile => &self.run.tire_file,
+            _ => &self.run.rack_table_file,
+        })
     }
 
     /// Why the variable may not be set now, if it may not.
@@ -408,7 +429,7 @@ impl Instance {
                     (spec.set)(&mut params, x);
                     params_changed = true;
                 }
-                Binding::Output(_) | Binding::RackTableFile => {
+                Binding::Output(_) | Binding::RackTableFile | Binding::TireFile => {
                     unreachable!("refused above or not a number")
                 }
             }
@@ -433,8 +454,9 @@ impl Instance {
         Ok(fmi2Status::fmi2OK)
     }
 
+    /// Sets `rackTableFile` and `tireFile`, all or none.
     pub fn set_strings(&mut self, vrs: &[u32], values: &[&str]) -> CallResult {
-        let mut file = None;
+        let (mut table, mut tire) = (None, None);
         for (&vr, &s) in vrs.iter().zip(values) {
             let v = Self::variable(vr, VarType::String)?;
             if self.model_state == ModelState::StepComplete {
@@ -443,11 +465,18 @@ impl Instance {
                     v.name
                 ));
             }
-            file = Some(CString::new(s).map_err(|_| "rackTableFile contains NUL".to_string())?);
+            let value = Some(CString::new(s).map_err(|_| format!("{} contains NUL", v.name))?);
+            match v.binding {
+                Binding::TireFile => tire = value,
+                _ => table = value,
+            }
         }
-        if let Some(f) = file {
-            if f != self.run.rack_table_file {
-                self.run.rack_table_file = f;
+        for (new, old) in [
+            (table, &mut self.run.rack_table_file),
+            (tire, &mut self.run.tire_file),
+        ] {
+            if let Some(f) = new.filter(|f| f != old) {
+                *old = f;
                 self.run.core_stale = true;
             }
         }
@@ -456,11 +485,12 @@ impl Instance {
 
     // ---- the core and its table --------------------------------------------------
 
-    fn table_path(&self, setting: &CStr) -> Result<PathBuf, String> {
+    /// Where the file setting `name` (`rackTableFile`, `tireFile`) points.
+    fn file_path(&self, setting: &CStr, name: &str, default: &str) -> Result<PathBuf, String> {
         let setting = setting
             .to_str()
-            .map_err(|_| "rackTableFile is not UTF-8".to_string())?;
-        resources::table_path(&self.resources, setting)
+            .map_err(|_| format!("{name} is not UTF-8"))?;
+        resources::file_path(&self.resources, setting, default)
     }
 
     /// The table a `rackTableFile` setting selects, read from disk unless it is the
@@ -469,14 +499,32 @@ impl Instance {
         if setting.to_bytes().is_empty() {
             return Ok(self.shipped.clone());
         }
-        resources::load_table(&self.table_path(setting)?).map_err(|e| format!("rackTableFile: {e}"))
+        let path = self.file_path(setting, "rackTableFile", resources::TABLE_FILE)?;
+        resources::load_table(&path).map_err(|e| format!("rackTableFile: {e}"))
+    }
+
+    /// The Magic Formula a `tireFile` setting selects, when `params` ask for one (else
+    /// `None`, with an all-zero digest).
+    fn load_tire(
+        &self,
+        params: &Params,
+        setting: &CStr,
+    ) -> Result<(Option<MagicFormula>, [u8; 32]), String> {
+        if params.tire_model != 1 {
+            return Ok((None, [0; 32]));
+        }
+        let path = self.file_path(setting, "tireFile", resources::TIRE_FILE)?;
+        let tire = resources::load_tire(&path).map_err(|e| format!("tireFile: {e}"))?;
+        Ok((Some(tire.model), tire.digest))
     }
 
     fn ensure_core(&mut self) -> Result<(), String> {
         if self.run.core_stale {
             let table = self.load_table(&self.run.rack_table_file)?;
-            self.run.core = Estimator::new(self.run.params, table.table)?;
+            let (tire, tire_digest) = self.load_tire(&self.run.params, &self.run.tire_file)?;
+            self.run.core = Estimator::with_tire(self.run.params, table.table, tire)?;
             self.run.active_digest = table.digest;
+            self.run.active_tire_digest = tire_digest;
             self.run.core_stale = false;
         }
         Ok(())
@@ -497,6 +545,8 @@ impl Instance {
             params: PARAMS.iter().map(|p| (p.get)(&self.run.params)).collect(),
             rack_table_file: self.run.rack_table_file.to_string_lossy().into_owned(),
             table_digest: self.run.active_digest,
+            tire_file: self.run.tire_file.to_string_lossy().into_owned(),
+            tire_digest: self.run.active_tire_digest,
             inputs: INPUTS.iter().map(|s| (s.get)(&self.run.inputs)).collect(),
             core,
         };
@@ -530,12 +580,19 @@ impl Instance {
                 table.path.display()
             ));
         }
-        // Rebuilding the core is only needed when its parameters or table differ.
+        let tire_file = CString::new(s.tire_file)
+            .map_err(|_| "FMU state: tire file name has NUL".to_string())?;
+        let (tire, tire_digest) = self.load_tire(&params, &tire_file)?;
+        if tire_digest != s.tire_digest {
+            return Err("the tire file differs from the one the state was saved with".to_string());
+        }
+        // Rebuilding the core is only needed when its parameters, table or tire differ.
         if self.run.core_stale
             || *self.run.core.params() != params
             || self.run.active_digest != table.digest
+            || self.run.active_tire_digest != tire_digest
         {
-            let mut core = Estimator::new(params, table.table)?;
+            let mut core = Estimator::with_tire(params, table.table, tire)?;
             core.load_state(&s.core)?;
             self.run.core = core;
         } else {
@@ -545,6 +602,8 @@ impl Instance {
         }
         self.run.core_stale = false;
         self.run.active_digest = table.digest;
+        self.run.active_tire_digest = tire_digest;
+        self.run.tire_file = tire_file;
         self.run.params = params;
         self.run.inputs = inputs;
         self.run.new_sample = true;

@@ -1,4 +1,5 @@
-//! Finding the FMU's `resources/` folder and loading rack-force tables from it.
+//! Finding the FMU's `resources/` folder and loading rack-force tables and `.tir` tire
+//! files from it.
 //!
 //! Deviation (README, "Method and deviations"): the paper's tables F_μ(δ; v) are data files here,
 //! not built in, so that another vehicle can be calibrated without a rebuild.
@@ -9,10 +10,14 @@ use std::path::{Path, PathBuf};
 
 use sha2::{Digest, Sha256};
 
+use crate::estimator::magic_formula::MagicFormula;
+use crate::estimator::tir::MAX_TIR_BYTES;
 use crate::estimator::RackTable;
 
 /// The shipped table, inside `resources/`.
 pub const TABLE_FILE: &str = "rack_table.json";
+/// The shipped tire of the paper's car, inside `resources/` (read when `tireModel = 1`).
+pub const TIRE_FILE: &str = "paper_car.tir";
 /// Tables above this size are refused before reading (the largest legal table, 64
 /// speeds x 16 curves x 4096 angles, is about 4 M numbers; 16 MiB of JSON covers it).
 pub const MAX_TABLE_BYTES: u64 = 16 * 1024 * 1024;
@@ -230,11 +235,12 @@ pub fn resolve_resources_dir(
     ))
 }
 
-/// Where `rackTableFile` points: a `file:` URI, an absolute path, or a path relative to
-/// the resources folder (so alternative tables can ship inside the FMU).
-pub fn table_path(resources: &Path, setting: &str) -> Result<PathBuf, String> {
+/// Where `rackTableFile` (or `tireFile`) points: a `file:` URI, an absolute path, or a path
+/// relative to the resources folder (so alternative files can ship inside the FMU); empty
+/// selects `default` there.
+pub fn file_path(resources: &Path, setting: &str, default: &str) -> Result<PathBuf, String> {
     if setting.is_empty() {
-        return Ok(resources.join(TABLE_FILE));
+        return Ok(resources.join(default));
     }
     Ok(match absolute_table_path(setting, PathStyle::NATIVE)? {
         Some(path) => PathBuf::from(path),
@@ -266,36 +272,55 @@ pub struct LoadedTable {
     pub table: RackTable,
 }
 
-pub fn load_table(path: &Path) -> Result<LoadedTable, String> {
-    let what = || format!("rack table {}", path.display());
-    let file = File::open(path).map_err(|e| format!("{}: cannot open: {e}", what()))?;
-    let len = file
-        .metadata()
-        .map_err(|e| format!("{}: {e}", what()))?
-        .len();
-    if len > MAX_TABLE_BYTES {
-        return Err(format!(
-            "{}: {len} bytes exceeds the {MAX_TABLE_BYTES}-byte limit",
-            what()
-        ));
+/// The text of a file of at most `limit` bytes, refused before reading when larger, and the
+/// SHA-256 of its bytes; errors start with `what`.
+fn read_text(path: &Path, limit: u64, what: &str) -> Result<(String, [u8; 32]), String> {
+    let file = File::open(path).map_err(|e| format!("{what}: cannot open: {e}"))?;
+    let len = file.metadata().map_err(|e| format!("{what}: {e}"))?.len();
+    if len > limit {
+        return Err(format!("{what}: {len} bytes exceeds the {limit}-byte limit"));
     }
     let mut bytes = Vec::with_capacity(len as usize);
     // The limit holds even if the file grows between the size check and the read.
-    file.take(MAX_TABLE_BYTES + 1)
+    file.take(limit + 1)
         .read_to_end(&mut bytes)
-        .map_err(|e| format!("{}: cannot read: {e}", what()))?;
-    if bytes.len() as u64 > MAX_TABLE_BYTES {
-        return Err(format!(
-            "{}: exceeds the {MAX_TABLE_BYTES}-byte limit",
-            what()
-        ));
+        .map_err(|e| format!("{what}: cannot read: {e}"))?;
+    if bytes.len() as u64 > limit {
+        return Err(format!("{what}: exceeds the {limit}-byte limit"));
     }
-    let text = std::str::from_utf8(&bytes).map_err(|_| format!("{}: not UTF-8", what()))?;
-    let table = RackTable::from_json_str(text).map_err(|e| format!("{}: {e}", what()))?;
+    let digest = Sha256::digest(&bytes).into();
+    let text = String::from_utf8(bytes).map_err(|_| format!("{what}: not UTF-8"))?;
+    Ok((text, digest))
+}
+
+pub fn load_table(path: &Path) -> Result<LoadedTable, String> {
+    let what = format!("rack table {}", path.display());
+    let (text, digest) = read_text(path, MAX_TABLE_BYTES, &what)?;
+    let table = RackTable::from_json_str(&text).map_err(|e| format!("{what}: {e}"))?;
     Ok(LoadedTable {
         path: path.to_path_buf(),
-        digest: Sha256::digest(&bytes).into(),
+        digest,
         table,
+    })
+}
+
+/// A parsed `.tir` file with where it came from and the SHA-256 of its bytes (the FMU
+/// state records the digest, as for the table).
+#[derive(Clone, Debug)]
+pub struct LoadedTire {
+    pub path: PathBuf,
+    pub digest: [u8; 32],
+    pub model: MagicFormula,
+}
+
+pub fn load_tire(path: &Path) -> Result<LoadedTire, String> {
+    let what = format!("tire file {}", path.display());
+    let (text, digest) = read_text(path, MAX_TIR_BYTES as u64, &what)?;
+    let model = MagicFormula::from_tir_text(&text).map_err(|e| format!("{what}: {e}"))?;
+    Ok(LoadedTire {
+        path: path.to_path_buf(),
+        digest,
+        model,
     })
 }
 

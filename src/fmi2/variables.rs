@@ -2,7 +2,8 @@
 //! causality, variability, unit and start value.
 //!
 //! Built from three lists: [`INPUTS`] and [`OUTPUTS`] here, and the core's parameter
-//! table [`PARAMS`] (plus `rackTableFile`, which belongs to the FMI layer). The model
+//! table [`PARAMS`] (plus the files `rackTableFile` and `tireFile`, which belong to the FMI
+//! layer). The model
 //! description, the interface documentation and the value-reference dispatch in
 //! `instance.rs` all read this one table.
 
@@ -16,6 +17,7 @@ pub const VR_INPUT_BASE: u32 = 0;
 pub const VR_OUTPUT_BASE: u32 = 100;
 pub const VR_PARAM_BASE: u32 = 1000;
 pub const VR_RACK_TABLE_FILE: u32 = 2000;
+pub const VR_TIRE_FILE: u32 = 2001;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VarType {
@@ -67,6 +69,7 @@ pub enum Binding {
     /// Index into the core's [`PARAMS`].
     Param(usize),
     RackTableFile,
+    TireFile,
 }
 
 /// The start value as written to the model description.
@@ -416,6 +419,21 @@ fn build() -> Vec<Variable> {
         description: "Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU's resources folder) or file: URI.",
         binding: Binding::RackTableFile,
     });
+    vars.push(Variable {
+        name: "tireFile",
+        vr: VR_TIRE_FILE,
+        ty: VarType::String,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        initial: Some(Initial::Exact),
+        unit: "",
+        display_unit: "",
+        start: Some(Start::Text("")),
+        min: None,
+        max: None,
+        description: "Magic Formula .tir file read when tireModel = 1: empty for resources/paper_car.tir (the paper's car), else a path (relative to the FMU's resources folder) or file: URI.",
+        binding: Binding::TireFile,
+    });
     vars
 }
 
@@ -430,7 +448,8 @@ pub fn by_vr(vr: u32) -> Option<&'static Variable> {
     let vars = variables();
     // The blocks are contiguous, so the position is computed, not searched.
     let idx = if vr >= VR_RACK_TABLE_FILE {
-        (vr == VR_RACK_TABLE_FILE).then(|| vars.len() - 1)
+        let i = (vr - VR_RACK_TABLE_FILE) as usize;
+        (i < 2).then(|| vars.len() - 2 + i)
     } else if vr >= VR_PARAM_BASE {
         let i = (vr - VR_PARAM_BASE) as usize;
         (i < PARAMS.len()).then(|| INPUTS.len() + OUTPUTS.len() + i)
