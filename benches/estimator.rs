@@ -10,6 +10,8 @@
 //!   slip-noise estimate, shrinkage, 3-point F0, H and R) for one sample;
 //! - `eso_step`: the rack-force observer's corrector + predictor;
 //! - `table_inversion`: rack force → μ through the 25-speed table;
+//! - `estimator_step/aukf_magic_formula`: the AUKF segment with tireModel 1 and
+//!   resources/paper_car.tir;
 //! - `estimator_step/{aukf,rack}`: the full `Estimator::step` at 2.3° (AUKF segment) and
 //!   5.7° (rack segment);
 //! - `fmi2_do_step`: setReal of all 13 inputs + fmi2DoStep(1 ms) + getReal of all 9 Real
@@ -20,6 +22,7 @@ use test_kit::host;
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
+use RoadAdhesionEstimator::estimator::tire::TireModel;
 use RoadAdhesionEstimator::estimator::{vehicle, Estimator, Inputs, MuFilter};
 
 /// Samples cycled by every bench (1 s of driving).
@@ -30,7 +33,10 @@ const DELTA_RACK: f64 = 0.1;
 
 /// A warmed-up estimator and the samples to cycle through.
 fn setup(filter_type: i32, delta: f64) -> (Estimator, Vec<Inputs>) {
-    let mut est = bench::estimator(filter_type);
+    setup_with(bench::estimator(filter_type), delta)
+}
+
+fn setup_with(mut est: Estimator, delta: f64) -> (Estimator, Vec<Inputs>) {
     bench::warm_up(&mut est, &bench::drive(delta, bench::SIM_NOISE, CYCLE, 1));
     (est, bench::drive(delta, bench::SIM_NOISE, CYCLE, 2))
 }
@@ -50,7 +56,8 @@ impl Model {
             bench::DT,
             p.load_transfer_filter_time,
         );
-        self.slip_noise.update_and_measure(p, u, &point, bench::DT)
+        self.slip_noise
+            .update_and_measure(p, &TireModel::dugoff(p), u, &point, bench::DT)
     }
 }
 
@@ -155,8 +162,12 @@ fn bench_table(c: &mut Criterion) {
 
 fn bench_full_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("estimator_step");
-    for (name, delta) in [("aukf", DELTA_AUKF), ("rack", DELTA_RACK)] {
-        let (mut est, inputs) = setup(1, delta);
+    for (name, est, delta) in [
+        ("aukf", bench::estimator(1), DELTA_AUKF),
+        ("aukf_magic_formula", bench::magic_formula_estimator(), DELTA_AUKF),
+        ("rack", bench::estimator(1), DELTA_RACK),
+    ] {
+        let (mut est, inputs) = setup_with(est, delta);
         let mut i = 0;
         group.bench_function(name, |b| {
             b.iter(|| {

@@ -24,6 +24,7 @@ use std::time::Instant;
 use test_kit::input_csv;
 
 use nalgebra::{Matrix3, Vector3};
+use RoadAdhesionEstimator::estimator::tire::TireModel;
 use RoadAdhesionEstimator::estimator::{vehicle, Estimator, Inputs, MuFilter, Params, RackTable};
 
 const DT: f64 = 1.0e-3;
@@ -56,7 +57,7 @@ fn measurements(p: &Params, inputs: &[Inputs]) -> Vec<Sample> {
                 DT,
                 p.load_transfer_filter_time,
             );
-            let model = slip_noise.update_and_measure(p, u, &point, DT);
+            let model = slip_noise.update_and_measure(p, &TireModel::dugoff(p), u, &point, DT);
             Sample {
                 model,
                 y: Vector3::new(u.longitudinal_acceleration, u.lateral_acceleration, yaw_acc),

@@ -60,12 +60,23 @@ fn shipped_tir_has_table_2_stiffnesses_at_nominal_load() {
     let mf = model(&Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/paper_car.tir"));
     let fz0 = mf.nominal_load();
     // FNOMIN is m g / 4 to the newton.
-    assert!((fz0 - p.mass * p.gravity / 4.0).abs() < 1.0, "{fz0}");
+    assert!(
+        (fz0 - p.vehicle_mass * p.gravity / 4.0).abs() < 1.0,
+        "{fz0}"
+    );
     // Cornering stiffness at FNOMIN within 0.01 % of Table 2's (PKY1 is given to 6 digits).
     let k_y = mf.cornering_stiffness(fz0);
-    assert!((k_y / p.c_y - 1.0).abs() < 1e-4, "{k_y} vs {}", p.c_y);
+    assert!(
+        (k_y / p.cornering_stiffness - 1.0).abs() < 1e-4,
+        "{k_y} vs {}",
+        p.cornering_stiffness
+    );
     // Slip stiffness: the slope of F_x0 at λ = 0 equals Table 2's C_x to 0.01 %.
     let h = 1e-9;
     let k_x = (mf.normalized(fz0, h, 0.0).fx - mf.normalized(fz0, -h, 0.0).fx) / (2.0 * h);
-    assert!((k_x / p.c_x - 1.0).abs() < 1e-4, "{k_x} vs {}", p.c_x);
+    assert!(
+        (k_x / p.longitudinal_stiffness - 1.0).abs() < 1e-4,
+        "{k_x} vs {}",
+        p.longitudinal_stiffness
+    );
 }

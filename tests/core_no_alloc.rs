@@ -4,10 +4,10 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use test_kit::rack::core_table;
 use test_kit::scenario::Scenario;
+use RoadAdhesionEstimator::estimator::magic_formula::MagicFormula;
 use RoadAdhesionEstimator::estimator::{Estimator, Params};
 
 struct Counting;
@@ -15,8 +15,13 @@ struct Counting;
 thread_local! {
     /// Counts only on the test's own thread: the harness allocates on others.
     static COUNTING: Cell<bool> = const { Cell::new(false) };
+    /// Per thread too: the two tests may run at the same time.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
 }
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+fn count_one() {
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
 
 fn counting() -> bool {
     COUNTING.try_with(|c| c.get()).unwrap_or(false)
@@ -25,7 +30,7 @@ fn counting() -> bool {
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+            count_one();
         }
         System.alloc(layout)
     }
@@ -34,7 +39,7 @@ unsafe impl GlobalAlloc for Counting {
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+            count_one();
         }
         System.realloc(ptr, layout, new_size)
     }
@@ -49,7 +54,30 @@ fn step_never_allocates() {
         smooth_blend: true,
         ..Params::default()
     };
-    let mut e = Estimator::new(p, core_table()).unwrap();
+    count_step_allocations(p, Estimator::new(p, core_table()).unwrap());
+}
+
+#[test]
+fn magic_formula_step_never_allocates() {
+    let p = Params {
+        tire_model: 1,
+        ..Params::default()
+    };
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/paper_car.tir"),
+    )
+    .unwrap();
+    let mf = MagicFormula::from_tir_text(&text).unwrap();
+    count_step_allocations(
+        p,
+        Estimator::with_tire(p, core_table(), Some(mf)).unwrap(),
+    );
+}
+
+/// Steps `e` 20,000 times through three steering levels, a burst of NaN input and a change
+/// of step size, and checks that no step allocated.
+fn count_step_allocations(p: Params, mut e: Estimator) {
+    ALLOCATIONS.with(|n| n.set(0));
     let angles = [0.04, 0.052, 0.09];
     // Inputs are prepared before counting so that only `step` is measured.
     let inputs: Vec<_> = angles
@@ -76,11 +104,11 @@ fn step_never_allocates() {
         std::hint::black_box(e.step(u, dt));
     }
     COUNTING.with(|c| c.set(false));
-    let n = ALLOCATIONS.load(Ordering::SeqCst);
+    let n = ALLOCATIONS.with(Cell::get);
     assert_eq!(n, 0, "step allocated {n} times");
     // The counter itself works: one Vec is one allocation.
     COUNTING.with(|c| c.set(true));
     std::hint::black_box(vec![0u8; 16]);
     COUNTING.with(|c| c.set(false));
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 1);
+    assert_eq!(ALLOCATIONS.with(Cell::get), 1);
 }

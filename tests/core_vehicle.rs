@@ -204,7 +204,13 @@ fn below_min_speed_the_measurement_is_empty_and_the_slip_noise_estimate_waits() 
     let p = Params::default();
     let u = steady_inputs(0.5 * p.min_speed, &p, 1.01);
     let mut noise = vehicle::SlipNoiseEstimator::default();
-    let m = noise.update_and_measure(&p, &u, &vehicle::operating_point_signals(&u), 1e-3);
+    let m = noise.update_and_measure(
+        &p,
+        &TireModel::dugoff(&p),
+        &u,
+        &vehicle::operating_point_signals(&u),
+        1e-3,
+    );
     let nominal = nalgebra::Matrix3::from_diagonal(&Vector3::new(
         p.meas_noise_ax,
         p.meas_noise_ay,
@@ -236,7 +242,7 @@ fn measurement_mean_and_r_are_the_moments_of_h_mu_over_the_slip_error() {
     let u = steady_inputs(20.0, &p, 1.004);
     let op = vehicle::operating_point_signals(&u);
     let mut noise = vehicle::SlipNoiseEstimator::default();
-    let m = noise.update_and_measure(&p, &u, &op, 1e-3);
+    let m = noise.update_and_measure(&p, &TireModel::dugoff(&p), &u, &op, 1e-3);
     let mu = nalgebra::Vector4::new(0.8, 0.7, 0.9, 0.85);
     let r_slip = m.noise(&nalgebra::Matrix3::zeros(), &mu);
 

@@ -295,3 +295,169 @@ fn a_100_mb_table_is_refused_unread() {
     );
     let _ = std::fs::remove_file(&path);
 }
+
+/// The shipped tire of the paper's car (not in the test resources folder: tireFile names it).
+fn shipped_tire() -> String {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("resources/paper_car.tir")
+        .display()
+        .to_string()
+}
+
+/// Hostile `.tir` files as `tireFile` with `tireModel = 1`: fmi2ExitInitializationMode
+/// returns fmi2Error with the specific reason, the instance stays in initialization mode,
+/// takes the good file, steps, and its state round-trips.
+#[test]
+fn hostile_tire_files_fail_exit_initialization_and_the_instance_recovers() {
+    let start = Instant::now();
+    let good = std::fs::read_to_string(shipped_tire()).unwrap();
+    let set = |key: &str, value: &str| -> Vec<u8> {
+        good.lines()
+            .map(|l| match l.split('=').next() {
+                Some(k) if k.trim() == key => format!("{key} = {value}"),
+                _ => l.to_string(),
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+            .into_bytes()
+    };
+    let drop_key = |key: &str| -> Vec<u8> {
+        good.lines()
+            .filter(|l| l.split('=').next().map(str::trim) != Some(key))
+            .collect::<Vec<_>>()
+            .join("\n")
+            .into_bytes()
+    };
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        (
+            "empty file",
+            vec![],
+            "missing key FITTYP in section [MODEL]",
+        ),
+        (
+            "truncated in the middle",
+            good.as_bytes()[..good.len() / 2].to_vec(),
+            "missing key",
+        ),
+        (
+            "missing PKY1",
+            drop_key("PKY1"),
+            "missing key PKY1 in section [LATERAL_COEFFICIENTS]",
+        ),
+        (
+            "missing FNOMIN",
+            drop_key("FNOMIN"),
+            "missing key FNOMIN in section [VERTICAL]",
+        ),
+        (
+            "non-numeric PCY1",
+            set("PCY1", "1.4.1"),
+            "PCY1 = \"1.4.1\" is not a finite number",
+        ),
+        (
+            "NaN PDY1",
+            set("PDY1", "NaN"),
+            "PDY1 = \"NaN\" is not a finite number",
+        ),
+        (
+            "overflowing PKX1",
+            set("PKX1", "1e999"),
+            "PKX1 = \"1e999\" is not a finite number",
+        ),
+        (
+            "FNOMIN of 5 N",
+            set("FNOMIN", "5"),
+            "FNOMIN = 5 outside [100, 100000]",
+        ),
+        (
+            "negative FNOMIN",
+            set("FNOMIN", "-4329"),
+            "FNOMIN = -4329 outside",
+        ),
+        (
+            "cornering stiffness 100x",
+            set("PKY1", "-2824.54"),
+            "cornering stiffness at FNOMIN",
+        ),
+        (
+            "zero slip stiffness",
+            set("PKX1", "0"),
+            "PKX1*FNOMIN (longitudinal stiffness)",
+        ),
+        (
+            "unknown FITTYP",
+            set("FITTYP", "7"),
+            "FITTYP = 7 is not a supported",
+        ),
+        ("shape factor 5", set("PCY1", "5"), "PCY1*LCY = 5 outside"),
+        ("zero friction", set("PDY1", "0"), "friction PDY1 at FNOMIN"),
+        (
+            "unclosed section header",
+            good.replace("[VERTICAL]", "[VERTICAL").into_bytes(),
+            "not a readable .tir file",
+        ),
+        ("not UTF-8", vec![0xff, 0xfe, 0x00, 0x5b], "not UTF-8"),
+        (
+            "2 MiB of comments",
+            vec![b'$'; 2 << 20],
+            "exceeds the 1048576-byte limit",
+        ),
+    ];
+    let dir = scratch_dir("hostile-tire");
+    let mut files: Vec<(String, String, &str)> = cases
+        .into_iter()
+        .enumerate()
+        .map(|(i, (case, bytes, reason))| {
+            let p = dir.join(format!("case{i}.tir"));
+            std::fs::write(&p, bytes).unwrap();
+            (case.to_string(), p.display().to_string(), reason)
+        })
+        .collect();
+    files.push((
+        "nonexistent".into(),
+        dir.join("missing.tir").display().to_string(),
+        "cannot open",
+    ));
+    files.push(("a directory".into(), dir.display().to_string(), "tire file"));
+    files.push(("/dev/zero".into(), "/dev/zero".into(), "exceeds"));
+    // Empty: resources/paper_car.tir, which the test resources folder does not have.
+    files.push((
+        "empty setting, no shipped file".into(),
+        String::new(),
+        "paper_car.tir: cannot open",
+    ));
+    for (case, path, reason) in &files {
+        let f = new_fmu();
+        unsafe {
+            assert_eq!(fmi2EnterInitializationMode(f.c), fmi2OK);
+            assert_eq!(f.set_integer("tireModel", 1), fmi2OK);
+            assert_eq!(f.set_string("tireFile", path), fmi2OK);
+            assert_eq!(
+                fmi2ExitInitializationMode(f.c),
+                fmi2Error,
+                "{case}: accepted"
+            );
+            assert_logged(&f.messages(), case, reason);
+            assert_eq!(f.set_string("tireFile", &shipped_tire()), fmi2OK);
+            assert_eq!(
+                fmi2ExitInitializationMode(f.c),
+                fmi2OK,
+                "{case}: {}",
+                f.last_message()
+            );
+            assert_eq!(f.string("tireFile"), shipped_tire());
+            assert_eq!(f.do_step(0.0, 0.01), fmi2OK);
+            let state = f.serialize();
+            assert_eq!(f.do_step(0.01, 0.01), fmi2OK);
+            assert_eq!(f.restore(&state), fmi2OK, "{case}: {}", f.last_message());
+        }
+        drop(f);
+    }
+    report(
+        start,
+        &format!(
+            "{} hostile tireFile values refused at exitInitializationMode",
+            files.len()
+        ),
+    );
+}

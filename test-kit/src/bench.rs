@@ -10,6 +10,7 @@
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
+use RoadAdhesionEstimator::estimator::magic_formula::MagicFormula;
 use RoadAdhesionEstimator::estimator::{Estimator, Inputs, Params};
 
 use crate::rack::{bench_table, CurveFamily};
@@ -33,6 +34,18 @@ pub fn estimator(filter_type: i32) -> Estimator {
         ..Params::default()
     };
     Estimator::new(params, bench_table()).expect("default parameters are valid")
+}
+
+/// Default parameters with the Magic Formula of `resources/paper_car.tir` (tireModel 1).
+pub fn magic_formula_estimator() -> Estimator {
+    let params = Params {
+        tire_model: 1,
+        ..Params::default()
+    };
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../resources/paper_car.tir");
+    let text = std::fs::read_to_string(path).expect("resources/paper_car.tir");
+    let mf = MagicFormula::from_tir_text(&text).expect("the shipped .tir is valid");
+    Estimator::with_tire(params, bench_table(), Some(mf)).expect("default parameters are valid")
 }
 
 /// The bench turn at front wheel angle `delta` [rad]: body sideslip −0.02 rad (the rear
