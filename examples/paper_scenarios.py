@@ -4,7 +4,9 @@
     python examples/paper_scenarios.py --fmu dist/RoadAdhesionEstimator.fmu --out results
 
 Runs S1 and S2 at 50 km/h, μ ∈ {0.85, 0.32}, sensor presets sim and hil, AUKF+rack and (S2)
-the plain UKF, for both plant tire modes (force: CarSim-like, peak: physical). Writes
+the plain UKF, for both plant tire modes (force: CarSim-like, peak: physical), and the tire
+option (plant on resources/paper_car.tir, estimator on the same file, on the file with PKY1 or
+PCY1 off by ±10 %, or on Dugoff; `--no-tires` skips it). Writes
 results/table.md (ours beside the paper's), PNG plots and per-run CSV files, and prints the table.
 """
 from __future__ import annotations
@@ -82,7 +84,7 @@ def full_table(runs, mode):
              "| valid & >10% off |",
              "|---|---|---|---|---|---|---|---|---|"]
     for case, r in runs.items():
-        if case.mode != mode or case.tire_shape != "mf":
+        if case.mode != mode or case.tire_shape != "mf" or case.tire:
             continue
         for seg in ("small", "large"):
             m = r.m[seg]
@@ -122,6 +124,38 @@ def attribution_table(runs):
             pr = paper.PAPER[(preset, mu)]["small"][0] if preset == "sim" else None
             lines.append(f"| {preset} | {mu} | {pct(pr)} | {pct(mf)} | {pct(dg)} |")
     return lines
+
+
+TIRE_LABELS = {"tir": "same .tir", "tir_ky+10": "PKY1 +10 %", "tir_ky-10": "PKY1 −10 %",
+               "tir_c+10": "PCY1 +10 %", "tir_c-10": "PCY1 −10 %", "dugoff": "Dugoff"}
+
+
+def tire_tables(runs, mode):
+    """The tire option: one row per scenario, preset, μ and level; one column per estimator tire."""
+    tires = list(paper.ESTIMATOR_TIRES)
+    head = "| scenario | preset | μ | segment | " + " | ".join(TIRE_LABELS[t] for t in tires) + " |"
+    rule = "|---|---|---|---|" + "---|" * len(tires)
+    out = [f"### Tire option: plant on `resources/paper_car.tir`, plant mode `{mode}`", "",
+           "The plant's tire forces come from the shipped `.tir` (Magic Formula, `roadsim.tir`); the estimator "
+           "runs with the same file (tireModel 1), with the file's cornering stiffness PKY1 or lateral shape "
+           "factor PCY1 scaled by ±10 % (a user's fit error), or with Dugoff (tireModel 0, the default). "
+           "AUKF + rack, segmented; rack table `resources/rack_table_force.json` in every run. "
+           f"rel. = mean |error| / μ over the last {WINDOW:g} s of the level.", ""]
+    for title, cell in (
+        ("Fused μ (`mu`), rel. error", lambda r, seg: pct(r.m[seg].rel_err)),
+        ("AUKF alone (`muAukf`), rel. error", lambda r, seg: pct(r.m_aukf[seg].rel_err)),
+        ("valid share / samples flagged valid while > 10 % off", lambda r, seg:
+            f"{pct(r.m[seg].valid_share)} / {r.violations['violations']}"),
+    ):
+        out += [f"**{title}**", "", head, rule]
+        for scenario in paper.LEVELS:
+            for preset in paper.PRESETS:
+                for mu in paper.MUS:
+                    for seg, label in zip(("small", "large"), SEGMENT_NAMES[scenario]):
+                        cells = [cell(runs[paper.Case(scenario, mu, preset, 1, mode, tire=t)], seg) for t in tires]
+                        out.append(f"| {scenario} | {preset} | {mu} | {seg} ({label}) | " + " | ".join(cells) + " |")
+        out.append("")
+    return out
 
 
 def plot(runs, mode, fig, scenario, preset, with_ukf, path):
@@ -168,11 +202,15 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="results")
     ap.add_argument("--modes", default="force,peak", help="plant tire modes, comma separated")
     ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--no-tires", action="store_true", help="skip the tire-option runs")
     args = ap.parse_args(argv)
     modes = tuple(args.modes.split(","))
     os.makedirs(args.out, exist_ok=True)
     t0 = time.time()
     cases = paper.cases(modes) + (paper.attribution_cases() if "force" in modes else [])
+    tires = "force" in modes and not args.no_tires
+    if tires:
+        cases += paper.tire_cases("force")
     todo = [(os.path.abspath(args.fmu), c, args.out) for c in cases]
     with Pool(args.processes) as pool:
         raw = pool.map(_run, todo)
@@ -188,6 +226,8 @@ def main(argv=None) -> int:
         lines += ukf_table(runs, mode) + [""]
         if mode == "force":
             lines += attribution_table(runs) + [""]
+            if tires:
+                lines += tire_tables(runs, mode)
     for mode in modes:
         lines += full_table(runs, mode) + [""]
     text = "\n".join(lines)

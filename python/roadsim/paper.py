@@ -14,11 +14,17 @@ Estimator set-up per plant mode (`setup(mode)`):
   0.02 m/s², and straight driving pulls μ to muMin), and the rack table calibrated in this mode
   (resources/rack_table_force.json) is selected through rackTableFile.
 - `peak` (physical): the FMU's defaults and its shipped table (resources/rack_table.json).
+
+Tire option (`tire_cases`): the plant on the shipped resources/paper_car.tir, the estimator with
+the same file (tireModel 1), with the file's cornering stiffness (PKY1) or lateral shape factor
+(PCY1) off by ±10 % (a user's fit error), or with Dugoff (tireModel 0).
 """
 from __future__ import annotations
 
 import os
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .params import ROOT
@@ -34,6 +40,15 @@ MUS = (0.85, 0.32)
 PRESETS = ("sim", "hil")
 LEVELS = {"S1": (2.22, 11.11), "S2": (2.78, 3.89)}
 TABLES = {"peak": ROOT / "resources" / "rack_table.json", "force": ROOT / "resources" / "rack_table_force.json"}
+TIR = ROOT / "resources" / "paper_car.tir"
+# The estimator's tire in the tire-option runs: the plant's own file, the file with one key scaled
+# (key, factor), or Dugoff.
+ESTIMATOR_TIRES = {
+    "tir": None,
+    "tir_ky+10": ("PKY1", 1.1), "tir_ky-10": ("PKY1", 0.9),
+    "tir_c+10": ("PCY1", 1.1), "tir_c-10": ("PCY1", 0.9),
+    "dugoff": None,
+}
 
 # Paper values: relative and absolute error per segment (Table 3: simulation of S1; Table 4: HIL
 # of S2). Table 4's 9.4 % at μ = 0.32 does not match its own 0.017 absolute error (= 5.3 %).
@@ -55,13 +70,17 @@ class Case:
     filter_type: int = 1  # 1 AUKF (+rack, segmented), 0 plain UKF
     mode: str = "force"
     tire_shape: str = "mf"  # "dugoff": the attribution runs (see `attribution_cases`)
+    # "": the plant's own curve, estimator Dugoff. Else the plant runs on paper_car.tir and the
+    # estimator on ESTIMATOR_TIRES[tire] (see `tire_cases`).
+    tire: str = ""
 
     @property
     def name(self) -> str:
         """File-name-safe identifier, e.g. `S1_mu0.85_sim_aukf_force`."""
         f = "aukf" if self.filter_type == 1 else "ukf"
         shape = "" if self.tire_shape == "mf" else f"_{self.tire_shape}tire"
-        return f"{self.scenario}_mu{self.mu:g}_{self.preset}_{f}_{self.mode}{shape}"
+        tire = f"_plant-tir_est-{self.tire}" if self.tire else ""
+        return f"{self.scenario}_mu{self.mu:g}_{self.preset}_{f}_{self.mode}{shape}{tire}"
 
 
 def segments(name: str = "S1") -> list[tuple[str, float, float]]:
@@ -78,9 +97,32 @@ def scenario(case: Case) -> Scenario:
                     mu=constant(case.mu), preset=case.preset, seed=7, segments=segments(case.scenario))
 
 
-def setup(mode: str, filter_type: int = 1) -> dict:
-    """FMU parameters for a plant mode (see module docstring for why)."""
+def estimator_tire_file(tire: str) -> str:
+    """The `.tir` file of an ESTIMATOR_TIRES entry: the shipped one, or a copy with one key
+    scaled, written to the temporary folder."""
+    edit = ESTIMATOR_TIRES[tire]
+    if edit is None:
+        return str(TIR)
+    key, factor = edit
+    lines = []
+    for line in TIR.read_text().splitlines():
+        name, sep, rest = line.partition("=")
+        if sep and name.strip() == key:
+            value = float(rest.split("$")[0])
+            line = f"{name}= {value * factor!r} $ {key} x {factor} (roadsim.paper.ESTIMATOR_TIRES)"
+        lines.append(line)
+    path = Path(tempfile.gettempdir()) / "roadsim-tir" / f"paper_car_{tire}.tir"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    return str(path)
+
+
+def setup(mode: str, filter_type: int = 1, tire: str = "") -> dict:
+    """FMU parameters for a plant mode and estimator tire (see module docstring for why)."""
     params = {"filterType": filter_type}
+    if tire and tire != "dugoff":
+        params["tireModel"] = 1
+        params["tireFile"] = estimator_tire_file(tire)
     if mode == "force":
         params["minTireUtilisation"] = 0.1
     table = TABLES[mode]
@@ -111,6 +153,13 @@ def attribution_cases() -> list[Case]:
     return [Case("S1", mu, preset, 1, "force", "dugoff") for preset in PRESETS for mu in MUS]
 
 
+def tire_cases(mode: str = "force") -> list[Case]:
+    """S1 and S2 (AUKF + rack), sim and hil, both μ, with the plant on paper_car.tir and each
+    estimator tire of ESTIMATOR_TIRES."""
+    return [Case(s, mu, preset, 1, mode, tire=t) for t in ESTIMATOR_TIRES for s in LEVELS
+            for preset in PRESETS for mu in MUS]
+
+
 def run_case(fmu_path: str, case: Case, csv_dir: str | None = None) -> Results:
     """Run one case; returns roadsim.driver.Results."""
     from .driver import run_scenario
@@ -118,6 +167,7 @@ def run_case(fmu_path: str, case: Case, csv_dir: str | None = None) -> Results:
     from .plant import VehiclePlant
 
     csv_path = os.path.join(csv_dir, case.name + ".csv") if csv_dir else None
-    params = PlantParams.from_estimator(tire_shape=case.tire_shape)
+    params = PlantParams.from_estimator(tire_shape=case.tire_shape,
+                                        tire_file=str(TIR) if case.tire else None)
     return run_scenario(fmu_path, VehiclePlant(params, mode=case.mode), scenario(case), 1e-3,
-                        setup(case.mode, case.filter_type), csv_path)
+                        setup(case.mode, case.filter_type, case.tire), csv_path)

@@ -94,6 +94,8 @@ class PlantParams(DerivedQuantities):
     # estimator's own normalised Dugoff curve, to attribute the AUKF's small-angle error to the
     # tire-model form; see docs/experiments.md).
     tire_shape: str = "mf"
+    # A `.tir` Magic Formula file for the tire forces instead of the curve above (roadsim.tir).
+    tire_file: str | None = None
     # Pneumatic trail t_p = t0·sqrt(Fz/Fzn)·cos(C_t·atan(B_t·ψ)): zero at ψ = 2.5, just before the
     # force peak (ψ ≈ 2.9), slightly negative beyond, as measured tires do.
     trail0: float = 0.035  # [m]
@@ -126,11 +128,12 @@ class PlantParams(DerivedQuantities):
         Fields: the float fields above, the derived quantities (wheelbase, rack_gain, ...),
         `force_mode` (1 for μ mode `force`, 0 for `peak`) and `shape` (index in tire.SHAPES).
         """
-        from . import tire
+        from . import tir, tire
 
         if mode not in tire.MODES:
             raise ValueError(f"unknown tire mode {mode!r}; use one of {tire.MODES}")
-        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "tire_shape"}
+        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("tire_shape", "tire_file")}
+        values.update(tir.packed_values(self.tire_file))
         values.update(wheelbase=self.wheelbase, rack_gain=self.rack_gain, rack_mass_eq=self.rack_mass_eq,
                       rack_damping_eq=self.rack_damping_eq, nominal_load=self.nominal_load)
         dtype = [(k, np.float64) for k in values] + [("force_mode", np.int64), ("shape", np.int64)]

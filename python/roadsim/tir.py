@@ -15,15 +15,18 @@ Model (zero camber, no turn slip, nominal pressure; F_z0 = FNOMIN·LFZO, dfz = F
 The plant reads the same keys as the estimator and ignores the same ones (shifts, camber,
 PEY3, moments; resources/README.md). Road friction: LMUX = LMUY = 1 and the road's μ scales
 the peak (`peak` mode) or the whole curve (`force` mode), see `roadsim.tire`.
+
+The evaluation is a scalar numba kernel (`magic_formula`) on the plant's packed parameter
+record, whose `tir_*` fields `packed_values` fills from a file.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from functools import lru_cache
 from pathlib import Path
 
-import numpy as np
+from numba import njit
 
 SUPPORTED_FITTYP = (6, 21, 61, 62)
 
@@ -126,7 +129,7 @@ class MagicFormulaTire:
     eyk2: float
 
     @classmethod
-    def from_text(cls, text: str) -> "MagicFormulaTire":
+    def from_text(cls, text: str) -> MagicFormulaTire:
         k = _Keys(read_sections(text))
         fittyp = k.get("MODEL", "FITTYP")
         if fittyp not in SUPPORTED_FITTYP:
@@ -161,7 +164,7 @@ class MagicFormulaTire:
         _check("friction PDX1 at FNOMIN", t.dx1, 0.1, 3.0)
         _check("friction PDY1 at FNOMIN", t.dy1, 0.1, 3.0)
         _check("PKX1*FNOMIN (longitudinal stiffness)", t.kx1 * fz0, 1e3, 1e9)
-        _check("cornering stiffness at FNOMIN", float(t.cornering_stiffness(fz0)), 1e3, 1e7)
+        _check("cornering stiffness at FNOMIN", t.cornering_stiffness(fz0), 1e3, 1e7)
         _check("PEX1 (E_x at FNOMIN, driving)", t.ex1 * (1 - t.ex4), -1e3, 1.0)
         _check("PEX1 (E_x at FNOMIN, braking)", t.ex1 * (1 + t.ex4), -1e3, 1.0)
         _check("PEY1 (E_y at FNOMIN)", t.ey1, -1e3, 1.0)
@@ -173,59 +176,92 @@ class MagicFormulaTire:
         return t
 
     @classmethod
-    def from_file(cls, path) -> "MagicFormulaTire":
+    def from_file(cls, path) -> MagicFormulaTire:
         return _load(str(Path(path).resolve()))
 
-    # --- per-load quantities ---
-    def cornering_stiffness(self, fz):
-        fz = np.maximum(fz, 0.0)
-        return self.ky1 * self.fz0 * np.sin(self.ky4 * np.arctan(fz / (self.ky2 * self.fz0)))
-
-    def longitudinal_stiffness(self, fz):
-        fz = np.maximum(fz, 0.0)
-        dfz = fz / self.fz0 - 1.0
-        return np.maximum(fz * (self.kx1 + self.kx2 * dfz) * np.exp(self.kx3 * dfz), 0.0)
-
-    def friction(self, fz):
-        """(μ_x, μ_y) of the file at load fz (≥ 0)."""
-        dfz = np.maximum(fz, 0.0) / self.fz0 - 1.0
-        return np.maximum(self.dx1 + self.dx2 * dfz, 0.0), np.maximum(self.dy1 + self.dy2 * dfz, 0.0)
-
-    def forces(self, fz, kappa, tan_alpha, mu_scale=1.0):
-        """Combined-slip (F_x, F_y) at load fz, MF slip κ and tan α; `mu_scale` multiplies the
-        peak friction D only (LMUX = LMUY = mu_scale, the stiffnesses stay). Arrays broadcast."""
-        fz = np.maximum(fz, 0.0)
-        dfz = fz / self.fz0 - 1.0
-        mux, muy = self.friction(fz)
-        dx = mux * mu_scale * fz
-        dy = muy * mu_scale * fz
-        kx = self.longitudinal_stiffness(fz)
-        ky = self.cornering_stiffness(fz)
-        ex = np.minimum((self.ex1 + self.ex2 * dfz + self.ex3 * dfz**2)
-                        * (1.0 - self.ex4 * np.where(kappa >= 0.0, 1.0, -1.0)), 1.0)
-        ey = np.minimum(self.ey1 + self.ey2 * dfz, 1.0)
-        fx0 = _curve(kx, self.cx, dx, ex, kappa)
-        fy0 = _curve(ky, self.cy, dy, ey, tan_alpha)
-        bxa = self.bxa1 * np.cos(np.arctan(self.bxa2 * kappa))
-        exa = np.minimum(self.exa1 + self.exa2 * dfz, 1.0)
-        byk = self.byk1 * np.cos(np.arctan(self.byk2 * tan_alpha))
-        eyk = np.minimum(self.eyk1 + self.eyk2 * dfz, 1.0)
-        gxa = np.maximum(np.cos(self.cxa * np.arctan(_shaped(bxa * tan_alpha, exa))), 0.0)
-        gyk = np.maximum(np.cos(self.cyk * np.arctan(_shaped(byk * kappa, eyk))), 0.0)
-        return gxa * fx0, gyk * fy0
-
-
-def _shaped(bx, e):
-    return bx - e * (bx - np.arctan(bx))
-
-
-def _curve(k, c, d, e, x):
-    """D sin(C atan(B x − E(B x − atan B x))) with B = K/(C D); 0 where D or K is 0."""
-    ok = (d > 0.0) & (k > 0.0)
-    b = np.where(ok, k / (c * np.where(ok, d, 1.0)), 0.0)
-    return np.where(ok, d * np.sin(c * np.arctan(_shaped(b * x, e))), 0.0)
+    def cornering_stiffness(self, fz: float) -> float:
+        """K_y at load fz [N/rad]."""
+        return self.ky1 * self.fz0 * math.sin(self.ky4 * math.atan(max(fz, 0.0) / (self.ky2 * self.fz0)))
 
 
 @lru_cache(maxsize=16)
 def _load(path: str) -> MagicFormulaTire:
     return MagicFormulaTire.from_text(Path(path).read_text())
+
+
+def packed_values(path: str | None) -> dict[str, float]:
+    """The `tir_*` fields of the plant's packed record: the file's coefficients and
+    `tir_on` = 1, or zeros (and `tir_on` = 0) without a file."""
+    t = MagicFormulaTire.from_file(path) if path else None
+    out = {f"tir_{f.name}": (getattr(t, f.name) if t else 0.0) for f in fields(MagicFormulaTire)}
+    out["tir_on"] = 1.0 if t else 0.0
+    return out
+
+
+@njit(cache=True)
+def _shaped(bx, e):
+    return bx - e * (bx - math.atan(bx))
+
+
+@njit(cache=True)
+def _curve(k, c, d, e, x):
+    """D sin(C atan(B x − E(B x − atan B x))) with B = K/(C D); 0 where D or K is 0."""
+    if d <= 0.0 or k <= 0.0:
+        return 0.0
+    return d * math.sin(c * math.atan(_shaped(k / (c * d) * x, e)))
+
+
+@njit(cache=True)
+def magic_formula(q, fz, kappa, tan_alpha, mu_scale):
+    """Combined-slip (F_x, F_y, D_x, D_y, K_x, K_y) of the `.tir` in record `q` at load fz, MF slip
+    κ and tan α; `mu_scale` multiplies the peak friction only (LMUX = LMUY = mu_scale)."""
+    fz = max(fz, 0.0)
+    dfz = fz / q.tir_fz0 - 1.0
+    dx = max(q.tir_dx1 + q.tir_dx2 * dfz, 0.0) * mu_scale * fz
+    dy = max(q.tir_dy1 + q.tir_dy2 * dfz, 0.0) * mu_scale * fz
+    kx = max(fz * (q.tir_kx1 + q.tir_kx2 * dfz) * math.exp(q.tir_kx3 * dfz), 0.0)
+    ky = q.tir_ky1 * q.tir_fz0 * math.sin(q.tir_ky4 * math.atan(fz / (q.tir_ky2 * q.tir_fz0)))
+    sgn = 1.0 if kappa >= 0.0 else -1.0
+    ex = min((q.tir_ex1 + q.tir_ex2 * dfz + q.tir_ex3 * dfz * dfz) * (1.0 - q.tir_ex4 * sgn), 1.0)
+    ey = min(q.tir_ey1 + q.tir_ey2 * dfz, 1.0)
+    fx0 = _curve(kx, q.tir_cx, dx, ex, kappa)
+    fy0 = _curve(ky, q.tir_cy, dy, ey, tan_alpha)
+    bxa = q.tir_bxa1 * math.cos(math.atan(q.tir_bxa2 * kappa))
+    exa = min(q.tir_exa1 + q.tir_exa2 * dfz, 1.0)
+    byk = q.tir_byk1 * math.cos(math.atan(q.tir_byk2 * tan_alpha))
+    eyk = min(q.tir_eyk1 + q.tir_eyk2 * dfz, 1.0)
+    gxa = max(math.cos(q.tir_cxa * math.atan(_shaped(bxa * tan_alpha, exa))), 0.0)
+    gyk = max(math.cos(q.tir_cyk * math.atan(_shaped(byk * kappa, eyk))), 0.0)
+    return gxa * fx0, gyk * fy0, dx, dy, kx, ky
+
+
+@njit(cache=True)
+def plant_wheel(q, fz, kappa, tan_alpha, mu):
+    """The plant's tire (`roadsim.tire.wheel_forces` contract) on the record's `.tir`.
+
+    μ scales the peak (`peak` mode: LMUX = LMUY = μ, the stiffnesses stay) or the whole curve
+    (`force`). The aligning moment keeps the plant's own collapsing trail (`roadsim.tire`),
+    driven by the same normalised combined slip ψ = |(K_x σ_x/D_x, K_y σ_y/D_y)|,
+    σ = (κ, tan α)/(1 + κ): the file's Mz coefficients are not read, and the rack-force tables
+    calibrated with that trail stay valid. Returns (F_x, F_y, M_z, utilisation |F|/(μ F_z)).
+    """
+    fz = max(fz, 0.0)
+    if q.force_mode:
+        fx, fy, dx, dy, kx, ky = magic_formula(q, fz, kappa, tan_alpha, 1.0)
+        fx, fy = mu * fx, mu * fy
+    else:
+        fx, fy, dx, dy, kx, ky = magic_formula(q, fz, kappa, tan_alpha, mu)
+    denom = 1.0 + kappa
+    psi = math.hypot(kx * kappa / denom / max(dx, 1e-6), ky * tan_alpha / denom / max(dy, 1e-6))
+    t_p = q.trail0 * math.sqrt(fz / q.nominal_load) * math.cos(q.trail_c * math.atan(q.trail_b * psi))
+    util = math.hypot(fx, fy) / max(mu * fz, 1e-6)
+    return fx, fy, -t_p * fy, util
+
+
+@njit(cache=True)
+def magic_formula_flat(packed, fz, kappa, tan_alpha, out):
+    """`magic_formula` at μ scale 1 over flat arrays; out[0] = F_x, out[1] = F_y (the cross-check)."""
+    q = packed[0]
+    for i in range(fz.size):
+        r = magic_formula(q, fz[i], kappa[i], tan_alpha[i], 1.0)
+        out[0, i], out[1, i] = r[0], r[1]

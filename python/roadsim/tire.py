@@ -29,6 +29,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike
 
+from .tir import plant_wheel
+
 if TYPE_CHECKING:
     from .params import PlantParams
 
@@ -71,6 +73,8 @@ def wheel_forces(q: np.void, fz: float, kappa: float, tan_alpha: float,
 
     `q` is the record of `PlantParams.packed` (the tire's numbers, μ mode and curve shape).
     """
+    if q.tir_on:
+        return plant_wheel(q, fz, kappa, tan_alpha, mu)
     fz = max(fz, 0.0)
     c_k, c_a = stiffness(fz, q.nominal_load, q.c_x, q.c_y)
     denom = 1.0 + kappa

@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from roadsim.tir import MagicFormulaTire, TirError
+from roadsim.params import PlantParams
+from roadsim.tir import MagicFormulaTire, TirError, magic_formula_flat
 
 ROOT = Path(__file__).resolve().parents[2]
 FIX = ROOT / "tests" / "fixtures" / "tir"
@@ -21,17 +22,21 @@ CASES = [(ROOT / "resources" / "paper_car.tir", FIX / "paper_car_f0.csv"),
 
 @pytest.mark.parametrize("tir,table", CASES, ids=lambda p: Path(p).name)
 def test_plant_tire_matches_the_estimators(tir, table):
-    t = MagicFormulaTire.from_file(tir)
+    packed = PlantParams.from_estimator(tire_file=str(tir)).packed("force")
     rows = np.loadtxt(table, delimiter=",", skiprows=1)
     assert len(rows) >= 500
     fz, lam, alpha, fx_rs, fy_rs = rows.T
     # The estimator's λ = (ωR − v)/max(ωR, v), the MF's κ = (ωR − v)/v.
     kappa = np.where(lam > 0, lam / (1 - lam), lam)
-    fx, fy = t.forces(fz, kappa, np.tan(alpha))
+    out = np.empty((2, fz.size))
+    magic_formula_flat(packed, fz, kappa, np.tan(alpha), out)
+    fx, fy = out
     err = np.maximum(np.abs(fx - fx_rs), np.abs(fy - fy_rs)) / np.maximum(fz, 1.0)
-    assert err.max() <= 1e-9, f"worst at row {err.argmax()}: {rows[err.argmax()]} vs ({fx[err.argmax()]}, {fy[err.argmax()]})"
-    # The table is not trivially zero: forces up to about the peak are in it.
-    assert np.abs(fy_rs).max() > 0.9 * fz.max() * 0.8
+    worst = err.argmax()
+    assert err.max() <= 1e-9, f"worst at row {worst}: {rows[worst]} vs ({fx[worst]}, {fy[worst]})"
+    # The table is not trivially zero: it reaches the friction peak (μ_y F_z ≥ 0.78 F_z at 9 kN
+    # in both files).
+    assert np.abs(fy_rs).max() > 0.75 * fz.max()
 
 
 def _edit(key, value):
