@@ -139,7 +139,9 @@ def tire_tables(runs, mode):
            "The plant's tire forces come from the shipped `.tir` (Magic Formula, `roadsim.tir`); the estimator "
            "runs with the same file (tireModel 1), with the file's cornering stiffness PKY1 or lateral shape "
            "factor PCY1 scaled by ±10 % (a user's fit error), or with Dugoff (tireModel 0, the default). "
-           "AUKF + rack, segmented; rack table `resources/rack_table_force.json` in every run. "
+           "AUKF + rack, segmented; tireFileError (the file's stated error) 0.01 for the same file, 0.10 for "
+           "the ±10 % files (`roadsim.paper.TIRE_FILE_ERROR`); rack table `resources/rack_table_force_tir.json`, "
+           "calibrated on this plant (`roadsim.paper.TIR_TABLE`), in every run. "
            f"rel. = mean |error| / μ over the last {WINDOW:g} s of the level.", ""]
     for title, cell in (
         ("Fused μ (`mu`), rel. error", lambda r, seg: pct(r.m[seg].rel_err)),
@@ -155,6 +157,27 @@ def tire_tables(runs, mode):
                         cells = [cell(runs[paper.Case(scenario, mu, preset, 1, mode, tire=t)], seg) for t in tires]
                         out.append(f"| {scenario} | {preset} | {mu} | {seg} ({label}) | " + " | ".join(cells) + " |")
         out.append("")
+    return out
+
+
+def second_plant_table(runs):
+    """S1 sim on the brush plant: Dugoff vs a Magic Formula fitted to the brush tire."""
+    out = ["### Tire option on the second plant (`roadsim.plants.brush`)", "",
+           "S1, preset `sim`, brush-tire compact car (μ scales only the peak: physical, like plant mode `peak`), "
+           "estimator with the car's numbers (`BrushPlant.estimator_parameters()`), default gates "
+           "(minTireUtilisation 0.5). Estimator tire: Dugoff with the brush tire's C_α, C_κ, or the Magic Formula "
+           "`tests/fixtures/tir/brush_compact.tir` fitted to the brush curve (its header gives the fit). "
+           "The shipped rack table is the first car's, so only the small (AUKF) level is compared.", "",
+           "| μ | estimator tire | AUKF rel. (2.22°) | fused rel. (2.22°) | valid share (2.22°) "
+           "| samples flagged valid while > 10 % off (whole run) |",
+           "|---|---|---|---|---|---|"]
+    for mu in paper.MUS:
+        for t in ("tir", "dugoff"):
+            r = runs[paper.Case("S1", mu, "sim", 1, "peak", tire=t, plant="brush")]
+            m, ma = r.m["small"], r.m_aukf["small"]
+            label = "Magic Formula fit" if t == "tir" else "Dugoff"
+            out.append(f"| {mu} | {label} | {pct(ma.rel_err)} | {pct(m.rel_err)} | {pct(m.valid_share)} "
+                       f"| {r.violations['violations']} |")
     return out
 
 
@@ -210,7 +233,7 @@ def main(argv=None) -> int:
     cases = paper.cases(modes) + (paper.attribution_cases() if "force" in modes else [])
     tires = "force" in modes and not args.no_tires
     if tires:
-        cases += paper.tire_cases("force")
+        cases += paper.tire_cases("force") + paper.second_plant_cases()
     todo = [(os.path.abspath(args.fmu), c, args.out) for c in cases]
     with Pool(args.processes) as pool:
         raw = pool.map(_run, todo)
@@ -227,7 +250,7 @@ def main(argv=None) -> int:
         if mode == "force":
             lines += attribution_table(runs) + [""]
             if tires:
-                lines += tire_tables(runs, mode)
+                lines += tire_tables(runs, mode) + second_plant_table(runs) + [""]
     for mode in modes:
         lines += full_table(runs, mode) + [""]
     text = "\n".join(lines)

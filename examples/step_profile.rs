@@ -2,8 +2,9 @@
 //! counting under callgrind (`tools/profile/callgrind.sh`): the difference between two runs
 //! with different step counts is the cost of the steps alone, set-up and warm-up cancel.
 //!
-//! `cargo run --release --example step_profile -- STEPS [DELTA_RAD] [FILTER_TYPE] [NOISE]`
-//! (defaults 10000, 0.04 rad, 1 = AUKF, 0.1 = the `sim` sensor preset; see `test_kit::bench`).
+//! `cargo run --release --example step_profile -- STEPS [DELTA_RAD] [FILTER_TYPE] [NOISE] [TIRE_MODEL]`
+//! (defaults 10000, 0.04 rad, 1 = AUKF, 0.1 = the `sim` sensor preset, 0 = Dugoff; 1 is the
+//! Magic Formula of resources/paper_car.tir with the AUKF; see `test_kit::bench`).
 
 use test_kit::bench;
 
@@ -18,7 +19,12 @@ fn main() {
         .next()
         .and_then(|s| s.parse().ok())
         .unwrap_or(bench::SIM_NOISE);
-    let mut est = bench::estimator(filter_type);
+    let tire_model: i32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(0);
+    let mut est = if tire_model == 1 {
+        bench::magic_formula_estimator()
+    } else {
+        bench::estimator(filter_type)
+    };
     bench::warm_up(&mut est, &bench::drive(delta, noise, 1000, 1));
     let inputs = bench::drive(delta, noise, 1000, 2);
     let updates_before = est.filter().k;

@@ -76,8 +76,9 @@ def sweep_limit(speed: float, p: PlantParams) -> float:
     return min(ANGLE_MAX, 2.0 * p.gravity * p.wheelbase / speed**2)
 
 
-def calibration_params() -> PlantParams:
-    return PlantParams.from_estimator(speed_kp=2.0 * SPEED_BANDWIDTH, speed_ki=SPEED_BANDWIDTH**2)
+def calibration_params(tire_file: str | None = None) -> PlantParams:
+    return PlantParams.from_estimator(speed_kp=2.0 * SPEED_BANDWIDTH, speed_ki=SPEED_BANDWIDTH**2,
+                                      tire_file=tire_file)
 
 
 def bootstrap_table(directory: str) -> str:
@@ -116,13 +117,13 @@ def _branch(delta, force, grid):
 
 
 def sweep(fmu_path: str, speed: float, mu: float, mode: str, table_path: str,
-          parameters: dict | None = None) -> np.ndarray:
+          parameters: dict | None = None, tire_file: str | None = None) -> np.ndarray:
     """ESO rack force on ANGLES for one (speed, μ): slow up-and-down δ sweep, the two branches
     averaged (the vehicle's and the observer's lag shift them in opposite directions and cancel
     to first order; the ESO alone reads ∓17 N at 2°/s), resampled, held flat past δ_max."""
     from .driver import run_scenario
 
-    plant = VehiclePlant(calibration_params(), mode=mode)
+    plant = VehiclePlant(calibration_params(tire_file), mode=mode)
     p = plant.p
     d_max = sweep_limit(speed, p)
     # Start and end a little below 0 and turn a little above d_max, so every grid angle lies
@@ -145,12 +146,12 @@ def sweep(fmu_path: str, speed: float, mu: float, mode: str, table_path: str,
 
 
 def _task(args):
-    i, j, fmu_path, speed, mu, mode, table_path = args
-    return i, j, sweep(fmu_path, speed, mu, mode, table_path)
+    i, j, fmu_path, speed, mu, mode, table_path, tire_file = args
+    return i, j, sweep(fmu_path, speed, mu, mode, table_path, tire_file=tire_file)
 
 
 def calibrate(fmu_path: str, mode: str = "peak", processes: int = 2, speeds_kmh=SPEEDS_KMH,
-              mus=MUS, progress: bool = True) -> dict:
+              mus=MUS, progress: bool = True, tire_file: str | None = None) -> dict:
     """The table as a dict in the core's JSON format (resources/README.md)."""
     from tqdm import tqdm
 
@@ -158,7 +159,7 @@ def calibrate(fmu_path: str, mode: str = "peak", processes: int = 2, speeds_kmh=
     force = [[None] * len(mus) for _ in speeds]
     with tempfile.TemporaryDirectory(prefix="roadsim-cal-") as tmp:
         table_path = bootstrap_table(tmp)
-        tasks = [(i, j, fmu_path, v, mu, mode, table_path)
+        tasks = [(i, j, fmu_path, v, mu, mode, table_path, tire_file)
                  for i, v in enumerate(speeds) for j, mu in enumerate(mus)]
         with Pool(processes) as pool:
             it = pool.imap_unordered(_task, tasks)
@@ -167,11 +168,15 @@ def calibrate(fmu_path: str, mode: str = "peak", processes: int = 2, speeds_kmh=
     return {
         "format": "road-adhesion-rack-table",
         "version": 1,
-        "description": (f"roadsim plant, tire mode '{mode}': ESO rackForce of the FMU vs delta, slow sweep "
+        "description": (f"roadsim plant{' on ' + os.path.basename(tire_file) if tire_file else ''}, "
+                        f"tire mode '{mode}': ESO rackForce of the FMU vs delta, slow sweep "
                         f"up and down to min(15 deg, 2g*L/v^2) in {SWEEP_TIME:g} s, {SLOW:g}x slower where "
                         f"v^2*delta/L is in {BAND[0]:g}-{BAND[1]:g} mu*g, speed loop {SPEED_BANDWIDTH:g}/s, "
                         f"branches smoothed over {SMOOTH:g} s and averaged, held flat beyond; "
-                        f"`python -m roadsim.calibrate --mode {mode}`"),
+                        f"`python -m roadsim.calibrate --mode {mode}"
+                        + (f" --tire-file {os.path.basename(tire_file)}" if tire_file else "")
+                        + ("" if tuple(speeds_kmh) == SPEEDS_KMH
+                           else f" --speeds-kmh {','.join(f'{v:g}' for v in speeds_kmh)}") + "`"),
         "mu": list(mus),
         "speeds": speeds,
         "angles": ANGLES.tolist(),
@@ -185,9 +190,12 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="resources/rack_table.json")
     ap.add_argument("--mode", choices=("peak", "force"), default="peak")
     ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--tire-file", default=None, help="plant tires from this .tir (roadsim.tir)")
+    ap.add_argument("--speeds-kmh", default=None, help="comma-separated speeds (default 0-120 in 5)")
     args = ap.parse_args(argv)
     t0 = time.time()
-    table = calibrate(args.fmu, args.mode, args.processes)
+    speeds = tuple(float(v) for v in args.speeds_kmh.split(",")) if args.speeds_kmh else SPEEDS_KMH
+    table = calibrate(args.fmu, args.mode, args.processes, speeds_kmh=speeds, tire_file=args.tire_file)
     with open(args.out, "w") as fh:
         json.dump(table, fh, separators=(",", ":"))
         fh.write("\n")

@@ -41,6 +41,8 @@ PRESETS = ("sim", "hil")
 LEVELS = {"S1": (2.22, 11.11), "S2": (2.78, 3.89)}
 TABLES = {"peak": ROOT / "resources" / "rack_table.json", "force": ROOT / "resources" / "rack_table_force.json"}
 TIR = ROOT / "resources" / "paper_car.tir"
+# A user's Magic Formula fit of the second plant's brush tire (the file's header says how).
+BRUSH_TIR = ROOT / "tests" / "fixtures" / "tir" / "brush_compact.tir"
 # The estimator's tire in the tire-option runs: the plant's own file, the file with one key scaled
 # (key, factor), or Dugoff.
 ESTIMATOR_TIRES = {
@@ -49,6 +51,14 @@ ESTIMATOR_TIRES = {
     "tir_c+10": ("PCY1", 1.1), "tir_c-10": ("PCY1", 0.9),
     "dugoff": None,
 }
+# tireFileError per estimator tire: what the user knows of the file's error. The vehicle model
+# reads the very file (0.01, for what the plant has besides the tire: trail, load-transfer lag,
+# drag); a fit known to be good to 10 % (0.10). Dugoff keeps tireModelError's default.
+TIRE_FILE_ERROR = {"tir": 0.01, "tir_ky+10": 0.10, "tir_ky-10": 0.10, "tir_c+10": 0.10, "tir_c-10": 0.10}
+# Rack table for the plant on paper_car.tir: calibrated on that plant (5 speeds around 50 km/h,
+# `python -m roadsim.calibrate --mode force --tire-file resources/paper_car.tir --speeds-kmh
+# 40,45,50,55,60 --out resources/rack_table_force_tir.json`).
+TIR_TABLE = ROOT / "resources" / "rack_table_force_tir.json"
 
 # Paper values: relative and absolute error per segment (Table 3: simulation of S1; Table 4: HIL
 # of S2). Table 4's 9.4 % at μ = 0.32 does not match its own 0.017 absolute error (= 5.3 %).
@@ -73,6 +83,7 @@ class Case:
     # "": the plant's own curve, estimator Dugoff. Else the plant runs on paper_car.tir and the
     # estimator on ESTIMATOR_TIRES[tire] (see `tire_cases`).
     tire: str = ""
+    plant: str = ""  # "": roadsim.plant.VehiclePlant; "brush": roadsim.plants.brush (peak physics)
 
     @property
     def name(self) -> str:
@@ -80,6 +91,8 @@ class Case:
         f = "aukf" if self.filter_type == 1 else "ukf"
         shape = "" if self.tire_shape == "mf" else f"_{self.tire_shape}tire"
         tire = f"_plant-tir_est-{self.tire}" if self.tire else ""
+        if self.plant:
+            return f"{self.scenario}_mu{self.mu:g}_{self.preset}_{f}_{self.plant}_est-{self.tire or 'dugoff'}"
         return f"{self.scenario}_mu{self.mu:g}_{self.preset}_{f}_{self.mode}{shape}{tire}"
 
 
@@ -97,37 +110,40 @@ def scenario(case: Case) -> Scenario:
                     mu=constant(case.mu), preset=case.preset, seed=7, segments=segments(case.scenario))
 
 
-def estimator_tire_file(tire: str) -> str:
-    """The `.tir` file of an ESTIMATOR_TIRES entry: the shipped one, or a copy with one key
+def estimator_tire_file(tire: str, base: Path = TIR) -> str:
+    """The `.tir` file of an ESTIMATOR_TIRES entry: `base` itself, or a copy with one key
     scaled, written to the temporary folder."""
     edit = ESTIMATOR_TIRES[tire]
     if edit is None:
-        return str(TIR)
+        return str(base)
     key, factor = edit
     lines = []
-    for line in TIR.read_text().splitlines():
+    for line in base.read_text().splitlines():
         name, sep, rest = line.partition("=")
         if sep and name.strip() == key:
             value = float(rest.split("$")[0])
             line = f"{name}= {value * factor!r} $ {key} x {factor} (roadsim.paper.ESTIMATOR_TIRES)"
         lines.append(line)
-    path = Path(tempfile.gettempdir()) / "roadsim-tir" / f"paper_car_{tire}.tir"
+    path = Path(tempfile.gettempdir()) / "roadsim-tir" / f"{base.stem}_{tire}.tir"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     return str(path)
 
 
-def setup(mode: str, filter_type: int = 1, tire: str = "") -> dict:
-    """FMU parameters for a plant mode and estimator tire (see module docstring for why)."""
+def setup(mode: str, filter_type: int = 1, tire: str = "", tir: Path = TIR, table: Path | None = None) -> dict:
+    """FMU parameters for a plant mode and estimator tire (see module docstring for why); `table`
+    replaces the mode's rack table."""
     params = {"filterType": filter_type}
     if tire and tire != "dugoff":
         params["tireModel"] = 1
-        params["tireFile"] = estimator_tire_file(tire)
+        params["tireFile"] = estimator_tire_file(tire, tir)
+        params["tireFileError"] = TIRE_FILE_ERROR[tire]
     if mode == "force":
         params["minTireUtilisation"] = 0.1
-    table = TABLES[mode]
-    if mode != "peak" and os.path.isfile(table):
+    if table is not None:
         params["rackTableFile"] = str(table)
+    elif mode != "peak" and os.path.isfile(TABLES[mode]):
+        params["rackTableFile"] = str(TABLES[mode])
     return params
 
 
@@ -160,6 +176,12 @@ def tire_cases(mode: str = "force") -> list[Case]:
             for preset in PRESETS for mu in MUS]
 
 
+def second_plant_cases() -> list[Case]:
+    """S1 (sim) on the brush plant, estimator with Dugoff and with a Magic Formula fitted to the
+    brush tire (BRUSH_TIR): the small-angle check on a plant whose tire is not a Magic Formula."""
+    return [Case("S1", mu, "sim", 1, "peak", tire=t, plant="brush") for t in ("tir", "dugoff") for mu in MUS]
+
+
 def run_case(fmu_path: str, case: Case, csv_dir: str | None = None) -> Results:
     """Run one case; returns roadsim.driver.Results."""
     from .driver import run_scenario
@@ -167,7 +189,14 @@ def run_case(fmu_path: str, case: Case, csv_dir: str | None = None) -> Results:
     from .plant import VehiclePlant
 
     csv_path = os.path.join(csv_dir, case.name + ".csv") if csv_dir else None
+    if case.plant == "brush":
+        from .plants.brush import BrushPlant
+
+        plant = BrushPlant()
+        fmu_params = plant.estimator_parameters() | setup(case.mode, case.filter_type, case.tire, BRUSH_TIR)
+        return run_scenario(fmu_path, plant, scenario(case), 1e-3, fmu_params, csv_path)
     params = PlantParams.from_estimator(tire_shape=case.tire_shape,
                                         tire_file=str(TIR) if case.tire else None)
+    table = TIR_TABLE if case.tire and case.mode == "force" else None
     return run_scenario(fmu_path, VehiclePlant(params, mode=case.mode), scenario(case), 1e-3,
-                        setup(case.mode, case.filter_type, case.tire), csv_path)
+                        setup(case.mode, case.filter_type, case.tire, table=table), csv_path)

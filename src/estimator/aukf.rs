@@ -251,8 +251,18 @@ impl Aukf {
             std: (self.filter.p.sum() / 16.0 * self.consistency.max(1.0))
                 .max(0.0)
                 .sqrt()
-                .hypot(x.mean() * p.tire_model_error * self.utilisation),
+                .hypot(x.mean() * self.tire_model_bias(p)),
             valid,
+        }
+    }
+
+    /// The tire model's relative bias bound: Dugoff's grows with the utilisation
+    /// (`tireModelError`), a `.tir` file's fit error holds at every utilisation
+    /// (`tireFileError`, docs/method.md#tire-file-error).
+    fn tire_model_bias(&self, p: &Params) -> f64 {
+        match self.tire {
+            TireModel::Dugoff { .. } => p.tire_model_error * self.utilisation,
+            TireModel::MagicFormula(_) => p.tire_file_error,
         }
     }
 

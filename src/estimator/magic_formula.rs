@@ -1,6 +1,6 @@
 //! The Magic Formula tire option: the normalized forces F0 (the estimator's `F = μ·F0`) from a
 //! `.tir` file's MF 5.2 / PAC2002 coefficients, beside the paper's Dugoff model
-//! (docs/method.md, "Tire option: Magic Formula from a .tir file").
+//! (docs/method.md#magic-formula-option).
 //!
 //! Per wheel, with load F_z, F_z0 = FNOMIN·LFZO, df_z = (F_z − F_z0)/F_z0, slip κ and
 //! tan α (the MF 5.2 α*), zero camber, no turn slip, nominal pressure:
@@ -25,6 +25,7 @@
 //! estimator's slip angles carry no offset. Sign convention: files in the ISO convention
 //! (PKY1 < 0, often PDY1 < 0) and in the adapted one read alike; F_y has the sign of tan α.
 
+use super::magic_shape::ShapeTable;
 use super::tir::{in_range, TirError, TirFile};
 use super::tire::{TireForce, MAX_SLIP_RATIO};
 use super::trig;
@@ -35,7 +36,7 @@ const LOAD_CHECK_FACTOR: f64 = 2.0;
 
 /// The Magic Formula coefficients the normalized model needs, with the file's scalings
 /// folded in.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct MagicFormula {
     fz0: f64,
     c_x: f64,
@@ -53,6 +54,10 @@ pub struct MagicFormula {
     rby: [f64; 2],
     rcy1: f64,
     rey: [f64; 2],
+    /// The pure-slip shapes g(u) = sin(C atan(u − E(u − atan u))) tabulated, where E does
+    /// not depend on the load (F_x driving and braking, F_y); `None`: evaluate the formula.
+    shape_x: Option<[ShapeTable; 2]>,
+    shape_y: Option<ShapeTable>,
 }
 
 /// Sections of a `.tir` file the model reads.
@@ -116,7 +121,7 @@ impl MagicFormula {
             in_range("RBY1*LYKA", req(LAT, "RBY1")? * scale("LYKA")?, 0.0, 1.0e3)?,
             req(LAT, "RBY2")?,
         ];
-        let mf = MagicFormula {
+        let mut mf = MagicFormula {
             fz0,
             c_x,
             pdx,
@@ -132,8 +137,21 @@ impl MagicFormula {
             rby,
             rcy1: in_range("RCY1", req(LAT, "RCY1")?, 0.0, 2.0)?,
             rey: [opt(LAT, "REY1")?, opt(LAT, "REY2")?],
+            shape_x: None,
+            shape_y: None,
         };
         mf.check()?;
+        if mf.pex[1] == 0.0 && mf.pex[2] == 0.0 {
+            if let (Some(drive), Some(brake)) = (
+                ShapeTable::new(mf.c_x, mf.e_x(0.0, 1.0)),
+                ShapeTable::new(mf.c_x, mf.e_x(0.0, -1.0)),
+            ) {
+                mf.shape_x = Some([drive, brake]);
+            }
+        }
+        if mf.pey[1] == 0.0 {
+            mf.shape_y = ShapeTable::new(mf.c_y, mf.e_y(0.0));
+        }
         Ok(mf)
     }
 
@@ -234,17 +252,21 @@ impl MagicFormula {
     /// Everything of one wheel that depends on its load and slip angle only, so that
     /// several slip ratios at the same load (the 3-point rule of `vehicle`) share it.
     #[inline]
-    pub fn at(&self, fz: f64, alpha: f64) -> WheelCurve {
+    pub fn at(&self, fz: f64, alpha: f64) -> WheelCurve<'_> {
         let fz = fz.max(0.0);
         let dfz = (fz - self.fz0) / self.fz0;
         let tan_a = alpha.tan();
         let d_y = self.mu_y(dfz).max(0.0) * fz;
         let k_y = self.k_y(fz);
-        let fy0 = magic(k_y, self.c_y, d_y, self.e_y(dfz), tan_a);
+        let fy0 = match &self.shape_y {
+            Some(g) if d_y > 0.0 && k_y > 0.0 => d_y * g.eval(k_y / (self.c_y * d_y) * tan_a),
+            _ => magic(k_y, self.c_y, d_y, self.e_y(dfz), tan_a),
+        };
         let b_yk = self.rby[0] / (1.0 + (self.rby[1] * tan_a).powi(2)).sqrt();
         let d_x = self.mu_x(dfz).max(0.0) * fz;
         let k_x = self.k_x(fz, dfz).max(0.0);
         WheelCurve {
+            shape_x: self.shape_x.as_ref(),
             d_x,
             c_x: self.c_x,
             b_x: if d_x > 0.0 {
@@ -274,7 +296,8 @@ impl MagicFormula {
 
 /// One wheel's Magic Formula curves at a fixed load and slip angle.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WheelCurve {
+pub struct WheelCurve<'a> {
+    shape_x: Option<&'a [ShapeTable; 2]>,
     d_x: f64,
     c_x: f64,
     /// B_x = K_x/(C_x D_x), 0 without load.
@@ -291,7 +314,7 @@ pub struct WheelCurve {
     e_yk: f64,
 }
 
-impl WheelCurve {
+impl WheelCurve<'_> {
     /// F0 at the estimator's slip ratio λ = (ωR − v)/max(ωR, v), converted to the MF's
     /// κ = (ωR − v)/v: κ = λ/(1 − λ) when driving, λ when braking.
     #[inline]
@@ -302,12 +325,14 @@ impl WheelCurve {
         } else {
             lambda
         };
-        let e_x = if kappa >= 0.0 {
-            self.e_drive
-        } else {
-            self.e_brake
+        let drive = kappa >= 0.0;
+        let fx0 = match self.shape_x {
+            Some(g) => self.d_x * g[if drive { 0 } else { 1 }].eval(self.b_x * kappa),
+            None => {
+                let e_x = if drive { self.e_drive } else { self.e_brake };
+                self.d_x * trig::sin(self.c_x * trig::atan(shaped(self.b_x * kappa, e_x)))
+            }
         };
-        let fx0 = self.d_x * trig::sin(self.c_x * trig::atan(shaped(self.b_x * kappa, e_x)));
         let b_xa = self.rbx[0] / (1.0 + (self.rbx[1] * kappa).powi(2)).sqrt();
         TireForce {
             fx: fx0 * weight(b_xa, self.c_xa, self.e_xa, self.tan_a),

@@ -18,6 +18,7 @@ pub mod aukf;
 pub mod fusion;
 pub mod linalg;
 pub mod magic_formula;
+mod magic_shape;
 pub mod params;
 pub mod rack_mu;
 pub mod rack_observer;

@@ -22,7 +22,7 @@ use super::magic_formula::{MagicFormula, WheelCurve};
 use super::params::Params;
 
 /// Where the AUKF's normalized forces F0 come from (parameter `tireModel`).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum TireModel {
     /// The paper's normalized Dugoff model with `longitudinalStiffness` and
     /// `corneringStiffness` (`tireModel = 0`).
@@ -34,14 +34,14 @@ pub enum TireModel {
 /// One wheel's F0 curve over the slip ratio at a fixed load and slip angle: the 3-point rule
 /// over the slip-ratio error evaluates it three times and shares what depends on the load.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum WheelTire {
+pub enum WheelTire<'a> {
     Dugoff {
         fz: f64,
         c_x: f64,
         c_y: f64,
         alpha: f64,
     },
-    MagicFormula(WheelCurve),
+    MagicFormula(WheelCurve<'a>),
 }
 
 impl TireModel {
@@ -55,7 +55,7 @@ impl TireModel {
 
     /// The curve of a wheel with load `fz` [N] and slip angle `alpha` [rad].
     #[inline]
-    pub fn wheel(&self, fz: f64, alpha: f64) -> WheelTire {
+    pub fn wheel(&self, fz: f64, alpha: f64) -> WheelTire<'_> {
         match self {
             TireModel::Dugoff { c_x, c_y } => WheelTire::Dugoff {
                 fz,
@@ -68,7 +68,7 @@ impl TireModel {
     }
 }
 
-impl WheelTire {
+impl WheelTire<'_> {
     /// F0 at slip ratio `lambda`.
     #[inline]
     pub fn normalized(&self, lambda: f64) -> TireForce {

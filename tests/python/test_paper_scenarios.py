@@ -31,7 +31,8 @@ def test_s1_large_angle_matches_paper_table3(paper_run, mu):
     "known gap (docs/experiments.md, attribution): the tire-curve form. The plant's Magic-Formula "
     "curve lies 4 % below Dugoff's linear branch at μ 0.85 and above its tail at 0.32; measured "
     "4.1 % / 5.8 % vs the paper's 2.9 % / 5.3 %. The same runs on a Dugoff-curve plant read "
-    "0.7 % / 0.2 % (tests/python/test_tire_attribution.py)"))
+    "0.7 % / 0.2 % (tests/python/test_tire_attribution.py). With tireModel 1 and the plant's own .tir "
+    "the values hold (test_s1_small_angle_matches_paper_table3_with_the_matching_tir)"))
 @pytest.mark.parametrize("mu", paper.MUS)
 def test_s1_small_angle_matches_paper_table3(paper_run, mu):
     _, m = run(paper_run, paper.Case("S1", mu, "sim", 1, "force"))
@@ -123,3 +124,39 @@ def test_force_mode_valid_where_sigma_supports_it(paper_run, preset):
     _, m = run(paper_run, paper.Case("S1", 0.85, preset, 1, "force"))
     for level in ("small", "large"):
         assert m[level].valid_share >= 0.9, m[level]
+
+
+# --- Tire option: the plant on resources/paper_car.tir, the estimator on the same file ---------
+# (tireModel 1). The model mismatch that keeps the Dugoff estimator above Table 3's small-angle
+# values is gone, so the paper's values hold as they stand.
+
+
+@pytest.mark.parametrize("mu", paper.MUS)
+def test_s1_small_angle_matches_paper_table3_with_the_matching_tir(fmu_path, mu):
+    _, m = run(fmu_path, paper.Case("S1", mu, "sim", 1, "force", tire="tir"))
+    assert m["small"].rel_err <= TABLE3[mu][0], m["small"]
+    assert m["large"].rel_err <= TABLE3[mu][1], m["large"]
+
+
+# S2 HIL with the matching .tir is no worse than the default set-up (Dugoff estimator, plant's own
+# curve) measured before the option existed: 1.5 % / 0.3 % at μ 0.85, 3.2 % / 1.2 % at 0.32
+# (results/table.md), plus 0.5 points for seed and platform variation; and within Table 4.
+TABLE4_TODAY = {0.85: (0.015, 0.003), 0.32: (0.032, 0.012)}
+
+
+@pytest.mark.parametrize("mu", paper.MUS)
+def test_s2_hil_with_the_matching_tir_no_worse_than_before(fmu_path, mu):
+    _, m = run(fmu_path, paper.Case("S2", mu, "hil", 1, "force", tire="tir"))
+    for i, level in enumerate(("small", "large")):
+        assert m[level].rel_err <= TABLE4_TODAY[mu][i] + 0.005, m[level]
+        assert m[level].rel_err <= TABLE4[mu][i], m[level]
+
+
+@pytest.mark.parametrize("tire", ["tir", "tir_ky+10", "dugoff"])
+def test_tire_option_never_valid_when_more_than_ten_percent_off(fmu_path, tire):
+    # The option may change how often the estimate is valid, never whether a valid one is
+    # right: not one valid sample outside ±10 % (S1 hil μ 0.32: the case with the largest
+    # AUKF error of the tire-option runs).
+    res, _ = run(fmu_path, paper.Case("S1", 0.32, "hil", 1, "force", tire=tire))
+    v = valid_violations(res, 0.10)
+    assert v["violations"] == 0, v
