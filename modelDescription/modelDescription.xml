@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{b2ac9485-0cfb-35ed-3ac1-678daad05411}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{8a55e059-6b61-18ca-b495-b02bca610d86}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -409,10 +409,14 @@
       <Integer start="0" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 85 -->
+    <ScalarVariable name="tireFileError" valueReference="1060" description="With tireModel 1: 1-sigma relative error of the .tir file&apos;s normalized force against the real tire, at any friction utilisation (a stiffness error shows in the linear range, a peak error near saturation, and both map 1:1 onto mu); enters the AUKF&apos;s muStd as a bias bound that no averaging removes, in place of tireModelError. Choice: 0.05, so that a file of unknown fit quality alone never makes the small-angle estimate valid (maxValidRelStd 0.05); set it to the fit&apos;s known error." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.05" min="0" max="1"/>
+    </ScalarVariable>
+    <!-- index 86 -->
     <ScalarVariable name="rackTableFile" valueReference="2000" description="Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>
-    <!-- index 86 -->
+    <!-- index 87 -->
     <ScalarVariable name="tireFile" valueReference="2001" description="Magic Formula .tir file read when tireModel = 1: empty for resources/paper_car.tir (the paper&apos;s car), else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>
