@@ -125,12 +125,12 @@ fn variable_table_follows_the_host_rules() {
             );
         }
     }
-    // Every core parameter plus rackTableFile, and the I/O names exactly.
+    // Every core parameter plus the files rackTableFile and tireFile, and the I/O names exactly.
     assert_eq!(
         vars.iter()
             .filter(|v| v.causality == Causality::Parameter)
             .count(),
-        PARAMS.len() + 1
+        PARAMS.len() + 2
     );
     let io: Vec<&str> = vars
         .iter()
