@@ -164,7 +164,11 @@ fn bench_full_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("estimator_step");
     for (name, est, delta) in [
         ("aukf", bench::estimator(1), DELTA_AUKF),
-        ("aukf_magic_formula", bench::magic_formula_estimator(), DELTA_AUKF),
+        (
+            "aukf_magic_formula",
+            bench::magic_formula_estimator(),
+            DELTA_AUKF,
+        ),
         ("rack", bench::estimator(1), DELTA_RACK),
     ] {
         let (mut est, inputs) = setup_with(est, delta);

@@ -68,10 +68,7 @@ fn magic_formula_step_never_allocates() {
     )
     .unwrap();
     let mf = MagicFormula::from_tir_text(&text).unwrap();
-    count_step_allocations(
-        p,
-        Estimator::with_tire(p, core_table(), Some(mf)).unwrap(),
-    );
+    count_step_allocations(p, Estimator::with_tire(p, core_table(), Some(mf)).unwrap());
 }
 
 /// Steps `e` 20,000 times through three steering levels, a burst of NaN input and a change

@@ -278,7 +278,9 @@ fn read_text(path: &Path, limit: u64, what: &str) -> Result<(String, [u8; 32]), 
     let file = File::open(path).map_err(|e| format!("{what}: cannot open: {e}"))?;
     let len = file.metadata().map_err(|e| format!("{what}: {e}"))?.len();
     if len > limit {
-        return Err(format!("{what}: {len} bytes exceeds the {limit}-byte limit"));
+        return Err(format!(
+            "{what}: {len} bytes exceeds the {limit}-byte limit"
+        ));
     }
     let mut bytes = Vec::with_capacity(len as usize);
     // The limit holds even if the file grows between the size check and the read.

@@ -132,8 +132,8 @@ def test_force_mode_valid_where_sigma_supports_it(paper_run, preset):
 
 
 @pytest.mark.parametrize("mu", paper.MUS)
-def test_s1_small_angle_matches_paper_table3_with_the_matching_tir(fmu_path, mu):
-    _, m = run(fmu_path, paper.Case("S1", mu, "sim", 1, "force", tire="tir"))
+def test_s1_small_angle_matches_paper_table3_with_the_matching_tir(paper_run, mu):
+    _, m = run(paper_run, paper.Case("S1", mu, "sim", 1, "force", tire="tir"))
     assert m["small"].rel_err <= TABLE3[mu][0], m["small"]
     assert m["large"].rel_err <= TABLE3[mu][1], m["large"]
 
@@ -145,18 +145,18 @@ TABLE4_TODAY = {0.85: (0.015, 0.003), 0.32: (0.032, 0.012)}
 
 
 @pytest.mark.parametrize("mu", paper.MUS)
-def test_s2_hil_with_the_matching_tir_no_worse_than_before(fmu_path, mu):
-    _, m = run(fmu_path, paper.Case("S2", mu, "hil", 1, "force", tire="tir"))
+def test_s2_hil_with_the_matching_tir_no_worse_than_before(paper_run, mu):
+    _, m = run(paper_run, paper.Case("S2", mu, "hil", 1, "force", tire="tir"))
     for i, level in enumerate(("small", "large")):
         assert m[level].rel_err <= TABLE4_TODAY[mu][i] + 0.005, m[level]
         assert m[level].rel_err <= TABLE4[mu][i], m[level]
 
 
 @pytest.mark.parametrize("tire", ["tir", "tir_ky+10", "dugoff"])
-def test_tire_option_never_valid_when_more_than_ten_percent_off(fmu_path, tire):
+def test_tire_option_never_valid_when_more_than_ten_percent_off(paper_run, tire):
     # The option may change how often the estimate is valid, never whether a valid one is
     # right: not one valid sample outside ±10 % (S1 hil μ 0.32: the case with the largest
     # AUKF error of the tire-option runs).
-    res, _ = run(fmu_path, paper.Case("S1", 0.32, "hil", 1, "force", tire=tire))
+    res, _ = run(paper_run, paper.Case("S1", 0.32, "hil", 1, "force", tire=tire))
     v = valid_violations(res, 0.10)
     assert v["violations"] == 0, v
