@@ -146,8 +146,8 @@ def tire_tables(runs, mode):
     for title, cell in (
         ("Fused μ (`mu`), rel. error", lambda r, seg: pct(r.m[seg].rel_err)),
         ("AUKF alone (`muAukf`), rel. error", lambda r, seg: pct(r.m_aukf[seg].rel_err)),
-        ("valid share / samples flagged valid while > 10 % off", lambda r, seg:
-            f"{pct(r.m[seg].valid_share)} / {r.violations['violations']}"),
+        ("valid share / samples of the level flagged valid while > 10 % off", lambda r, seg:
+            f"{pct(r.m[seg].valid_share)} / {level_violations(r, seg)}"),
     ):
         out += [f"**{title}**", "", head, rule]
         for scenario in paper.LEVELS:
@@ -160,6 +160,14 @@ def tire_tables(runs, mode):
     return out
 
 
+def level_violations(r, seg):
+    """Samples of one steering level flagged valid while the fused μ is > 10 % off."""
+    t0, t1 = next((a, b) for name, a, b in paper.segments(r.case.scenario) if name == seg)
+    t, o = r.time, r.outputs
+    w = (t >= t0) & (t < t1) & (o["valid"] > 0.5)
+    return int((np.abs(o["mu"][w] - r.truth["mu"][w]) > 0.10 * r.truth["mu"][w]).sum())
+
+
 def second_plant_table(runs):
     """S1 sim on the brush plant: Dugoff vs a Magic Formula fitted to the brush tire."""
     out = ["### Tire option on the second plant (`roadsim.plants.brush`)", "",
@@ -169,7 +177,7 @@ def second_plant_table(runs):
            "`tests/fixtures/tir/brush_compact.tir` fitted to the brush curve (its header gives the fit). "
            "The shipped rack table is the first car's, so only the small (AUKF) level is compared.", "",
            "| μ | estimator tire | AUKF rel. (2.22°) | fused rel. (2.22°) | valid share (2.22°) "
-           "| samples flagged valid while > 10 % off (whole run) |",
+           "| samples at 2.22° flagged valid while > 10 % off |",
            "|---|---|---|---|---|---|"]
     for mu in paper.MUS:
         for t in ("tir", "dugoff"):
@@ -177,7 +185,7 @@ def second_plant_table(runs):
             m, ma = r.m["small"], r.m_aukf["small"]
             label = "Magic Formula fit" if t == "tir" else "Dugoff"
             out.append(f"| {mu} | {label} | {pct(ma.rel_err)} | {pct(m.rel_err)} | {pct(m.valid_share)} "
-                       f"| {r.violations['violations']} |")
+                       f"| {level_violations(r, 'small')} |")
     return out
 
 

@@ -90,7 +90,7 @@ impl Estimator {
         params.validate()?;
         let tire = match (params.tire_model, magic_formula) {
             (0, _) => TireModel::dugoff(&params),
-            (_, Some(mf)) => TireModel::MagicFormula(mf),
+            (_, Some(mf)) => TireModel::MagicFormula(Arc::new(mf)),
             (_, None) => return Err("tireModel = 1 needs a Magic Formula tire (tireFile)".into()),
         };
         let mut e = Estimator {

@@ -18,6 +18,8 @@
 /// |λ| = 0.95 is locked or spinning and carries no information a Dugoff tire could use.
 pub const MAX_SLIP_RATIO: f64 = 0.95;
 
+use std::sync::Arc;
+
 use super::magic_formula::{MagicFormula, WheelCurve};
 use super::params::Params;
 
@@ -27,8 +29,9 @@ pub enum TireModel {
     /// The paper's normalized Dugoff model with `longitudinalStiffness` and
     /// `corneringStiffness` (`tireModel = 0`).
     Dugoff { c_x: f64, c_y: f64 },
-    /// A `.tir` file's Magic Formula (`tireModel = 1`).
-    MagicFormula(MagicFormula),
+    /// A `.tir` file's Magic Formula (`tireModel = 1`); shared, so that cloning an
+    /// estimator (state save and load) copies no coefficients.
+    MagicFormula(Arc<MagicFormula>),
 }
 
 /// One wheel's F0 curve over the slip ratio at a fixed load and slip angle: the 3-point rule

@@ -404,37 +404,43 @@ fn build() -> Vec<Variable> {
             binding: Binding::Param(i),
         });
     }
-    vars.push(Variable {
-        name: "rackTableFile",
-        vr: VR_RACK_TABLE_FILE,
-        ty: VarType::String,
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        initial: Some(Initial::Exact),
-        unit: "",
-        display_unit: "",
-        start: Some(Start::Text("")),
-        min: None,
-        max: None,
-        description: "Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU's resources folder) or file: URI.",
-        binding: Binding::RackTableFile,
-    });
-    vars.push(Variable {
-        name: "tireFile",
-        vr: VR_TIRE_FILE,
-        ty: VarType::String,
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        initial: Some(Initial::Exact),
-        unit: "",
-        display_unit: "",
-        start: Some(Start::Text("")),
-        min: None,
-        max: None,
-        description: "Magic Formula .tir file read when tireModel = 1: empty for resources/paper_car.tir (the paper's car), else a path (relative to the FMU's resources folder) or file: URI.",
-        binding: Binding::TireFile,
-    });
+    vars.push(file_parameter(
+        "rackTableFile",
+        VR_RACK_TABLE_FILE,
+        "Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU's resources folder) or file: URI.",
+        Binding::RackTableFile,
+    ));
+    vars.push(file_parameter(
+        "tireFile",
+        VR_TIRE_FILE,
+        "Magic Formula .tir file read when tireModel = 1: empty for resources/paper_car.tir (the paper's car), else a path (relative to the FMU's resources folder) or file: URI.",
+        Binding::TireFile,
+    ));
     vars
+}
+
+/// A fixed String parameter naming a file, empty by default (the shipped one).
+fn file_parameter(
+    name: &'static str,
+    vr: u32,
+    description: &'static str,
+    binding: Binding,
+) -> Variable {
+    Variable {
+        name,
+        vr,
+        ty: VarType::String,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        initial: Some(Initial::Exact),
+        unit: "",
+        display_unit: "",
+        start: Some(Start::Text("")),
+        min: None,
+        max: None,
+        description,
+        binding,
+    }
 }
 
 /// The full table, in model-description order (inputs, outputs, parameters).
