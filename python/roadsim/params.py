@@ -125,7 +125,8 @@ class PlantParams(DerivedQuantities):
     def packed(self, mode: str) -> np.ndarray:
         """Every number as a one-element structured array, the form the compiled kernels take.
 
-        Fields: the float fields above, the derived quantities (wheelbase, rack_gain, ...),
+        Fields: the float fields above, the derived quantities (wheelbase, rack_gain, ...), the
+        `.tir` coefficients `tir_*` (`roadsim.tir.packed_values`, zeros without `tire_file`),
         `force_mode` (1 for μ mode `force`, 0 for `peak`) and `shape` (index in tire.SHAPES).
         """
         from . import tir, tire
