@@ -54,7 +54,7 @@ bench:
 # The lint gate (CI runs it before the tests).
 lint: venv
 	$(CARGO) fmt --all --check
-	$(CARGO) clippy --all-targets -- -D warnings
+	$(CARGO) clippy --workspace --all-targets -- -D warnings
 	$(VENV)/bin/ruff check python tests examples tools
 
 clean:
