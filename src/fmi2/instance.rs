@@ -490,7 +490,7 @@ impl Instance {
         let setting = setting
             .to_str()
             .map_err(|_| format!("{name} is not UTF-8"))?;
-        resources::file_path(&self.resources, setting, default)
+        resources::file_path(&self.resources, setting, default).map_err(|e| format!("{name}: {e}"))
     }
 
     /// The table a `rackTableFile` setting selects, read from disk unless it is the

@@ -242,22 +242,22 @@ pub fn file_path(resources: &Path, setting: &str, default: &str) -> Result<PathB
     if setting.is_empty() {
         return Ok(resources.join(default));
     }
-    Ok(match absolute_table_path(setting, PathStyle::NATIVE)? {
+    Ok(match absolute_file_path(setting, PathStyle::NATIVE)? {
         Some(path) => PathBuf::from(path),
         None => resources.join(setting),
     })
 }
 
-/// A `rackTableFile` setting that names a file outside the resources folder, as a local
-/// path; `None` for a relative setting.
-pub fn absolute_table_path(setting: &str, style: PathStyle) -> Result<Option<String>, String> {
+/// A file setting (`rackTableFile`, `tireFile`) that names a file outside the resources
+/// folder, as a local path; `None` for a relative setting.
+pub fn absolute_file_path(setting: &str, style: PathStyle) -> Result<Option<String>, String> {
     if setting.starts_with("file:") || style.is_absolute(setting) {
         return local_path(setting, style).map(Some);
     }
     // `C:table.json` is relative to drive C's current folder, which a host does not control.
     if style == PathStyle::Windows && drive_of(setting, false).is_some() {
         return Err(format!(
-            "rackTableFile \"{setting}\" is relative to a drive's current folder; give C:\\... or a path inside resources"
+            "\"{setting}\" is relative to a drive's current folder; give C:\\... or a path inside resources"
         ));
     }
     Ok(None)
@@ -407,7 +407,7 @@ mod tests {
     }
 
     #[test]
-    fn rack_table_settings_split_into_absolute_and_relative() {
+    fn file_settings_split_into_absolute_and_relative() {
         for setting in [
             "C:\\t\\table.json",
             "C:/t/table.json",
@@ -415,18 +415,18 @@ mod tests {
             "file:///C:/t.json",
         ] {
             assert!(
-                matches!(absolute_table_path(setting, Windows), Ok(Some(_))),
+                matches!(absolute_file_path(setting, Windows), Ok(Some(_))),
                 "{setting}"
             );
         }
         for setting in ["rack_table_force.json", "sub\\t.json", "sub/t.json"] {
-            assert_eq!(absolute_table_path(setting, Windows), Ok(None), "{setting}");
+            assert_eq!(absolute_file_path(setting, Windows), Ok(None), "{setting}");
         }
-        let e = absolute_table_path("C:t.json", Windows).unwrap_err();
+        let e = absolute_file_path("C:t.json", Windows).unwrap_err();
         assert!(e.contains("current folder"), "{e}");
-        assert_eq!(absolute_table_path("C:\\t.json", Unix), Ok(None));
+        assert_eq!(absolute_file_path("C:\\t.json", Unix), Ok(None));
         assert_eq!(
-            absolute_table_path("/t/table.json", Unix),
+            absolute_file_path("/t/table.json", Unix),
             Ok(Some("/t/table.json".to_string()))
         );
     }
