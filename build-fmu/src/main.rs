@@ -43,12 +43,16 @@ enum Platform {
 }
 
 impl Platform {
+    const ALL: [Platform; 2] = [Platform::Linux64, Platform::Win64];
+
     fn parse(name: &str) -> Result<Platform, String> {
-        match name {
-            "linux64" => Ok(Platform::Linux64),
-            "win64" => Ok(Platform::Win64),
-            _ => Err(format!("unknown platform {name:?} (known: linux64, win64)")),
-        }
+        Self::ALL
+            .into_iter()
+            .find(|p| p.folder() == name)
+            .ok_or_else(|| {
+                let known: Vec<&str> = Self::ALL.iter().map(|p| p.folder()).collect();
+                format!("unknown platform {name:?} (known: {})", known.join(", "))
+            })
     }
 
     fn folder(self) -> &'static str {
