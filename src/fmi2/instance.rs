@@ -325,7 +325,8 @@ impl Instance {
         }
         let target = ticks as u64;
         // Inputs the host set are one sample, however many ticks they are held: the next tick
-        // processes them, later ones hold them (docs/method.md, "Host-step independence").
+        // processes them, later ones hold them until the sample falls due again
+        // (`estimator::sample_hold`).
         while self.run.ticks < target {
             if self.run.new_sample || self.run.core.sample_due(ts) {
                 self.run.core.step(&self.run.inputs, ts);
