@@ -5,9 +5,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
+use test_kit::bench::paper_car_tire;
 use test_kit::rack::core_table;
 use test_kit::scenario::Scenario;
-use RoadAdhesionEstimator::estimator::magic_formula::MagicFormula;
 use RoadAdhesionEstimator::estimator::{Estimator, Params};
 
 struct Counting;
@@ -63,11 +63,7 @@ fn magic_formula_step_never_allocates() {
         tire_model: 1,
         ..Params::default()
     };
-    let text = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/paper_car.tir"),
-    )
-    .unwrap();
-    let mf = MagicFormula::from_tir_text(&text).unwrap();
+    let mf = paper_car_tire();
     count_step_allocations(p, Estimator::with_tire(p, core_table(), Some(mf)).unwrap());
 }
 

@@ -36,16 +36,21 @@ pub fn estimator(filter_type: i32) -> Estimator {
     Estimator::new(params, bench_table()).expect("default parameters are valid")
 }
 
+/// The Magic Formula of the shipped `resources/paper_car.tir`.
+pub fn paper_car_tire() -> MagicFormula {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../resources/paper_car.tir");
+    let text = std::fs::read_to_string(path).expect("resources/paper_car.tir");
+    MagicFormula::from_tir_text(&text).expect("the shipped .tir is valid")
+}
+
 /// Default parameters with the Magic Formula of `resources/paper_car.tir` (tireModel 1).
 pub fn magic_formula_estimator() -> Estimator {
     let params = Params {
         tire_model: 1,
         ..Params::default()
     };
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../resources/paper_car.tir");
-    let text = std::fs::read_to_string(path).expect("resources/paper_car.tir");
-    let mf = MagicFormula::from_tir_text(&text).expect("the shipped .tir is valid");
-    Estimator::with_tire(params, bench_table(), Some(mf)).expect("default parameters are valid")
+    Estimator::with_tire(params, bench_table(), Some(paper_car_tire()))
+        .expect("default parameters are valid")
 }
 
 /// The bench turn at front wheel angle `delta` [rad]: body sideslip −0.02 rad (the rear
