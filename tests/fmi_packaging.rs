@@ -163,7 +163,9 @@ fn variable_table_follows_the_host_rules() {
             "muStd",
             "rackForce",
             "segment",
-            "valid"
+            "valid",
+            "tableMismatch",
+            "tableMismatchStat"
         ]
     );
 }

@@ -26,6 +26,7 @@ pub mod rack_table;
 pub mod sample_hold;
 pub mod signals;
 mod state_io;
+pub mod table_monitor;
 pub mod tir;
 pub mod tire;
 mod trig;
@@ -47,6 +48,7 @@ use rack_mu::RackMuAverage;
 use rack_observer::RackForceObserver;
 use sample_hold::SampleInterval;
 use state_io::{StateReader, StateVisitor, StateWriter};
+use table_monitor::TableMonitor;
 use tire::TireModel;
 use validity::RecoveryTimer;
 
@@ -70,6 +72,8 @@ pub struct Estimator {
     interval: SampleInterval,
     /// The last sample was usable (a held tick extends its recovery time only then).
     sane: bool,
+    /// Whether the table fits the car where μ cannot matter.
+    monitor: TableMonitor,
     outputs: Outputs,
     steps: u64,
 }
@@ -104,6 +108,7 @@ impl Estimator {
             ),
             interval: SampleInterval::default(),
             sane: false,
+            monitor: TableMonitor::default(),
             outputs: Outputs::default(),
             steps: 0,
             params,
@@ -182,6 +187,10 @@ impl Estimator {
         let rack_valid = self
             .rack_mu
             .observe(p, &self.table, &self.observer, u, force, dt);
+        let mismatch = self
+            .monitor
+            .observe(p, &self.table, &self.observer, u, force, dt);
+        let rack_valid = validity::rack_trusted(rack_valid, mismatch);
         let weighting = self.selector.weigh(u.front_wheel_angle.abs(), p);
         self.outputs = self.publish(weighting, aukf_valid, rack_valid);
         self.outputs
@@ -228,6 +237,8 @@ impl Estimator {
                 fused.std,
                 p,
             ),
+            table_mismatch: self.monitor.raised,
+            table_mismatch_stat: self.monitor.stat,
         }
     }
 
@@ -244,6 +255,7 @@ impl Estimator {
         self.rack_mu.visit_state(v, mu_min, mu_max)?;
         self.interval.visit_state(v)?;
         v.bool(&mut self.sane)?;
+        self.monitor.visit_state(v)?;
         self.outputs.visit_state(v)
     }
 

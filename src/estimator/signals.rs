@@ -49,6 +49,10 @@ pub struct Outputs {
     pub segment: Segment,
     /// The excitation supports the current estimate.
     pub valid: bool,
+    /// The rack table does not fit the car ([`super::table_monitor`]).
+    pub table_mismatch: bool,
+    /// The monitor's normalized mismatch statistic z.
+    pub table_mismatch_stat: f64,
 }
 
 impl Segment {
@@ -75,6 +79,8 @@ impl Outputs {
         let mut segment = self.segment as u64;
         v.u64(&mut segment)?;
         self.segment = Segment::from_word(segment)?;
-        v.bool(&mut self.valid)
+        v.bool(&mut self.valid)?;
+        v.bool(&mut self.table_mismatch)?;
+        v.f64(&mut self.table_mismatch_stat)
     }
 }

@@ -1,6 +1,7 @@
 //! Every rule that decides whether an input, a source or the published μ counts as valid:
 //! input sanity, the AUKF's excitation gate, the recovery timers, the rack path's
-//! quasi-static test, the fused source's validity and the σ limits of the published μ.
+//! quasi-static test, the table monitor's veto on the rack μ, the fused source's validity
+//! and the σ limits of the published μ.
 
 use super::params::Params;
 use super::signals::Inputs;
@@ -140,6 +141,11 @@ pub fn yaw_settled(recovery: &RecoveryTimer, p: &Params) -> bool {
 /// quasi-static one the tables store.
 pub fn rack_usable(vehicle_speed: f64, quasi_static: bool) -> bool {
     vehicle_speed >= 0.0 && quasi_static
+}
+
+/// The rack μ counts only while the table fits the car (docs/method.md#table-monitor).
+pub fn rack_trusted(supported: bool, table_mismatch: bool) -> bool {
+    supported && !table_mismatch
 }
 
 /// A fused μ is valid when every source with non-zero weight is.

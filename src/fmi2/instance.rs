@@ -324,6 +324,7 @@ impl Instance {
             return Err(format!("step from t = {t} with h = {h} would run more than {MAX_TICKS_PER_STEP:e} internal ticks; use smaller steps"));
         }
         let target = ticks as u64;
+        let mismatch_before = self.run.core.outputs().table_mismatch;
         // Inputs the host set are one sample, however many ticks they are held: the next tick
         // processes them, later ones hold them until the sample falls due again
         // (`estimator::sample_hold`).
@@ -336,10 +337,27 @@ impl Instance {
             }
             self.run.ticks += 1;
         }
+        self.warn_on_table_mismatch(mismatch_before, end);
         self.run.time = end;
         self.run.last_successful_time = end;
         self.run.last_step_status = status;
         Ok(status)
+    }
+
+    /// One warning per rising edge of `tableMismatch` as the host sees it (at a
+    /// communication point); the step itself succeeds, the estimate says it is invalid.
+    fn warn_on_table_mismatch(&self, before: bool, t: f64) {
+        let o = self.run.core.outputs();
+        if o.table_mismatch && !before {
+            self.logger.log(
+                Category::Warning,
+                &format!(
+                    "fmi2DoStep: at t = {t} s the rack force does not fit the rack table where its mu curves coincide (tableMismatchStat {:.2}, limit {}): the table is for another car, tire or load; the rack mu is invalid until it fits again",
+                    o.table_mismatch_stat,
+                    crate::estimator::table_monitor::RAISE_AT
+                ),
+            );
+        }
     }
 
     pub fn do_step_status(&self) -> fmi2Status {

@@ -9,7 +9,7 @@ use super::types::{
 /// `<LogCategories>`: (name, description). `logAll` is a shortcut for all the others.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logEvents", "Lifecycle: instantiation, initialization, parameter changes, FMU state save and restore, reset."),
-    ("logStatusWarning", "Calls that succeed with fmi2Warning, e.g. communication-point jitter."),
+    ("logStatusWarning", "Calls that succeed with fmi2Warning, e.g. communication-point jitter, and warnings about the estimate: the rack table does not fit the car (tableMismatch rose)."),
     ("logStatusError", "Calls rejected with fmi2Error, with the reason."),
     ("logStatusFatal", "Internal faults (fmi2Fatal); the instance can only be freed."),
     ("logAll", "All of the categories above."),

@@ -325,6 +325,20 @@ pub const OUTPUTS: &[OutputSpec] = &[
         "The current excitation supports the estimate; false while it is held.",
         |o| if o.valid { 1.0 } else { 0.0 }
     ),
+    output!(
+        "tableMismatch",
+        Boolean,
+        "",
+        "The rack-force table does not fit the car: where its mu curves coincide, the observed rack force has stayed beyond the table's error (tableMismatchStat); the rack mu is not valid while it is raised. Clears after the force fits again.",
+        |o| if o.table_mismatch { 1.0 } else { 0.0 }
+    ),
+    output!(
+        "tableMismatchStat",
+        Real,
+        "1",
+        "Observed minus table rack force where the table's mu curves coincide, weighted mean over the last 0.5 s of such driving, in 1-sigma of a consistent table (rackTableForceError and the ESO noise). tableMismatch rises at |value| >= 2 and clears at <= 1, each held 0.2 s; held where there is no such driving.",
+        |o| o.table_mismatch_stat
+    ),
 ];
 
 /// Display unit for a parameter; the core's table carries SI units only.

@@ -264,6 +264,11 @@ impl Fmu {
         let mut out: Vec<f64> = real_outputs().iter().map(|n| self.real(n)).collect();
         out.push(self.integer("segment") as f64);
         out.push(if self.boolean("valid") { 1.0 } else { 0.0 });
+        out.push(if self.boolean("tableMismatch") {
+            1.0
+        } else {
+            0.0
+        });
         out
     }
 

@@ -1,0 +1,347 @@
+//! The table–vehicle consistency monitor: where the table's μ curves coincide, μ cannot
+//! matter, so the observed rack force must match the table to within the table's stated
+//! error. A persistent mismatch (another car's table, a tire change, a heavy load) raises
+//! `tableMismatch`, and the rack μ is not valid while it is raised
+//! (docs/method.md#table-monitor).
+//!
+//! Evidence is a sample where the car is at `minSpeed` or faster, the ESO force is
+//! quasi-static and steady ([`RATE_LIMIT`]), the car corners steadily
+//! ([`SIDESLIP_ACCELERATION_LIMIT`]: the table holds steady cornering), and at the
+//! pre-mean δ̄ ([`PRE_MEAN`]) every curve has data, their spread is
+//! at most `rackTableForceError` and the table's force is at least that error. Its residual
+//! r = sign(δ̄)·F̄_e − F̄ (F̄_e the pre-mean ESO force, F̄ the midpoint of the curves at
+//! (|δ̄|, v)) enters a mean weighted by F̄ and by an exponential
+//! forgetting over [`MEMORY`] of evidence time. The statistic is that mean over its 1-σ for
+//! a consistent table, z = r̄ / √(σ_T² + σ_ESO²): σ_T the table's error (it does not
+//! average away), σ_ESO the ESO noise as it survives the mean. The flag rises after |z| ≥
+//! [`RAISE_AT`] and clears after |z| ≤ [`CLEAR_AT`], each held for [`PERSISTENCE`] of
+//! evidence. Without evidence everything is held: straight driving neither raises nor clears.
+
+use super::params::Params;
+use super::rack_observer::RackForceObserver;
+use super::rack_table::{RackTable, MAX_CURVES};
+use super::signals::Inputs;
+use super::state_io::StateVisitor;
+use super::validity;
+
+/// |z| at which the flag rises: a mismatch of twice the table's stated 1-σ. The measured
+/// error of a calibrated table is at most half of that 1-σ (docs/method.md#rack-sigma), so a
+/// consistent table stays 4× below this; a 20 % scale error reaches it where the force is
+/// 120–150 N, which our own table's coincident region holds from 20 to 90 km/h.
+pub const RAISE_AT: f64 = 2.0;
+
+/// |z| at which a raised flag clears: the table's own 1-σ. The gap to [`RAISE_AT`] keeps the
+/// flag from chattering on a mismatch near the threshold.
+pub const CLEAR_AT: f64 = 1.0;
+
+/// Evidence time [s] a crossing must hold before the flag changes: 70 correlation times of
+/// the ESO error (≈ 3 ms) and 4× its settling allowance, so no noise burst and no single
+/// transient toggles it, and well inside the 1 s a wrong table may take to be flagged.
+pub const PERSISTENCE: f64 = 0.2;
+
+/// Time constant [s] of the forgetting over evidence time: long against the ESO noise (its
+/// residue is ≈ 2 N, far below σ_T), short enough that a table that fits again clears in
+/// about 0.8 s of evidence (|z| from 3 to 1 in ln 3 · 0.5 s, then [`PERSISTENCE`]).
+pub const MEMORY: f64 = 0.5;
+
+/// The monitor's state: the weighted sums, the statistic and the flag.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TableMonitor {
+    /// Σ w g r, Σ w g and Σ (w g)² over the evidence, each sample's w its share of the
+    /// forgetting and g its table force [N·N, N, N²].
+    weighted_residual: f64,
+    weight: f64,
+    weight_sq: f64,
+    /// Normalized mismatch z (0 before any evidence; held without evidence).
+    pub stat: f64,
+    /// The table does not fit the car.
+    pub raised: bool,
+    /// Evidence time for which z has been past the threshold that toggles the flag [s].
+    crossing_for: f64,
+    pre_mean: PreMean,
+}
+
+/// One sample of evidence: the residual and its weight (the table's force there) [N].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Evidence {
+    pub residual: f64,
+    pub weight: f64,
+}
+
+/// Time constant [s] of the matched pre-mean of δ and F̂_e. δ's own noise (0.017° at the
+/// hil preset) is as large as the whole coincident region at 110 km/h; read raw, it flips
+/// the fold sign near δ = 0 and biases the region's samples toward small |δ|. The mean cuts
+/// it ≈ 7× at 1 ms; both signals pass the same filter, so a slow steer does not open a lag
+/// between them (the curves are near linear in δ there).
+pub const PRE_MEAN: f64 = 0.05;
+
+/// Time constant [s] of the slower mean of F̂_e that, against the pre-mean, measures the
+/// force's rate: (F̄_fast − F̄_slow) / (SLOW_MEAN − PRE_MEAN) for a ramp, at any sample
+/// interval (an exponential mean lags a ramp by its time constant less one interval).
+pub const SLOW_MEAN: f64 = 0.15;
+
+/// Largest |dF̂_e/dt| [N/s] at which the car counts as in steady state. The table holds the
+/// steady force; while the force moves the vehicle's yaw and sideslip and the tire's
+/// relaxation lag or lead it: on our plant a 420 N/s ramp read 30 N above the table at
+/// 50 km/h and 20 N below at 80 km/h (≈ 70 ms of lead or lag). At this limit that is at most
+/// 7 N, half the table's error. The rate's own noise is ≈ 40 N/s (hil, 1 ms).
+pub const RATE_LIMIT: f64 = 100.0;
+
+/// Largest |a_y − v_x r| [m/s²] of the pre-mean, and largest |β| [rad], at which the car
+/// counts as cornering steadily, as the table's calibration did: v_x β̇ = a_y − v_x r, so
+/// 0.2 m/s² is a sideslip rate of 0.5°/s at 80 km/h (the hil IMU and gyro biases add
+/// 0.04), and a steady turn inside the coincident region has |β| well below 3°. A car
+/// that drifts or spins through small δ fails one of them.
+pub const SIDESLIP_ACCELERATION_LIMIT: f64 = 0.2;
+pub const SIDESLIP_LIMIT: f64 = 0.05;
+
+/// δ and F̂_e averaged since the ESO last settled at speed: plain means while that is shorter
+/// than their time constants (so nothing from before the stretch is mixed in), exponential
+/// after.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PreMean {
+    pub delta: f64,
+    pub force: f64,
+    pub force_slow: f64,
+    /// a_y − v_x r [m/s²].
+    pub sideslip_acceleration: f64,
+    /// How long the means have run without a break [s].
+    pub since: f64,
+}
+
+impl PreMean {
+    /// Adds a sample; returns the pre-means (δ̄, F̄_e) once the slow mean spans
+    /// [`SLOW_MEAN`] and the force is steady ([`RATE_LIMIT`]).
+    pub fn add(&mut self, u: &Inputs, force: f64, dt: f64) -> Option<(f64, f64)> {
+        self.since += dt;
+        let w = dt / self.since.min(PRE_MEAN);
+        self.delta += w * (u.front_wheel_angle - self.delta);
+        self.force += w * (force - self.force);
+        let a = u.lateral_acceleration - u.vehicle_speed * u.yaw_rate;
+        self.sideslip_acceleration += w * (a - self.sideslip_acceleration);
+        self.force_slow += dt / self.since.min(SLOW_MEAN) * (force - self.force_slow);
+        let rate = (self.force - self.force_slow) / (SLOW_MEAN - PRE_MEAN);
+        let steady = rate.abs() <= RATE_LIMIT
+            && self.sideslip_acceleration.abs() <= SIDESLIP_ACCELERATION_LIMIT
+            && u.sideslip_angle.abs() <= SIDESLIP_LIMIT;
+        (self.since >= SLOW_MEAN && steady).then_some((self.delta, self.force))
+    }
+}
+
+/// The evidence in the pre-means (δ̄, F̄_e), if any: where the curves coincide to within
+/// `rackTableForceError` and the table's force is at least that error (below it, no relative
+/// mismatch short of 100 % can show, and the sign of δ is noise).
+pub fn evidence(
+    p: &Params,
+    table: &RackTable,
+    speed: f64,
+    delta: f64,
+    force: f64,
+) -> Option<Evidence> {
+    let mut f = [0.0; MAX_CURVES];
+    table.curves_at(delta.abs(), speed, &mut f)?;
+    let f = &f[..table.mu_values().len()];
+    let (lo, hi) = f
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+    let error = p.rack_table_force_error;
+    let mid = 0.5 * (lo + hi);
+    // A NaN curve (no data there) fails the test.
+    if !(hi - lo <= error && mid >= error && f.iter().all(|x| x.is_finite())) {
+        return None;
+    }
+    let folded = if delta < 0.0 { -force } else { force };
+    Some(Evidence {
+        residual: folded - mid,
+        weight: mid,
+    })
+}
+
+impl TableMonitor {
+    /// Takes this sample's evidence, if any, and returns whether the flag is raised. The
+    /// pre-means run while the car is at `minSpeed` or faster (below it the tire's
+    /// relaxation time makes the force lag the table) and the ESO is settled; evidence also
+    /// needs the ESO force to be quasi-static. A brief lapse of the quasi-static test (an
+    /// innovation burst) does not restart the means: their rate test covers a moving force.
+    pub fn observe(
+        &mut self,
+        p: &Params,
+        table: &RackTable,
+        observer: &RackForceObserver,
+        u: &Inputs,
+        force: f64,
+        dt: f64,
+    ) -> bool {
+        let v = u.vehicle_speed;
+        if !(v >= p.min_speed && observer.settled()) {
+            self.pre_mean.since = 0.0;
+            return self.raised;
+        }
+        let steady = self.pre_mean.add(u, force, dt);
+        let Some((delta, force)) =
+            steady.filter(|_| validity::rack_usable(v, observer.quasi_static()))
+        else {
+            return self.raised;
+        };
+        if let Some(e) = evidence(p, table, v, delta, force) {
+            self.update(
+                e,
+                observer.force_std().powi(2),
+                observer.force_long_run_variance(),
+                p.rack_table_force_error,
+                dt,
+            );
+        }
+        self.raised
+    }
+
+    /// Adds one sample of evidence over `dt`. `force_var` is the ESO's one-sample error
+    /// variance P⁺ [N²], `force_long_run_var` its long-run variance [N²], `table_error` the
+    /// table's 1-σ [N].
+    pub fn update(
+        &mut self,
+        e: Evidence,
+        force_var: f64,
+        force_long_run_var: f64,
+        table_error: f64,
+        dt: f64,
+    ) {
+        let w = (dt / MEMORY).min(1.0);
+        let wg = w * e.weight;
+        self.weighted_residual = (1.0 - w) * self.weighted_residual + wg * e.residual;
+        self.weight = (1.0 - w) * self.weight + wg;
+        self.weight_sq = (1.0 - w).powi(2) * self.weight_sq + wg * wg;
+        if self.weight > 0.0 {
+            let mean = self.weighted_residual / self.weight;
+            // Correlated noise, as in the rack μ's σ: the long-run variance times the mean's
+            // Σ of squared normalized weights, never more than one sample's own variance.
+            let share = self.weight_sq / (self.weight * self.weight);
+            let noise_var = force_var.min(force_long_run_var * share);
+            let sd = (table_error * table_error + noise_var).sqrt();
+            self.stat = if sd > 0.0 { mean / sd } else { 0.0 };
+        }
+        let crossing = if self.raised {
+            self.stat.abs() <= CLEAR_AT
+        } else {
+            self.stat.abs() >= RAISE_AT
+        };
+        self.crossing_for = if crossing {
+            self.crossing_for + dt
+        } else {
+            0.0
+        };
+        if self.crossing_for >= PERSISTENCE {
+            self.raised = !self.raised;
+            self.crossing_for = 0.0;
+        }
+    }
+
+    /// The dynamic state, in its serialized order. A loaded state the monitor cannot reach
+    /// is refused: a negative weight or time, or Σ(w g)² beyond (Σ w g)².
+    pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
+        v.f64(&mut self.weighted_residual)?;
+        v.f64(&mut self.weight)?;
+        v.f64(&mut self.weight_sq)?;
+        v.f64(&mut self.stat)?;
+        v.bool(&mut self.raised)?;
+        v.f64(&mut self.crossing_for)?;
+        v.f64(&mut self.pre_mean.delta)?;
+        v.f64(&mut self.pre_mean.force)?;
+        v.f64(&mut self.pre_mean.force_slow)?;
+        v.f64(&mut self.pre_mean.sideslip_acceleration)?;
+        v.f64(&mut self.pre_mean.since)?;
+        if V::LOADING
+            && !(self.weight >= 0.0
+                && self.weight_sq >= 0.0
+                && self.weight_sq <= self.weight * self.weight * (1.0 + 1e-12)
+                && self.crossing_for >= 0.0
+                && self.crossing_for < PERSISTENCE
+                && self.pre_mean.since >= 0.0)
+        {
+            return Err(format!(
+                "estimator state: table monitor (weight {}, Σ squared weights {}, crossing for {} s) is unreachable",
+                self.weight, self.weight_sq, self.crossing_for
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// ESO noise as at the hil preset: P⁺ = (27 N)², long-run variance 2.2 P⁺.
+    const P_POST: f64 = 27.0 * 27.0;
+    const LONG_RUN: f64 = 2.2 * P_POST;
+    const SIGMA_T: f64 = 15.0;
+    const DT: f64 = 1.0e-3;
+
+    fn feed(m: &mut TableMonitor, residual: f64, weight: f64, seconds: f64) -> Option<f64> {
+        let mut first = None;
+        for k in 0..(seconds / DT).round() as usize {
+            m.update(Evidence { residual, weight }, P_POST, LONG_RUN, SIGMA_T, DT);
+            if m.raised && first.is_none() {
+                first = Some((k + 1) as f64 * DT);
+            }
+        }
+        first
+    }
+
+    #[test]
+    fn a_constant_mismatch_toggles_after_the_persistence() {
+        let mut m = TableMonitor::default();
+        // 45 N is 3 σ_T: |z| ≥ 2 from the first samples on (noise-free evidence).
+        let t = feed(&mut m, 45.0, 150.0, 1.0).expect("raised");
+        assert!((t - PERSISTENCE).abs() < 0.01, "raised after {t} s");
+        // The ESO's residue after 1 s of evidence adds < 1 % to σ_T.
+        assert!(m.stat > 2.97 && m.stat <= 3.0, "z = {}", m.stat);
+        // The table fits again: z decays with MEMORY to 1, then PERSISTENCE.
+        let mut cleared = None;
+        for k in 0..2000 {
+            m.update(
+                Evidence {
+                    residual: 0.0,
+                    weight: 150.0,
+                },
+                P_POST,
+                LONG_RUN,
+                SIGMA_T,
+                DT,
+            );
+            if !m.raised && cleared.is_none() {
+                cleared = Some((k + 1) as f64 * DT);
+            }
+        }
+        // At most ln 3 memory time constants (the weights still grow, which speeds it up),
+        // then the persistence.
+        let bound = MEMORY * 3.0_f64.ln() + PERSISTENCE;
+        let t = cleared.expect("cleared");
+        assert!(
+            t > PERSISTENCE && t <= bound,
+            "cleared after {t} s, bound {bound}"
+        );
+    }
+
+    #[test]
+    fn a_mismatch_within_the_table_error_never_raises() {
+        let mut m = TableMonitor::default();
+        // 1.9 σ_T for a minute: below RAISE_AT, and the weight changes nothing.
+        for g in [20.0, 200.0] {
+            assert_eq!(feed(&mut m, 28.5, g, 60.0), None);
+        }
+        assert!(m.stat < RAISE_AT);
+    }
+
+    #[test]
+    fn zero_weight_evidence_moves_nothing() {
+        let mut m = TableMonitor::default();
+        feed(&mut m, -60.0, 150.0, 0.1);
+        let z = m.stat;
+        // Weightless residuals (any size) leave the weighted mean and its σ as they were.
+        feed(&mut m, 1.0e4, 0.0, 5.0);
+        assert!((m.stat - z).abs() < 1e-9 * z.abs(), "{} vs {z}", m.stat);
+    }
+}

@@ -1,0 +1,211 @@
+//! The table–vehicle consistency monitor on synthetic forces through the whole estimator:
+//! the real ESO under hil sensor noise (θ_m 2e-4 rad, X_r 2 µm, T_m 0.02 N·m, δ 3e-4 rad)
+//! holding a synthetic rack force, and a table that fits it or is scaled. The test point is
+//! 80 km/h at 0.18°, where the force (≈ 200 N) is what our own table's coincident region
+//! holds at its edge from 20 to 90 km/h, so the scaled tables are detected no more easily
+//! than on the real car.
+
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use test_kit::rack::{table_speeds, CurveFamily, TABLE_MU};
+use test_kit::scenario::Scenario;
+use RoadAdhesionEstimator::estimator::table_monitor::{PERSISTENCE, RAISE_AT};
+use RoadAdhesionEstimator::estimator::{Estimator, Inputs, Outputs, Params, RackTable, Segment};
+
+const DT: f64 = 1.0e-3;
+const SPEED: f64 = 80.0 / 3.6;
+const SMALL: f64 = 0.0032;
+
+/// The core family with its force scaled by `scale` (tanh curves: the amplitude scales the
+/// whole curve).
+fn family(scale: f64) -> CurveFamily {
+    CurveFamily {
+        amplitude: scale * CurveFamily::CORE.amplitude,
+        ..CurveFamily::CORE
+    }
+}
+
+fn table(scale: f64) -> RackTable {
+    let angles: Vec<f64> = (0..=150).map(|i| i as f64 * 0.002).collect();
+    let json = family(scale).table_json(&TABLE_MU, &table_speeds(), &angles, "scaled test table");
+    RackTable::from_json_str(&json).unwrap()
+}
+
+/// A steady turn at `delta` on μ 0.85 whose actuator holds the core family's force.
+fn turn(delta: f64) -> Scenario {
+    Scenario {
+        delta,
+        speed: SPEED,
+        ..Scenario::cornering(0.85)
+    }
+    .steady(&Params::default())
+}
+
+struct Drive {
+    e: Estimator,
+    rng: StdRng,
+    noise: Normal<f64>,
+    t: f64,
+}
+
+impl Drive {
+    fn new(table_scale: f64, seed: u64) -> Self {
+        Drive {
+            e: Estimator::new(Params::default(), table(table_scale)).unwrap(),
+            rng: StdRng::seed_from_u64(seed),
+            noise: Normal::new(0.0, 1.0).unwrap(),
+            t: 0.0,
+        }
+    }
+
+    /// The inputs of a steady turn (a_y = v_x r: the sideslip holds) with hil noise.
+    fn noisy(&mut self, mut u: Inputs) -> Inputs {
+        let mut n = || self.noise.sample(&mut self.rng);
+        u.lateral_acceleration = u.vehicle_speed * u.yaw_rate + 0.05 * n();
+        u.yaw_rate += 0.003 * n();
+        u.front_wheel_angle += 3.0e-4 * n();
+        u.motor_angle += 2.0e-4 * n();
+        u.rack_position += 2.0e-6 * n();
+        u.motor_torque += 0.02 * n();
+        u
+    }
+
+    /// Drives `seconds` of scenario `s`, calling `each` with the time and the outputs.
+    fn run(&mut self, s: &Scenario, seconds: f64, mut each: impl FnMut(f64, &Outputs)) {
+        let p = Params::default();
+        for _ in 0..(seconds / DT).round() as usize {
+            let u = self.noisy(s.inputs(&p, 0.0));
+            let o = self.e.step(&u, DT);
+            self.t += DT;
+            each(self.t, &o);
+        }
+    }
+
+    /// Time from now until the flag first reads `raised`, within `seconds`.
+    fn until(&mut self, s: &Scenario, raised: bool, seconds: f64) -> Option<f64> {
+        let start = self.t;
+        let mut at = None;
+        self.run(s, seconds, |t, o| {
+            if o.table_mismatch == raised && at.is_none() {
+                at = Some(t - start);
+            }
+        });
+        at
+    }
+}
+
+#[test]
+fn a_consistent_table_never_raises_the_flag() {
+    // 200 s of evidence per table (4000 persistence windows, 2·10⁵ ESO samples): the exact
+    // table and tables off by the whole stated error, ±15 N at the test force (scale
+    // 1 ± 15/200). With ESO noise alone the mean's σ is ≈ 2 N, so z stays within ≈ 1 ± 0.2
+    // and RAISE_AT = 2 is ≈ 7σ of the noise away even at the stated error.
+    let s = turn(SMALL);
+    let force = CurveFamily::CORE.force(0.85, SPEED, SMALL);
+    assert!((force - 200.0).abs() < 15.0, "test force {force} N");
+    for (seed, scale) in [(1, 1.0), (2, 1.0 + 15.0 / force), (3, 1.0 - 15.0 / force)] {
+        let mut d = Drive::new(scale, seed);
+        let (mut raised, mut worst) = (0usize, 0.0f64);
+        d.run(&s, 200.0, |t, o| {
+            raised += o.table_mismatch as usize;
+            if t > 1.0 {
+                worst = worst.max(o.table_mismatch_stat.abs());
+            }
+        });
+        eprintln!("table scale {scale:.4}: 200 s, max |z| {worst:.3}, raised {raised} samples");
+        assert_eq!(raised, 0, "table scale {scale}: raised {raised} samples");
+        assert!(
+            worst < 0.7 * RAISE_AT,
+            "table scale {scale}: |z| up to {worst}"
+        );
+        assert!(worst > 0.0, "no evidence was taken");
+    }
+}
+
+#[test]
+fn a_table_scaled_by_0_8_or_1_25_is_flagged_within_1_s() {
+    let s = turn(SMALL);
+    for (seed, scale) in [(4, 0.8), (5, 1.25)] {
+        let mut d = Drive::new(scale, seed);
+        // From start-up: the ESO settles, the means fill, then PERSISTENCE.
+        let t = d.until(&s, true, 1.0);
+        let t = t.unwrap_or_else(|| panic!("table scale {scale}: not flagged within 1 s"));
+        assert!(t >= PERSISTENCE, "table scale {scale}: flagged after {t} s");
+        let z = d.e.outputs().table_mismatch_stat;
+        eprintln!("table scale {scale}: flagged after {t:.3} s, z {z:.2}");
+        // The table too weak reads the car's force above it (z > 0), too strong below.
+        assert_eq!(z > 0.0, scale < 1.0, "table scale {scale}: z = {z}");
+    }
+}
+
+#[test]
+fn the_flag_holds_without_evidence_and_clears_once_the_force_fits() {
+    let mut d = Drive::new(0.8, 6);
+    let small = turn(SMALL);
+    assert!(d.until(&small, true, 1.0).is_some());
+    // Straight driving: the table's force is below its error there, no evidence either way.
+    let straight = turn(0.0);
+    let mut dropped = 0;
+    d.run(&straight, 5.0, |_, o| dropped += !o.table_mismatch as usize);
+    assert_eq!(dropped, 0, "the flag dropped without evidence");
+    // The car now holds the table's own force (a load removed): the weighted mean decays
+    // with MEMORY from z ≈ 2.7 to CLEAR_AT in ≈ 0.5 s, then PERSISTENCE.
+    let fitting = Scenario {
+        rack: family(0.8),
+        ..small
+    };
+    let t = d.until(&fitting, false, 2.0).expect("cleared");
+    eprintln!("cleared {t:.3} s after the force fits");
+    assert!(t < 1.2, "cleared after {t} s");
+}
+
+#[test]
+fn the_rack_mu_is_not_valid_while_the_flag_is_raised() {
+    // Rack segment at 5° after 1 s of small-angle driving: with the fitting table the rack μ
+    // turns valid; with the 1.25 table, never.
+    let large = turn(5.0_f64.to_radians());
+    for (scale, seed) in [(1.0, 7), (1.25, 8)] {
+        let mut d = Drive::new(scale, seed);
+        d.run(&turn(SMALL), 1.0, |_, _| {});
+        let (mut valid, mut flagged, mut rack) = (0usize, 0usize, 0usize);
+        d.run(&large, 2.0, |_, o| {
+            valid += o.valid as usize;
+            flagged += o.table_mismatch as usize;
+            rack += (o.segment == Segment::Rack) as usize;
+        });
+        assert_eq!(rack, 2000);
+        if scale == 1.0 {
+            assert_eq!(flagged, 0);
+            assert!(valid > 1000, "fitting table: {valid} valid samples of 2000");
+        } else {
+            assert_eq!(flagged, 2000, "the flag must hold in the rack segment");
+            assert_eq!(valid, 0, "1.25 table: {valid} valid samples");
+        }
+    }
+}
+
+#[test]
+fn a_saved_state_continues_the_monitor_exactly() {
+    let mut d = Drive::new(1.25, 9);
+    let s = turn(SMALL);
+    d.run(&s, 0.5, |_, _| {});
+    let mut saved = Vec::new();
+    d.e.save_state(&mut saved);
+    let mut twin = Estimator::new(Params::default(), table(1.25)).unwrap();
+    twin.load_state(&saved).unwrap();
+    let p = Params::default();
+    for _ in 0..500 {
+        let u = d.noisy(s.inputs(&p, 0.0));
+        let (a, b) = (d.e.step(&u, DT), twin.step(&u, DT));
+        assert_eq!(a.table_mismatch, b.table_mismatch);
+        assert_eq!(
+            a.table_mismatch_stat.to_bits(),
+            b.table_mismatch_stat.to_bits()
+        );
+    }
+    assert!(
+        d.e.outputs().table_mismatch,
+        "the run crossed the rising edge"
+    );
+}
