@@ -400,7 +400,7 @@ fn load_rejects_a_wrong_length_or_marker_and_keeps_the_state() {
     assert!(e.load_state(&bad).unwrap_err().contains("RAESTAT1"));
     let mut bad_flag = blob.clone();
     let n = bad_flag.len();
-    bad_flag[n - 8] = 7; // the final word is the `valid` flag
+    bad_flag[n - 24] = 7; // `valid`, before the outputs' `tableMismatch` and its statistic
     assert!(e
         .load_state(&bad_flag)
         .unwrap_err()
