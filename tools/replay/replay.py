@@ -24,17 +24,13 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
-try:
-    import roadsim  # noqa: F401
-except ImportError:  # running from a checkout without an installed roadsim
-    sys.path.insert(0, str(ROOT / "python"))
+from roadsim import paper
+from roadsim.driver import OUTPUTS_BOOL, OUTPUTS_INT, OUTPUTS_REAL, Estimator
+from roadsim.params import PlantParams
+from roadsim.plant import VehiclePlant
+from roadsim.sensors import SIGNALS
 
-from roadsim import paper  # noqa: E402
-from roadsim.driver import OUTPUTS_BOOL, OUTPUTS_INT, OUTPUTS_REAL, Estimator  # noqa: E402
-from roadsim.params import PlantParams  # noqa: E402
-from roadsim.plant import VehiclePlant  # noqa: E402
-from roadsim.sensors import SIGNALS  # noqa: E402
+ROOT = Path(__file__).resolve().parents[2]
 
 RECORD_STEP = 1e-3
 
