@@ -19,6 +19,7 @@ import csv
 import os
 import shutil
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -86,7 +87,10 @@ def _fmu(fmu_path: str):
 class Estimator:
     """A thin, reusable handle on one FMU instance (instantiate → parameters → initialise)."""
 
-    def __init__(self, fmu_path: str, parameters: dict | None = None, instance: str = "estimator"):
+    def __init__(self, fmu_path: str, parameters: dict | None = None, instance: str = "estimator",
+                 outputs: tuple[Sequence[str], Sequence[str], Sequence[str]] | None = None):
+        """`outputs`: the (Real, Integer, Boolean) output names `step` returns; default all of the
+        committed interface's."""
         from fmpy.fmi2 import FMU2Slave
 
         md, unzip = _fmu(fmu_path)
@@ -100,9 +104,10 @@ class Estimator:
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
         self.vr_in = [self._vr(n) for n in SIGNALS]
-        self.vr_real = [self._vr(n) for n in OUTPUTS_REAL]
-        self.vr_int = [self._vr(n) for n in OUTPUTS_INT]
-        self.vr_bool = [self._vr(n) for n in OUTPUTS_BOOL]
+        reals, ints, bools = outputs or (OUTPUTS_REAL, OUTPUTS_INT, OUTPUTS_BOOL)
+        self.vr_real = [self._vr(n) for n in reals]
+        self.vr_int = [self._vr(n) for n in ints]
+        self.vr_bool = [self._vr(n) for n in bools]
 
     def _vr(self, name: str) -> int:
         if name not in self.vars:

@@ -10,8 +10,9 @@
 The plant does not read the estimator's outputs, so a recording made once drives any build.
 A case is replayed with the parameters `roadsim.paper.setup` gives it. At a communication
 step h the inputs are the recorded sample at each communication point (a host that samples
-and holds them); h must be a whole number of recording samples. Every Real output is compared
-as its 64-bit pattern, Integer and Boolean outputs exactly; `compare` exits 1 on any
+and holds them); h must be a whole number of recording samples. Every output both FMUs have
+is compared (those only one has are named), Reals as their 64-bit pattern, Integers and
+Booleans exactly; `compare` exits 1 on any
 difference and prints, per case, the steps compared, the first differing step and the
 largest difference of each Real output.
 """
@@ -24,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from roadsim import paper
+from roadsim import model_description, paper
 from roadsim.driver import OUTPUTS_BOOL, OUTPUTS_INT, OUTPUTS_REAL, Estimator
 from roadsim.params import PlantParams
 from roadsim.plant import VehiclePlant
@@ -63,18 +64,34 @@ def load_recording(path: Path) -> tuple[paper.Case, np.ndarray]:
         return paper.Case(**json.loads(str(z["case"]))), z["inputs"]
 
 
+Outputs = tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]
+
+
+def shared_outputs(fmu_a: str, fmu_b: str) -> tuple[Outputs, tuple[str, ...]]:
+    """The (Real, Integer, Boolean) outputs both FMUs have, in `fmu_a`'s order, and the names
+    only one of them has (an interface change between the builds)."""
+    shared, only = [], []
+    for typ in ("Real", "Integer", "Boolean"):
+        a, b = model_description.outputs(fmu_a, typ), model_description.outputs(fmu_b, typ)
+        shared.append(tuple(n for n in a if n in b))
+        only += [n for n in a + b if n not in a or n not in b]
+    return (shared[0], shared[1], shared[2]), tuple(only)
+
+
 def run(fmu: str, case: paper.Case, inputs: np.ndarray, step: float, parameters: dict | None = None,
-        max_steps: int | None = None) -> np.ndarray:
+        max_steps: int | None = None, outputs: Outputs | None = None) -> np.ndarray:
     """Outputs after each doStep, shape (steps, outputs): Reals as float64, then Integers and
-    Booleans as float64 (exact)."""
+    Booleans as float64 (exact); `outputs` as names by type, default the committed interface's."""
     stride = int(round(step / RECORD_STEP))
     if stride < 1 or abs(stride * RECORD_STEP - step) > 1e-12:
         raise ValueError(f"step {step} s is not a whole number of {RECORD_STEP} s samples")
     samples = inputs[::stride]
     if max_steps is not None:
         samples = samples[:max_steps]
-    est = Estimator(fmu, {**paper.setup(case.mode, case.filter_type), **(parameters or {})})
-    out = np.empty((len(samples), len(OUTPUTS_REAL) + len(OUTPUTS_INT) + len(OUTPUTS_BOOL)))
+    outputs = outputs or (OUTPUTS_REAL, OUTPUTS_INT, OUTPUTS_BOOL)
+    est = Estimator(fmu, {**paper.setup(case.mode, case.filter_type), **(parameters or {})},
+                    outputs=outputs)
+    out = np.empty((len(samples), sum(len(names) for names in outputs)))
     try:
         for k, row in enumerate(samples):
             reals, ints, bools = est.step(k * step, step, dict(zip(SIGNALS, row.tolist())))
@@ -84,11 +101,11 @@ def run(fmu: str, case: paper.Case, inputs: np.ndarray, step: float, parameters:
     return out
 
 
-def differences(a: np.ndarray, b: np.ndarray) -> dict:
-    """Bitwise comparison of two output arrays of equal shape."""
+def differences(a: np.ndarray, b: np.ndarray, outputs: Outputs | None = None) -> dict:
+    """Bitwise comparison of two output arrays of equal shape, columns `outputs` as in `run`."""
     differ = a.view(np.uint64) != b.view(np.uint64)
     rows = np.flatnonzero(differ.any(axis=1))
-    names = OUTPUTS_REAL + OUTPUTS_INT + OUTPUTS_BOOL
+    names = sum(outputs or (OUTPUTS_REAL, OUTPUTS_INT, OUTPUTS_BOOL), ())
     with np.errstate(invalid="ignore"):
         delta = np.abs(a - b)
     return {
@@ -114,12 +131,15 @@ def cmd_compare(args) -> int:
     if not paths:
         print(f"no recordings in {args.recordings} (run `record` first)", file=sys.stderr)
         return 2
+    outputs, only = shared_outputs(args.fmu_a, args.fmu_b)
+    if only:
+        print(f"not compared (in one FMU only): {', '.join(only)}", flush=True)
     total, failed = 0, 0
     for path in paths:
         case, inputs = load_recording(path)
-        a = run(args.fmu_a, case, inputs, args.step, max_steps=args.max_steps)
-        b = run(args.fmu_b, case, inputs, args.step, max_steps=args.max_steps)
-        d = differences(a, b)
+        a = run(args.fmu_a, case, inputs, args.step, max_steps=args.max_steps, outputs=outputs)
+        b = run(args.fmu_b, case, inputs, args.step, max_steps=args.max_steps, outputs=outputs)
+        d = differences(a, b, outputs)
         total += d["steps"]
         failed += d["differing_steps"] > 0
         verdict = "bit-identical" if d["differing_steps"] == 0 else (
