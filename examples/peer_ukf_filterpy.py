@@ -51,7 +51,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # (numpy's inv vs our Cholesky solve, LAPACK's vs our eigen-decomposition, numpy's matrix
 # products in R), so they may differ by rounding, amplified at most mildly by a contracting
 # filter and a model that is continuous in its inputs (clamps, max(0, ·), Dugoff's saturation
-# are kinks, not jumps): 1e-6 is the bound, eight orders above the ~1e-14 this
+# are kinks, not jumps): the bound is 1e-6, eight orders above the ~1e-14 this
 # reaches, and three below the 9e-4 that leaving out the smallest model term (the curvature
 # part of R) costs.
 MU_TOLERANCE = 1.0e-6

@@ -4,7 +4,7 @@
 //! be bit-identical to the same instance run alone. Shared mutable state anywhere in the
 //! library (a static, a cache, a non-reentrant libm call) would show as a difference.
 //!
-//! Size: 100 000 ticks per instance (the size) by default, 1 000 000 with `RAE_LONG=1`.
+//! Size: 100 000 ticks per instance by default, 1 000 000 with `RAE_LONG=1`.
 
 mod fmi_support;
 mod hardening_support;

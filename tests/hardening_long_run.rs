@@ -7,7 +7,7 @@
 //! at the end of each known-force cornering phase no larger at the end of the drive than
 //! at its start (no drift).
 //!
-//! Size: 3 600 000 ticks (the hour) by default, 36 000 000 (10 hours) with `RAE_LONG=1`.
+//! Size: 3 600 000 ticks (one hour at 1 kHz) by default, 36 000 000 (10 hours) with `RAE_LONG=1`.
 //! The only test in this binary, so the RSS is this run's.
 
 mod fmi_support;

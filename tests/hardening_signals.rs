@@ -9,7 +9,7 @@
 //! fresh one on the same sane input: the ESO and the filter recover without
 //! re-instantiation.
 //!
-//! Size: 1 000 000 ticks (the size) by default, 10 000 000 with `RAE_LONG=1`; seed `RAE_SIGNAL_SEED` (7).
+//! Size: 1 000 000 ticks by default, 10 000 000 with `RAE_LONG=1`; seed `RAE_SIGNAL_SEED` (7).
 
 mod fmi_support;
 mod hardening_support;

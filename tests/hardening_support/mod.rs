@@ -15,7 +15,7 @@ use test_kit::rack::CurveFamily;
 
 use crate::fmi_support::{cornering, fixtures, Fmu};
 
-/// The default is the size CI runs: the full sizes, which take under a minute
+/// The default is the size CI runs, which takes under a minute
 /// per binary in the dev profile (opt-level 1); `RAE_LONG=1` selects 10x or more, by hand.
 pub fn size(ci: usize, full: usize) -> usize {
     if std::env::var("RAE_LONG").is_ok_and(|v| v == "1") {

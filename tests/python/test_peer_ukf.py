@@ -38,7 +38,7 @@ def comparison(tmp_path_factory):
 
 def test_filterpy_and_rust_ukf_give_the_same_mu_trajectory(comparison):
     peer, res, _, _ = comparison
-    # The bound; the two differ only by rounding (see MU_TOLERANCE in the script).
+    # MU_TOLERANCE (1e-6): the two differ only by rounding (its comment in the script says why).
     assert res["mu_max_abs_diff"] <= peer.MU_TOLERANCE, res
 
 
