@@ -251,18 +251,19 @@ impl Aukf {
             std: (self.filter.p.sum() / 16.0 * self.consistency.max(1.0))
                 .max(0.0)
                 .sqrt()
-                .hypot(x.mean() * self.tire_model_bias(p)),
+                .hypot(self.tire_model_bias(p, x.mean())),
             valid,
         }
     }
 
-    /// The tire model's relative bias bound: Dugoff's grows with the utilisation
+    /// The tire model's bias bound on μ̂ = `mean`: Dugoff's grows with the utilisation
     /// (`tireModelError`), a `.tir` file's fit error holds at every utilisation
-    /// (`tireFileError`, docs/method.md#tire-file-error).
-    fn tire_model_bias(&self, p: &Params) -> f64 {
+    /// (`tireFileError`, docs/method.md#tire-file-error). Multiplied left to right, as the
+    /// Dugoff bound always was, so its rounding does not change.
+    fn tire_model_bias(&self, p: &Params, mean: f64) -> f64 {
         match self.tire {
-            TireModel::Dugoff { .. } => p.tire_model_error * self.utilisation,
-            TireModel::MagicFormula(_) => p.tire_file_error,
+            TireModel::Dugoff { .. } => mean * p.tire_model_error * self.utilisation,
+            TireModel::MagicFormula(_) => mean * p.tire_file_error,
         }
     }
 
