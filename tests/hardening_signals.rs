@@ -162,7 +162,8 @@ impl Stepper {
 const MU: usize = 0;
 const MU_RACK: usize = 6;
 const RACK_FORCE: usize = 8;
-const VALID: usize = 10;
+/// After the 10 Real outputs and `segment` (`Fmu::outputs`).
+const VALID: usize = 11;
 
 #[test]
 fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
