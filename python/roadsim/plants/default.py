@@ -1,0 +1,40 @@
+"""The first plant (`roadsim.plant.VehiclePlant`) with the calibration capabilities.
+
+`make(mode="peak")` is the `--plant` factory; `mode` is the plant's tire μ scaling
+(`peak` physical, `force` CarSim-like; see roadsim.tire). The plant itself is unchanged:
+this wrapper names it, gives its wheelbase, and rebuilds it with a stiffer speed loop
+for `hold_speed`.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+from ..params import PlantParams
+from ..plant import VehiclePlant
+
+
+class DefaultPlant:
+    def __init__(self, mode: str = "peak", params: PlantParams | None = None):
+        self.mode = mode
+        self.plant = VehiclePlant(params or PlantParams.from_estimator(), mode=mode)
+        self.name = f"roadsim.plant.VehiclePlant (Magic-Formula tire, mode '{mode}')"
+        self.reset = self.plant.reset
+        self.sensors = self.plant.sensors
+        self.step = self.plant.step
+        self.truth = self.plant.truth
+
+    @property
+    def wheelbase(self) -> float:
+        return self.plant.p.wheelbase
+
+    def hold_speed(self, bandwidth: float) -> None:
+        """A critically damped PI at `bandwidth` [1/s] (the loop's gains are per unit m·R)."""
+        p = replace(self.plant.p, speed_kp=2.0 * bandwidth, speed_ki=bandwidth * bandwidth)
+        self.__init__(self.mode, p)
+
+    def estimator_parameters(self) -> dict:
+        return {}  # the estimator's defaults are this plant's numbers (one source: params.rs)
+
+
+def make(mode: str = "peak") -> DefaultPlant:
+    return DefaultPlant(mode)
