@@ -71,11 +71,12 @@ def main(argv=None) -> int:
         if args.map:
             ap.error("--map goes with --plant-fmu")
         spec = PlantSpec(args.plant, _pairs(args.plant_arg, "--plant-arg"))
+    load = os.getloadavg()[0]
     speeds = _floats(args.speeds) or run.SPEEDS_KMH
     mus = _floats(args.mus) or run.MUS
-    tab, curves, wall = run.calibrate(
-        spec, args.fmu, speeds, mus, args.processes, args.scheduler, args.wheelbase,
-        _pairs(args.estimator_param, "--estimator-param"), progress=not args.quiet)
+    est_params = _pairs(args.estimator_param, "--estimator-param")
+    tab, curves, wall = run.calibrate(spec, args.fmu, speeds, mus, args.processes, args.scheduler,
+                                      args.wheelbase, est_params, progress=not args.quiet)
     table.write(tab, args.out)
     cut = [c for c in curves if c.truncations]
     cpu = sum(c.cpu for c in curves)
@@ -90,7 +91,9 @@ def main(argv=None) -> int:
         from .calibration import report
 
         out_dir = args.report or os.path.join("results", "calibration", slug(tab["plant"]))
-        report.write(out_dir, tab, curves, spec, args.fmu, wall, args.out)
+        command = "python -m roadsim.calibrate " + " ".join(sys.argv[1:] if argv is None else argv)
+        report.write(out_dir, tab, curves, spec, args.fmu, wall, args.out, command, args.processes,
+                     args.scheduler, est_params, load)
         print(f"report: {out_dir}/report.md")
     return 0
 

@@ -21,6 +21,11 @@ SPEED_FLOOR = 0.1
 # a sweep near the tire peak turns β by up to 0.02 rad/s, 0.7 m/s² at 120 km/h).
 AY_SLACK = 1.0
 AY_REL = 0.10
+# At the end of the held top, β still drifting by more than 0.001 rad over the last second: the
+# top is past the stable range (a slowly diverging equilibrium at the friction limit drifts
+# 0.002 rad/s and spins when held longer; a settled top drifts < 1e-4 on both test plants).
+HOLD_DRIFT = 0.001
+HOLD_WINDOW = 1.0
 # δ off its command by more than 0.2° (0.0035 rad): the actuator is saturated or lagging.
 DELTA_ERROR = 0.2 * np.pi / 180.0
 # rackForce bit-identical for FROZEN samples in a row while δ moves: the FMU holds its output.
@@ -52,8 +57,9 @@ def _frozen(force, delta):
 
 
 def violations(inputs: dict, delta_cmd: np.ndarray, force: np.ndarray, speed: float,
-               step: float) -> dict:
-    """Reason -> boolean array over the record's samples."""
+               step: float, hold_end: float | None = None) -> dict:
+    """Reason -> boolean array over the record's samples. `hold_end`: time at which a held δ
+    ends, where the state must have settled."""
     beta = inputs["sideslipAngle"]
     vx = inputs["vehicleSpeed"]
     ay = inputs["lateralAcceleration"]
@@ -72,6 +78,12 @@ def violations(inputs: dict, delta_cmd: np.ndarray, force: np.ndarray, speed: fl
     for name, limit in INPUT_LIMITS.items():
         insane |= ~(np.abs(inputs[name]) <= limit)
     out["estimator inputs implausible (held output)"] = insane
+    unsettled = np.zeros(len(force), dtype=bool)
+    k = int(round(hold_end / step)) if hold_end is not None else -1
+    j = k - int(round(HOLD_WINDOW / step))
+    if 0 <= j and k < len(beta) and abs(beta[k] - beta[j]) > HOLD_DRIFT:
+        unsettled[k] = True
+    out["not settled at the held top"] = unsettled
     return out
 
 
@@ -142,3 +154,10 @@ def margins(inputs: dict, delta_cmd: np.ndarray, speed: float, step: float) -> d
         "ay_residual_max": float(np.max(np.abs(ay - vx * r) - AY_REL * np.abs(ay))),
         "delta_error_max": float(np.max(np.abs(inputs["frontWheelAngle"] - delta_cmd))),
     }
+
+
+def hold_drift(inputs: dict, step: float, hold_end: float) -> float:
+    beta = inputs["sideslipAngle"]
+    k = int(round(hold_end / step))
+    j = k - int(round(HOLD_WINDOW / step))
+    return float(abs(beta[k] - beta[j])) if 0 <= j and k < len(beta) else float("nan")

@@ -18,25 +18,26 @@ def _task(args):
     return calibrate_curve(spec, fmu_path, speed, mu, wheelbase, est_params)
 
 
-def _results(tasks, processes: int, scheduler: str | None):
-    """Curves as they complete (any order)."""
+def execute(func, tasks, processes: int, scheduler: str | None, ordered: bool = False):
+    """func(task) for every task, yielded as they complete (in order if `ordered`): on the Dask
+    scheduler at `scheduler`, else on `processes` local worker processes."""
     if scheduler:
         from distributed import Client, as_completed
 
         with Client(scheduler) as client:
-            futures = client.map(_task, tasks, pure=False)
-            for fut in as_completed(futures):
+            futures = client.map(func, tasks, pure=False)
+            for fut in (futures if ordered else as_completed(futures)):
                 yield fut.result()
         return
-    if processes <= 1:
+    if processes <= 1 or len(tasks) <= 1:
         for t in tasks:
-            yield _task(t)
+            yield func(t)
         return
     from multiprocessing import get_context
 
     # spawn: a worker builds its plant from the PlantSpec alone (no state inherited by fork)
-    with get_context("spawn").Pool(processes) as pool:
-        yield from pool.imap_unordered(_task, tasks)
+    with get_context("spawn").Pool(min(processes, len(tasks))) as pool:
+        yield from (pool.imap if ordered else pool.imap_unordered)(func, tasks)
 
 
 def calibrate(spec: PlantSpec, fmu_path: str, speeds_kmh=SPEEDS_KMH, mus=MUS, processes: int = 2,
@@ -51,7 +52,7 @@ def calibrate(spec: PlantSpec, fmu_path: str, speeds_kmh=SPEEDS_KMH, mus=MUS, pr
     tasks = [(spec, fmu_path, v, mu, wheelbase, est_params) for v in speeds for mu in mus]
     t0 = time.time()
     curves = []
-    for c in tqdm(_results(tasks, processes, scheduler), total=len(tasks), disable=not progress,
+    for c in tqdm(execute(_task, tasks, processes, scheduler), total=len(tasks), disable=not progress,
                   desc=f"calibrate {facts.name}"):
         curves.append(c)
     curves.sort(key=lambda c: (c.speed, c.mu))

@@ -10,9 +10,9 @@ cancel to first order).
   deep in saturation. Beyond it there is no data: the table stores null there.
 - The fast part of the sweep takes SWEEP_TIME whatever the speed, so it is equally
   quasi-static in lateral acceleration; around the tire peak (BAND) it is SLOW times slower.
-- Every record is self-checked (`checks`). On the first bad sample the sweep is re-run to the
-  angle reached LOOKBACK before it (the detection lags the loss of stability), up to
-  ATTEMPTS times; the curve is stored up to the last sweep's top and null beyond it.
+- Every record is self-checked (`checks`), the held top included. On the first bad sample the
+  sweep is re-run to the angle reached LOOKBACK before the last calm sample, up to ATTEMPTS
+  times; the curve is stored up to the last passing sweep's top and null beyond it.
 - At 0 km/h the car stands still: the rack force is the μ-independent weight-jacking moment
   plus rack damping, the curves coincide and the table says so.
 - The estimator runs with a minimal bootstrap table (rackTableFile): the ESO's rackForce does
@@ -45,7 +45,10 @@ SWEEP_TIME = 16.0  # up and down together at the fast rate
 # linear-bicycle lateral acceleration v²δ/L lies in BAND·μg (peak ≈ 1.1 μg, ringing past it).
 BAND = (0.5, 2.5)
 SLOW = 3.0
-HOLD = 0.3
+# The top is held HOLD s: a stability test. Past the limit a slow sweep can cross an unstable
+# equilibrium and come back before the divergence shows (the brush plant at 50 km/h, μ 0.4
+# passed 4.8° in a sweep, yet spins within 3 s of a held 4.15°); held, it shows.
+HOLD = 3.0
 SETTLE = 0.2
 OVERSHOOT = 0.05
 STEP = 1e-3
@@ -154,18 +157,16 @@ class _Estimator:
         self.fmu.close()
 
 
-def record(plant, fmu_path: str, est_params: dict, speed: float, mu: float, prof: Sweep,
-           name: str) -> dict:
-    """Run one sweep; arrays of the 13 inputs, the δ command and rackForce per sample."""
-    duration = prof.t_end + SETTLE
-    sc = Scenario(name=f"cal-{speed:.3f}-{mu}", duration=duration, speed=speed, delta=prof,
-                  mu=constant(mu), preset="none")
-    n = int(round(duration / STEP))
+def record_run(plant, fmu_path: str, est_params: dict, sc: Scenario, name: str,
+               watch: bool = True) -> dict:
+    """Run `sc`; arrays of the 13 inputs, the δ command and rackForce per sample. With `watch`,
+    stop ABORT_AFTER after the first sample that fails a continuous check."""
+    n = int(round(sc.duration / STEP))
     est = _Estimator(fmu_path, {"rackTableFile": bootstrap_table(), **est_params})
     inputs = np.empty((n, len(SIGNALS)))
     force = np.empty(n)
     dcmd = np.empty(n)
-    watch = checks.Watch(speed, STEP, int(round(SWEEP_START / STEP)))
+    guard = checks.Watch(sc.speed, STEP, int(round(SWEEP_START / STEP))) if watch else None
     stop = n
     try:
         plant.reset(sc, STEP)
@@ -176,9 +177,9 @@ def record(plant, fmu_path: str, est_params: dict, speed: float, mu: float, prof
                 check_sensors(m, name)
             row = [m[s] for s in SIGNALS]
             inputs[k] = row
-            dcmd[k] = prof(t)
+            dcmd[k] = sc.delta(t)
             force[k] = est.step(t, STEP, row)
-            if stop == n and watch.bad(row, dcmd[k], force[k]):
+            if guard is not None and stop == n and guard.bad(row, dcmd[k], force[k]):
                 stop = min(n, k + int(round(ABORT_AFTER / STEP)))
             if k + 1 >= stop:
                 n = k + 1
@@ -188,6 +189,14 @@ def record(plant, fmu_path: str, est_params: dict, speed: float, mu: float, prof
         est.close()
     return {"inputs": {s: inputs[:n, i] for i, s in enumerate(SIGNALS)},
             "delta_cmd": dcmd[:n], "force": force[:n], "time": np.arange(n) * STEP}
+
+
+def record(plant, fmu_path: str, est_params: dict, speed: float, mu: float, prof: Sweep,
+           name: str) -> dict:
+    """One sweep (`record_run` of the profile at constant speed and μ)."""
+    sc = Scenario(name=f"cal-{speed:.3f}-{mu}", duration=prof.t_end + SETTLE, speed=speed,
+                  delta=prof, mu=constant(mu), preset="none")
+    return record_run(plant, fmu_path, est_params, sc, name)
 
 
 def _smooth(x, n):
@@ -230,26 +239,31 @@ class Curve:
 
 
 def calibrate_curve(spec: PlantSpec, fmu_path: str, speed: float, mu: float,
-                    wheelbase: float | None = None, est_params: dict | None = None) -> Curve:
-    """The self-checked curve of one (speed, μ), built in this process from `spec`."""
+                    wheelbase: float | None = None, est_params: dict | None = None,
+                    angle_max: float | None = None) -> Curve:
+    """The self-checked curve of one (speed, μ), built in this process from `spec`.
+    `angle_max` replaces δ_max(v) as the first sweep's top (a diagnostic: sweep past the limit)."""
     cpu0 = time.process_time()
     plant = spec.build()
     facts = plant_facts(plant, spec, wheelbase)
     if facts.speed_hold:
         plant.hold_speed(SPEED_BANDWIDTH)
     params = {**facts.estimator_parameters, **(est_params or {})}
-    limit = d_max = sweep_limit(speed, facts.wheelbase)
+    limit = d_max = sweep_limit(speed, facts.wheelbase) if angle_max is None else angle_max
     truncations = []
     for _ in range(ATTEMPTS):
         prof = profile(speed, mu, d_max, facts.wheelbase)
         rec = record(plant, fmu_path, params, speed, mu, prof, facts.name)
         active = rec["time"] >= SWEEP_START
-        bad = checks.violations(rec["inputs"], rec["delta_cmd"], rec["force"], speed, STEP)
+        bad = checks.violations(rec["inputs"], rec["delta_cmd"], rec["force"], speed, STEP,
+                                hold_end=prof.t_top + HOLD)
         hit = checks.first_violation({k: v & active for k, v in bad.items()})
         if hit is None and len(rec["time"]) >= int(round((prof.t_end + SETTLE) / STEP)):
             live = {k: v[active] for k, v in rec["inputs"].items()}
-            return Curve(speed, mu, curve_from(rec, prof, d_max), d_max, limit, truncations,
-                         checks.margins(live, rec["delta_cmd"][active], speed, STEP),
+            close_plant(plant)
+            margins = checks.margins(live, rec["delta_cmd"][active], speed, STEP)
+            margins["hold_drift"] = checks.hold_drift(rec["inputs"], STEP, prof.t_top + HOLD)
+            return Curve(speed, mu, curve_from(rec, prof, d_max), d_max, limit, truncations, margins,
                          time.process_time() - cpu0, facts.name)
         k, reason = hit if hit is not None else (len(rec["time"]) - 1, "record ended early")
         t_bad = float(rec["time"][k])
@@ -263,5 +277,12 @@ def calibrate_curve(spec: PlantSpec, fmu_path: str, speed: float, mu: float,
         d_max = min(good / (1.0 + OVERSHOOT), 0.9 * d_max)
         if d_max < MIN_ANGLE:
             break
+    close_plant(plant)
     return Curve(speed, mu, [None] * len(ANGLES), None, limit, truncations, {},
                  time.process_time() - cpu0, facts.name)
+
+
+def close_plant(plant):
+    close = getattr(plant, "close", None)  # FMU plants free their instance
+    if callable(close):
+        close()
