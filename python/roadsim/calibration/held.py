@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..scenario import Scenario, constant
-from .protocol import PlantSpec, plant_facts
 from . import checks
+from .protocol import PlantSpec, plant_facts
 from .sweep import SPEED_BANDWIDTH, STEP, close_plant, record_run
 
 DURATION = 20.0

@@ -103,7 +103,7 @@ def _plot(table, curves, path, speeds_idx, ncols):
 def write(out_dir, table, curves, spec, fmu_path, wall, table_path, command="",
           processes=2, scheduler=None, est_params=None, load_before=None) -> str:
     os.makedirs(out_dir, exist_ok=True)
-    t0, c0 = time.time(), time.process_time()
+    t0 = time.time()
     rows = held_check(spec, fmu_path, table, held_points(table), processes, scheduler, est_params)
     held_wall = time.time() - t0
     _plot(table, curves, os.path.join(out_dir, "curves.png"), list(range(len(table["speeds"]))), 5)
@@ -138,8 +138,9 @@ def write(out_dir, table, curves, spec, fmu_path, wall, table_path, command="",
         for c in cut:
             first = c.truncations[0]
             top = "no data" if c.max_angle is None else f"{c.max_angle * DEG:.2f}"
-            lines.append(f"| {c.speed * 3.6:.0f} | {c.mu:g} | {first['reason']} | {first['delta'] * DEG:.2f} | "
-                         f"{len(c.truncations) + (c.max_angle is not None)} | {top} |")
+            attempts = len(c.truncations) + (c.max_angle is not None)
+            lines.append(f"| {c.speed * 3.6:.0f} | {c.mu:g} | {first['reason']} | "
+                         f"{first['delta'] * DEG:.2f} | {attempts} | {top} |")
         lines.append("")
     full = [c for c in curves if c.margins]
     if full:
@@ -151,13 +152,17 @@ def write(out_dir, table, curves, spec, fmu_path, wall, table_path, command="",
                   "| check | largest | limit |", "|---|---:|---:|"]
         for key, limit in lim.items():
             lines.append(f"| {key} | {max(c.margins[key] for c in full):.4f} | {limit:.4f} |")
-        worst = max(full, key=lambda c: c.margins["speed_error_max"] / max(checks.SPEED_DROP * c.speed, checks.SPEED_FLOOR))
-        lines += [f"| speed_error_max (worst: {worst.speed * 3.6:.0f} km/h) | {worst.margins['speed_error_max']:.4f} m/s | "
-                  f"{max(checks.SPEED_DROP * worst.speed, checks.SPEED_FLOOR):.4f} m/s |", ""]
+        def allowed(c):
+            return max(checks.SPEED_DROP * c.speed, checks.SPEED_FLOOR)
+
+        worst = max(full, key=lambda c: c.margins["speed_error_max"] / allowed(c))
+        lines += [f"| speed_error_max (worst: {worst.speed * 3.6:.0f} km/h) | "
+                  f"{worst.margins['speed_error_max']:.4f} m/s | {allowed(worst):.4f} m/s |", ""]
     lines += ["## Table against held steady states", "",
-              f"δ ramped in 2 s and held for 20 s; the ESO rackForce averaged over the last 5 s, against the "
+              "δ ramped in 2 s and held for 20 s; the ESO rackForce averaged over the last 5 s, against the "
               "table interpolated at that δ.", "",
-              "| v [km/h] | μ | δ [deg] | table [N] | held [N] | error [N] | steady |", "|---:|---:|---:|---:|---:|---:|---|"]
+              "| v [km/h] | μ | δ [deg] | table [N] | held [N] | error [N] | steady |",
+              "|---:|---:|---:|---:|---:|---:|---|"]
     for r in rows:
         lines.append(f"| {r['speed'] * 3.6:.0f} | {r['mu']:g} | {r['angle'] * DEG:.2f} | {r['table']:.1f} | "
                      f"{r['held']:.1f} | {r['error']:+.1f} | {'yes' if r['steady'] else 'no'} |")

@@ -5,9 +5,9 @@ import os
 import time
 
 from ..scenario import KMH
+from . import table
 from .protocol import PlantSpec, plant_facts
 from .sweep import ANGLES, BAND, SLOW, SMOOTH, SPEED_BANDWIDTH, SWEEP_TIME, calibrate_curve
-from . import table
 
 SPEEDS_KMH = tuple(range(0, 125, 5))
 MUS = (0.2, 0.4, 0.6, 0.8, 1.0)
