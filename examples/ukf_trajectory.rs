@@ -32,8 +32,9 @@ const DT: f64 = 1.0e-3;
 /// A one-speed, two-curve table: the plain UKF does not read it, `Estimator::new` needs one.
 fn placeholder_table() -> RackTable {
     RackTable::from_json_str(
-        r#"{"format": "road-adhesion-rack-table", "version": 1, "description": "unused by the UKF",
-            "mu": [0.2, 1.0], "speeds": [0.0], "angles": [0.0, 0.1], "force": [[[0.0, 100.0], [0.0, 500.0]]]}"#,
+        r#"{"format": "road-adhesion-rack-table", "version": 2, "description": "unused by the UKF",
+            "mu": [0.2, 1.0], "speeds": [0.0], "angles": [0.0, 0.1], "maxAngle": [[0.1, 0.1]],
+            "force": [[[0.0, 100.0], [0.0, 500.0]]]}"#,
     )
     .expect("placeholder table is valid")
 }

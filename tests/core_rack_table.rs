@@ -156,7 +156,11 @@ fn malformed_tables_are_rejected_with_the_specific_reason() {
         |v| v["format"] = json!("something-else"),
         "format is \"something-else\"",
     );
-    rejects(|v| v["version"] = json!(2), "version 2 is not supported");
+    rejects(|v| v["version"] = json!(3), "version 3 is not supported");
+    rejects(
+        |v| v["version"] = json!(1),
+        "version 1 is not supported (expected 2)",
+    );
     rejects(
         |v| v["mu"] = json!([0.5]),
         "mu has 1 values, expected 2..=16",
@@ -204,9 +208,13 @@ fn malformed_tables_are_rejected_with_the_specific_reason() {
         |v| v["force"][2][1].as_array_mut().unwrap().truncate(9),
         "force[2][1] has 9 values, expected 151",
     );
-    // JSON cannot spell NaN or Infinity: null is a type error, and an overflowing 1e400 is
-    // refused by the parser ("number out of range") before it could become +∞.
-    rejects(|v| v["force"][3][2][5] = json!(null), "invalid JSON");
+    // JSON cannot spell NaN or Infinity: null means "no data", refused inside maxAngle, and an
+    // overflowing 1e400 is refused by the parser ("number out of range") before it could
+    // become +∞.
+    rejects(
+        |v| v["force"][3][2][5] = json!(null),
+        "force[3][2][5] is null inside maxAngle",
+    );
     rejects(|v| v["extra"] = json!(1), "unknown field `extra`");
     rejects(
         |v| {

@@ -453,8 +453,8 @@ fn missing_or_corrupt_table_makes_instantiate_return_null() {
     let invalid = scratch_dir("invalid-table");
     std::fs::write(
         invalid.join("rack_table.json"),
-        good.replace("\"version\": 1", "\"version\": 7")
-            .replace("\"version\":1", "\"version\":7"),
+        good.replace("\"version\": 2", "\"version\": 7")
+            .replace("\"version\":2", "\"version\":7"),
     )
     .unwrap();
     let uri = file_uri(&invalid);

@@ -121,6 +121,28 @@ fn cases() -> Vec<(&'static str, Vec<u8>, &'static str)> {
             edited(|t| t["extra"] = serde_json::json!(1)),
             "unknown field",
         ),
+        (
+            "format version 1 (no per-curve maxAngle)",
+            edited(|t| t["version"] = serde_json::json!(1)),
+            "version 1 is not supported (expected 2)",
+        ),
+        (
+            "a value past a curve's maxAngle",
+            edited(|t| t["maxAngle"][1][2] = serde_json::json!(0.1)),
+            "force[1][2][21] = ",
+        ),
+        (
+            "null inside a curve's maxAngle",
+            edited(|t| t["force"][3][0][7] = serde_json::Value::Null),
+            "force[3][0][7] is null inside maxAngle",
+        ),
+        (
+            "maxAngle row missing",
+            edited(|t| {
+                t["maxAngle"].as_array_mut().unwrap().pop();
+            }),
+            "maxAngle has 4 speed rows, expected 5",
+        ),
         ("not UTF-8", vec![0xff, 0xfe, b'{', b'}'], "not UTF-8"),
         (
             "nested 100000 deep",
@@ -241,7 +263,7 @@ fn a_100_mb_table_is_refused_unread() {
     // Real content, not a sparse file: a JSON array of 100 MB of numbers.
     {
         let mut w = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
-        w.write_all(b"{\"format\":\"road-adhesion-rack-table\",\"version\":1,\"mu\":[")
+        w.write_all(b"{\"format\":\"road-adhesion-rack-table\",\"version\":2,\"mu\":[")
             .unwrap();
         let chunk = "0.123456789,".repeat(8192);
         while w.get_ref().metadata().unwrap().len() < 100_000_000 {

@@ -12,6 +12,11 @@
 //!
 //! Where the bracketing curves are closer than the force resolution (below ~2.2° they
 //! coincide), or outside the table's angle or speed range, μ is reported not identifiable.
+//!
+//! Format version 2: each curve holds data up to its `maxAngle` (the last angle of a sweep
+//! that passed the calibration's self-checks) and null beyond. A curve without data at the
+//! query drops out of the inversion; μ is identified only inside a run of neighbouring
+//! curves that have data, or beyond the table's outermost curve, never across a gap.
 
 use serde::{Deserialize, Serialize};
 
@@ -20,6 +25,16 @@ pub const MAX_CURVES: usize = 16;
 const MAX_SPEEDS: usize = 64;
 const MAX_ANGLES: usize = 4096;
 const FORMAT: &str = "road-adhesion-rack-table";
+const VERSION: u32 = 2;
+/// Slack on `maxAngle` against the grid angles [rad] (the writer rounds angles to 1e-8).
+const ANGLE_SLACK: f64 = 1.0e-9;
+
+/// The two fields read before the rest, so an old file gets its own reason.
+#[derive(Deserialize)]
+struct Header {
+    format: Option<String>,
+    version: Option<u32>,
+}
 
 /// The file as written on disk.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -29,17 +44,25 @@ struct TableFile {
     version: u32,
     #[serde(default)]
     description: String,
+    /// The calibrated vehicle.
+    #[serde(default)]
+    plant: String,
     mu: Vec<f64>,
     speeds: Vec<f64>,
     angles: Vec<f64>,
-    /// force[speed][mu][angle].
-    force: Vec<Vec<Vec<f64>>>,
+    /// max_angle[speed][mu]: the curve holds data for |δ| ≤ this; None: no data at all.
+    #[serde(rename = "maxAngle")]
+    max_angle: Vec<Vec<Option<f64>>>,
+    /// force[speed][mu][angle], None exactly beyond the curve's max angle.
+    force: Vec<Vec<Vec<Option<f64>>>>,
 }
 
 /// Calibrated, validated rack-force curves.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RackTable {
     file: TableFile,
+    /// last[speed][mu]: one past the last angle index with data (0: none).
+    last: Vec<Vec<usize>>,
 }
 
 /// Result of inverting an observed rack force.
@@ -95,10 +118,27 @@ fn bracket(v: &[f64], x: f64) -> Option<(usize, f64)> {
 impl RackTable {
     /// Parses and validates a table; the error names the field and index at fault.
     pub fn from_json_str(s: &str) -> Result<RackTable, String> {
-        let file: TableFile =
-            serde_json::from_str(s).map_err(|e| format!("rack table: invalid JSON: {e}"))?;
+        let invalid = |e: serde_json::Error| format!("rack table: invalid JSON: {e}");
+        let header: Header = serde_json::from_str(s).map_err(invalid)?;
+        if header.format.as_deref() == Some(FORMAT) && header.version == Some(1) {
+            return Err("rack table: version 1 is not supported (expected 2): it has no per-curve \
+                        maxAngle and holds values flat past the calibration sweep; re-calibrate \
+                        with `python -m roadsim.calibrate --plant ... --out ...` (docs/calibration.md)"
+                .to_string());
+        }
+        let file: TableFile = serde_json::from_str(s).map_err(invalid)?;
         Self::validate(&file)?;
-        Ok(RackTable { file })
+        let last = file
+            .force
+            .iter()
+            .map(|block| {
+                block
+                    .iter()
+                    .map(|c| c.iter().take_while(|v| v.is_some()).count())
+                    .collect()
+            })
+            .collect();
+        Ok(RackTable { file, last })
     }
 
     /// Writes the table back in the documented format.
@@ -113,9 +153,9 @@ impl RackTable {
                 f.format
             ));
         }
-        if f.version != 1 {
+        if f.version != VERSION {
             return Err(format!(
-                "rack table: version {} is not supported (expected 1)",
+                "rack table: version {} is not supported (expected {VERSION})",
                 f.version
             ));
         }
@@ -151,11 +191,25 @@ impl RackTable {
                 f.speeds.len()
             ));
         }
+        if f.max_angle.len() != f.speeds.len() {
+            return Err(format!(
+                "rack table: maxAngle has {} speed rows, expected {} (one per speed)",
+                f.max_angle.len(),
+                f.speeds.len()
+            ));
+        }
         for (s, block) in f.force.iter().enumerate() {
             if block.len() != f.mu.len() {
                 return Err(format!(
                     "rack table: force[{s}] has {} curves, expected {} (one per mu)",
                     block.len(),
+                    f.mu.len()
+                ));
+            }
+            if f.max_angle[s].len() != f.mu.len() {
+                return Err(format!(
+                    "rack table: maxAngle[{s}] has {} values, expected {} (one per mu)",
+                    f.max_angle[s].len(),
                     f.mu.len()
                 ));
             }
@@ -167,14 +221,49 @@ impl RackTable {
                         f.angles.len()
                     ));
                 }
-                if let Some((a, v)) = curve.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-                    return Err(format!(
-                        "rack table: force[{s}][{m}][{a}] = {v} is not finite"
-                    ));
+                let top = f.max_angle[s][m];
+                if let Some(t) = top {
+                    if !(t.is_finite() && t >= 0.0) {
+                        return Err(format!(
+                            "rack table: maxAngle[{s}][{m}] = {t} is not a finite angle >= 0"
+                        ));
+                    }
+                }
+                for (a, (v, angle)) in curve.iter().zip(&f.angles).enumerate() {
+                    let inside = top.is_some_and(|t| *angle <= t + ANGLE_SLACK);
+                    match (v, inside) {
+                        (Some(x), true) if !x.is_finite() => {
+                            return Err(format!(
+                                "rack table: force[{s}][{m}][{a}] = {x} is not finite"
+                            ))
+                        }
+                        (None, true) => {
+                            return Err(format!(
+                                "rack table: force[{s}][{m}][{a}] is null inside maxAngle {top:?}"
+                            ))
+                        }
+                        (Some(x), false) => {
+                            return Err(format!(
+                            "rack table: force[{s}][{m}][{a}] = {x} lies beyond maxAngle {top:?} \
+                                 (no value may be stored past a curve's valid angle)"
+                        ))
+                        }
+                        _ => {}
+                    }
                 }
             }
         }
         Ok(())
+    }
+
+    /// The calibrated vehicle, as the table names it.
+    pub fn plant(&self) -> &str {
+        &self.file.plant
+    }
+
+    /// The angle up to which curve `mu_index` at speed `speed_index` holds data.
+    pub fn max_angle(&self, speed_index: usize, mu_index: usize) -> Option<f64> {
+        self.file.max_angle[speed_index][mu_index]
     }
 
     pub fn mu_values(&self) -> &[f64] {
@@ -190,16 +279,22 @@ impl RackTable {
     }
 
     /// Every curve evaluated at (|δ|, v), interpolated linearly in angle and speed; None
-    /// outside the table's range. Writes the first `mu_values().len()` entries of `out`.
+    /// outside the table's range. Writes the first `mu_values().len()` entries of `out`; an
+    /// entry is NaN where its curve has no data at either bracketing speed or angle.
     pub fn curves_at(&self, angle: f64, speed: f64, out: &mut [f64; MAX_CURVES]) -> Option<()> {
         let (ia, ta) = bracket(&self.file.angles, angle)?;
         let (is, ts) = bracket(&self.file.speeds, speed)?;
+        let needed = if ta == 0.0 { ia + 1 } else { ia + 2 };
         let at = |s: usize, m: usize| {
+            if self.last[s][m] < needed {
+                return f64::NAN;
+            }
             let c = &self.file.force[s][m];
+            let lo = c[ia].unwrap_or(f64::NAN);
             if ta == 0.0 {
-                c[ia]
+                lo
             } else {
-                c[ia] + ta * (c[ia + 1] - c[ia])
+                lo + ta * (c[ia + 1].unwrap_or(f64::NAN) - lo)
             }
         };
         for (m, o) in out.iter_mut().enumerate().take(self.file.mu.len()) {
@@ -222,41 +317,66 @@ impl RackTable {
         if !force.is_finite() || self.curves_at(angle, speed, &mut f).is_none() {
             return TableInversion::NotIdentifiable;
         }
-        let mu = &self.file.mu;
-        let n = mu.len();
-        // Bracket j with f[j] <= force <= f[j+1]; the outermost brackets extrapolate.
-        let j = f[..n].partition_point(|&v| v <= force).clamp(1, n - 1) - 1;
-        let gap = f[j + 1] - f[j];
-        if gap.is_nan() || gap < resolution || gap <= 0.0 {
-            return TableInversion::NotIdentifiable;
+        let n = self.file.mu.len();
+        // Runs of neighbouring curves with data; the force must fall inside one, or beyond a
+        // run that ends at the table's own outermost curve.
+        let mut m = 0;
+        while m < n {
+            if f[m].is_nan() {
+                m += 1;
+                continue;
+            }
+            let lo = m;
+            while m + 1 < n && !f[m + 1].is_nan() {
+                m += 1;
+            }
+            let hi = m;
+            m += 1;
+            let (below, above) = (force < f[lo], force > f[hi]);
+            if hi > lo && ((!below && !above) || (below && lo == 0) || (above && hi == n - 1)) {
+                return invert_run(&self.file.mu[lo..=hi], &f[lo..=hi], force, resolution);
+            }
         }
-        let h = mu[j + 1] - mu[j];
-        if force < f[0] || force > f[n - 1] {
-            // Beyond the calibrated μ range: the outermost bracket's secant (a cubic's end
-            // slope can be zero and would throw μ to infinity).
-            let dmu_dforce = h / gap;
-            return TableInversion::Identified {
-                mu: mu[j] + (force - f[j]) * dmu_dforce,
-                dmu_dforce,
-            };
-        }
-        let (d0, d1) = (pchip_slope(mu, &f[..n], j), pchip_slope(mu, &f[..n], j + 1));
-        let cubic = Hermite {
-            f0: f[j],
-            f1: f[j + 1],
-            m0: d0 * h,
-            m1: d1 * h,
+        TableInversion::NotIdentifiable
+    }
+}
+
+/// μ for `force` on the curves `f` (at μ values `mu`, every one with data, n ≥ 2): PCHIP
+/// inside, the outermost bracket's secant beyond.
+fn invert_run(mu: &[f64], f: &[f64], force: f64, resolution: f64) -> TableInversion {
+    let n = mu.len();
+    // Bracket j with f[j] <= force <= f[j+1]; the outermost brackets extrapolate.
+    let j = f[..n].partition_point(|&v| v <= force).clamp(1, n - 1) - 1;
+    let gap = f[j + 1] - f[j];
+    if gap.is_nan() || gap < resolution || gap <= 0.0 {
+        return TableInversion::NotIdentifiable;
+    }
+    let h = mu[j + 1] - mu[j];
+    if force < f[0] || force > f[n - 1] {
+        // Beyond the calibrated μ range: the outermost bracket's secant (a cubic's end
+        // slope can be zero and would throw μ to infinity).
+        let dmu_dforce = h / gap;
+        return TableInversion::Identified {
+            mu: mu[j] + (force - f[j]) * dmu_dforce,
+            dmu_dforce,
         };
-        let t = cubic.solve(force);
-        let slope = cubic.derivative(t) / h;
-        if slope.is_nan() || slope <= 0.0 {
-            // Only at a node where the curves stop increasing (the data's own extremum).
-            return TableInversion::NotIdentifiable;
-        }
-        TableInversion::Identified {
-            mu: mu[j] + t * h,
-            dmu_dforce: 1.0 / slope,
-        }
+    }
+    let (d0, d1) = (pchip_slope(mu, &f[..n], j), pchip_slope(mu, &f[..n], j + 1));
+    let cubic = Hermite {
+        f0: f[j],
+        f1: f[j + 1],
+        m0: d0 * h,
+        m1: d1 * h,
+    };
+    let t = cubic.solve(force);
+    let slope = cubic.derivative(t) / h;
+    if slope.is_nan() || slope <= 0.0 {
+        // Only at a node where the curves stop increasing (the data's own extremum).
+        return TableInversion::NotIdentifiable;
+    }
+    TableInversion::Identified {
+        mu: mu[j] + t * h,
+        dmu_dforce: 1.0 / slope,
     }
 }
 
@@ -397,6 +517,78 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Three curves F = 1000 μ δ/0.1 on angles 0..0.1 (11 points) at one speed, the μ 0.6
+    /// curve cut at `cut` (None: no data), μ 0.2 and 1.0 complete.
+    fn cut_table(cut: Option<f64>) -> RackTable {
+        let angles: Vec<f64> = (0..=10).map(|i| i as f64 * 0.01).collect();
+        let mu = [0.2, 0.6, 1.0];
+        let top = |m: f64| if m == 0.6 { cut } else { Some(0.1) };
+        let force: Vec<Vec<Option<f64>>> = mu
+            .iter()
+            .map(|&m| {
+                angles
+                    .iter()
+                    .map(|&a| top(m).filter(|t| a <= t + 1e-12).map(|_| 1.0e4 * m * a))
+                    .collect()
+            })
+            .collect();
+        let json = serde_json::json!({
+            "format": FORMAT, "version": 2, "mu": mu, "speeds": [10.0], "angles": angles,
+            "maxAngle": [mu.iter().map(|&m| top(m)).collect::<Vec<_>>()], "force": [force],
+        });
+        RackTable::from_json_str(&json.to_string()).unwrap()
+    }
+
+    #[test]
+    fn a_curve_past_its_max_angle_drops_out_and_no_gap_is_bridged() {
+        let t = cut_table(Some(0.05));
+        // Inside the cut every curve takes part: F of μ 0.6 at 0.04 rad inverts to 0.6.
+        match t.invert(240.0, 0.04, 10.0, 1.0) {
+            TableInversion::Identified { mu, .. } => assert!((mu - 0.6).abs() < 1e-9, "{mu}"),
+            TableInversion::NotIdentifiable => panic!("inside maxAngle"),
+        }
+        // Past it μ 0.6 has no data: a force between μ 0.2 and 1.0 would be bracketed across
+        // the missing curve, so it is not identifiable (never interpolated over the gap).
+        assert_eq!(
+            t.invert(480.0, 0.08, 10.0, 1.0),
+            TableInversion::NotIdentifiable
+        );
+        // Between the last grid angle with data and the next one: not identifiable either.
+        assert_eq!(
+            t.invert(330.0, 0.055, 10.0, 1.0),
+            TableInversion::NotIdentifiable
+        );
+        let mut f = [0.0; MAX_CURVES];
+        t.curves_at(0.08, 10.0, &mut f).unwrap();
+        assert!(f[1].is_nan() && (f[0] - 160.0).abs() < 1e-9 && (f[2] - 800.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn without_the_lowest_curve_a_force_below_the_rest_is_not_identifiable() {
+        // μ 0.2 missing: a force below the μ 0.6 curve could be any μ under 0.6.
+        let angles: Vec<f64> = (0..=10).map(|i| i as f64 * 0.01).collect();
+        let full: Vec<Option<f64>> = angles.iter().map(|&a| Some(1.0e4 * a)).collect();
+        let json = serde_json::json!({
+            "format": FORMAT, "version": 2, "mu": [0.2, 0.6, 1.0], "speeds": [10.0],
+            "angles": angles, "maxAngle": [[null, 0.1, 0.1]],
+            "force": [[vec![None::<f64>; 11], full.iter().map(|v| v.map(|x| 0.6 * x)).collect::<Vec<_>>(), full]],
+        });
+        let t = RackTable::from_json_str(&json.to_string()).unwrap();
+        assert_eq!(
+            t.invert(100.0, 0.05, 10.0, 1.0),
+            TableInversion::NotIdentifiable
+        );
+        assert!(matches!(
+            t.invert(400.0, 0.05, 10.0, 1.0),
+            TableInversion::Identified { .. }
+        ));
+        // Above the top curve (the table's own outermost): extrapolated as before.
+        assert!(matches!(
+            t.invert(600.0, 0.05, 10.0, 1.0),
+            TableInversion::Identified { .. }
+        ));
     }
 
     #[test]

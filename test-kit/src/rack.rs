@@ -55,13 +55,16 @@ impl CurveFamily {
                     .collect()
             })
             .collect();
+        // Format version 2: every curve holds data over the whole angle grid.
+        let max_angle = vec![vec![angles.last().copied(); mu.len()]; speeds.len()];
         serde_json::json!({
             "format": "road-adhesion-rack-table",
-            "version": 1,
+            "version": 2,
             "description": what,
             "mu": mu,
             "speeds": speeds,
             "angles": angles,
+            "maxAngle": max_angle,
             "force": force,
         })
         .to_string()

@@ -103,6 +103,13 @@ def _plot(table, curves, path, speeds_idx, ncols):
 def write(out_dir, table, curves, spec, fmu_path, wall, table_path, command="",
           processes=2, scheduler=None, est_params=None, load_before=None) -> str:
     os.makedirs(out_dir, exist_ok=True)
+    # The sweeps' record first: the report can be rebuilt from it and the table (`rebuild`).
+    with open(os.path.join(out_dir, "sweeps.json"), "w") as fh:
+        json.dump({"wall": wall, "command": command, "processes": processes, "scheduler": scheduler,
+                   "load_before": load_before, "plant": {"factory": spec.factory, "kwargs": spec.kwargs},
+                   "curves": [{k: v for k, v in c.to_dict().items() if k != "force"} for c in curves]},
+                  fh, indent=1)
+        fh.write("\n")
     t0 = time.time()
     rows = held_check(spec, fmu_path, table, held_points(table), processes, scheduler, est_params)
     held_wall = time.time() - t0
@@ -110,9 +117,6 @@ def write(out_dir, table, curves, spec, fmu_path, wall, table_path, command="",
     i50 = [i for i, v in enumerate(table["speeds"]) if abs(v * 3.6 - 50) < 0.01]
     if i50:
         _plot(table, curves, os.path.join(out_dir, "curves_50kmh.png"), i50, 1)
-    with open(os.path.join(out_dir, "sweeps.json"), "w") as fh:
-        json.dump([{k: v for k, v in c.to_dict().items() if k != "force"} for c in curves], fh, indent=1)
-        fh.write("\n")
 
     cpu = sum(c.cpu for c in curves)
     cut = [c for c in curves if c.truncations]
@@ -177,3 +181,34 @@ def write(out_dir, table, curves, spec, fmu_path, wall, table_path, command="",
         json.dump(rows, fh, indent=1)
         fh.write("\n")
     return os.path.join(out_dir, "report.md")
+
+
+def rebuild(out_dir: str, table_path: str, fmu_path: str, processes: int = 2) -> str:
+    """The report again from its sweeps.json and the table (held-state check re-run)."""
+    from . import table as table_file
+    from .protocol import PlantSpec
+    from .sweep import Curve
+
+    tab = table_file.load(table_path)
+    with open(os.path.join(out_dir, "sweeps.json")) as fh:
+        rec = json.load(fh)
+    index = {(v, mu): (i, j) for i, v in enumerate(tab["speeds"]) for j, mu in enumerate(tab["mu"])}
+    curves = []
+    for c in rec["curves"]:
+        i, j = index[(c["speed"], c["mu"])]
+        curves.append(Curve(force=tab["force"][i][j], **c))
+    spec = PlantSpec(rec["plant"]["factory"], rec["plant"]["kwargs"])
+    return write(out_dir, tab, curves, spec, fmu_path, rec["wall"], table_path, rec["command"],
+                 processes, rec["scheduler"], None, rec["load_before"])
+
+
+if __name__ == "__main__":
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m roadsim.calibration.report",
+                                 description="rebuild a calibration report from its sweeps.json and table")
+    ap.add_argument("dir")
+    ap.add_argument("table")
+    ap.add_argument("--fmu", default="dist/RoadAdhesionEstimator.fmu")
+    args = ap.parse_args()
+    print(rebuild(args.dir, args.table, args.fmu))

@@ -72,10 +72,10 @@ MIN_ANGLE = 0.5 * DEG
 ABORT_AFTER = 0.2
 
 _BOOTSTRAP = {
-    "format": "road-adhesion-rack-table", "version": 1,
+    "format": "road-adhesion-rack-table", "version": 2,
     "description": "calibration bootstrap: the ESO rackForce output does not depend on this table",
-    "mu": [0.2, 1.0], "speeds": [0.0], "angles": [0.0, 0.2],
-    "force": [[[0.0, 100.0], [0.0, 500.0]]],
+    "plant": "none", "mu": [0.2, 1.0], "speeds": [0.0], "angles": [0.0, 0.2],
+    "maxAngle": [[0.2, 0.2]], "force": [[[0.0, 100.0], [0.0, 500.0]]],
 }
 _BOOT_PATH: dict = {}
 

@@ -3,10 +3,10 @@
     python -m roadsim.plants.fmu_export --out dist/RoadsimPlant.fmu
 
 writes the FMU and, next to it, its calibration map (RoadsimPlant.map.json, see
-roadsim.calibration.fmu_plant). The FMU carries the roadsim package and the plant's numbers
-(read from the estimator's parameter table at build time) in its resources; it runs in a
-host that has Python 3 with numpy (pythonfmu's requirement: the Python code runs in the
-host's interpreter).
+roadsim.calibration.fmu_plant). The FMU carries the roadsim package, the estimator's
+interface and the plant's numbers (the estimator's defaults at build time) in its
+resources; it runs in a host that has Python 3 with numpy and numba (pythonfmu runs the
+Python code in the host's interpreter).
 """
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ class RoadsimPlant(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        here = self.resources
+        here = os.path.join(self.resources, "lib")
         if here not in sys.path:
             sys.path.insert(0, here)
         self.deltaCommand = 0.0
@@ -114,6 +114,7 @@ def build(out: str, mode: str = "peak") -> tuple[str, str]:
     """(FMU path, map path)."""
     from pythonfmu.builder import FmuBuilder
 
+    from ..model_description import COMMITTED
     from ..params import PlantParams, estimator_defaults
 
     out = os.path.abspath(out)
@@ -125,9 +126,14 @@ def build(out: str, mode: str = "peak") -> tuple[str, str]:
         values = os.path.join(tmp, "plant_values.json")
         with open(values, "w") as fh:
             json.dump(estimator_defaults(), fh)
-        pkg = os.path.join(tmp, "roadsim")
-        shutil.copytree(root, pkg, ignore=shutil.ignore_patterns("__pycache__"))
-        built = FmuBuilder.build_FMU(script, dest=tmp, project_files=[values, pkg])
+        # resources/lib/roadsim and resources/modelDescription/: roadsim finds the estimator's
+        # interface two levels above itself, as in the repository.
+        lib = os.path.join(tmp, "lib")
+        shutil.copytree(root, os.path.join(lib, "roadsim"), ignore=shutil.ignore_patterns("__pycache__"))
+        md = os.path.join(tmp, "modelDescription")
+        os.makedirs(md)
+        shutil.copy(COMMITTED, md)
+        built = FmuBuilder.build_FMU(script, dest=tmp, project_files=[values, lib, md])
         os.makedirs(os.path.dirname(out), exist_ok=True)
         shutil.move(str(built), out)
     m = plant_map(os.path.basename(out), PlantParams.from_estimator().wheelbase)
