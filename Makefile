@@ -46,7 +46,7 @@ test-python: fmu venv
 
 # Regenerate the shipped rack-force table from the plant (see README).
 calibrate: fmu venv
-	$(PY) -m roadsim.calibrate --fmu $(FMU) --out resources/rack_table.json
+	$(PY) -m roadsim.calibrate --plant roadsim.plants.default:make --fmu $(FMU) --out resources/rack_table.json
 
 bench:
 	$(CARGO) bench --bench estimator

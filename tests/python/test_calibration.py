@@ -85,7 +85,7 @@ def test_sweep_matches_the_held_steady_state(fmu_path, mu, angle_deg):
     assert abs(swept - held["force"]) <= 10.0, (mu, angle_deg, swept, held)
 
 
-@pytest.mark.parametrize("mu, angle_deg", [(0.4, 2.0), (0.6, 3.5), (1.0, 4.5), (1.0, 6.0)])
+@pytest.mark.parametrize("mu, angle_deg", [(0.6, 2.5), (0.6, 5.0), (1.0, 4.5), (1.0, 6.0)])
 def test_second_plant_table_matches_held_steady_states_at_50_kmh(fmu_path, mu, angle_deg):
     # The shipped second-plant table against held steady states of that plant (its own estimator
     # parameters), within the same 10 N; μ 1.0 beyond 4°, where the rack method works.
