@@ -4,7 +4,7 @@
 //! procedure with the held-state fixes, exact sensors), read at grid angles at 50 km/h (the
 //! paper's speed).
 
-use RoadAdhesionEstimator::estimator::rack_table::TableInversion;
+use RoadAdhesionEstimator::estimator::rack_table::{TableInversion, MAX_CURVES};
 use RoadAdhesionEstimator::estimator::RackTable;
 
 const SPEED: f64 = 13.888889;
@@ -63,12 +63,35 @@ fn plant_forces_between_the_curves_invert_to_their_mu() {
     .unwrap();
     let t = RackTable::from_json_str(&json).unwrap();
     let table_error = RoadAdhesionEstimator::estimator::Params::default().rack_table_force_error;
+    let s = t
+        .speeds()
+        .iter()
+        .position(|v| (v - SPEED).abs() < 1e-6)
+        .unwrap();
     let (mut sum_sq, mut worst, mut n) = (0.0_f64, 0.0_f64, 0);
     for (mu, forces) in TRUTH {
+        // The two curves around μ; where either has no data at this angle (its calibration
+        // sweep stopped below it, or the angle is past the last grid point with data) the
+        // inversion must decline rather than bridge the gap.
+        let j = t.mu_values().partition_point(|&m| m <= mu);
         for (deg, f) in ANGLES_DEG.iter().zip(forces) {
             let a = deg.to_radians();
-            let TableInversion::Identified { mu: m, dmu_dforce } = t.invert(f, a, SPEED, 40.0)
-            else {
+            let mut curves = [0.0; MAX_CURVES];
+            t.curves_at(a, SPEED, &mut curves).unwrap();
+            let covered = curves[j - 1].is_finite() && curves[j].is_finite();
+            let inverted = t.invert(f, a, SPEED, 40.0);
+            if !covered {
+                assert_eq!(
+                    inverted,
+                    TableInversion::NotIdentifiable,
+                    "μ {mu} at {deg}°"
+                );
+                println!(
+                    "μ {mu} at {deg:5.2}°: no calibrated curve below or above, not identifiable"
+                );
+                continue;
+            }
+            let TableInversion::Identified { mu: m, dmu_dforce } = inverted else {
                 panic!("μ {mu} at {deg}° not identifiable");
             };
             let e = m - mu;
@@ -88,5 +111,6 @@ fn plant_forces_between_the_curves_invert_to_their_mu() {
     }
     let rms = (sum_sq / n as f64).sqrt();
     println!("RMS {rms:.4}, worst {worst:.4} over {n} points");
+    assert!(n >= 40, "only {n} of 54 points covered by the table");
     assert!(rms < 0.004 && worst < 0.012, "RMS {rms}, worst {worst}");
 }

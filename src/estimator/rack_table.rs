@@ -280,7 +280,8 @@ impl RackTable {
 
     /// Every curve evaluated at (|δ|, v), interpolated linearly in angle and speed; None
     /// outside the table's range. Writes the first `mu_values().len()` entries of `out`; an
-    /// entry is NaN where its curve has no data at either bracketing speed or angle.
+    /// entry is NaN where its curve has no data at a bracketing angle, or at the nearer
+    /// bracketing speed (with data at the nearer speed only, that speed's value is used).
     pub fn curves_at(&self, angle: f64, speed: f64, out: &mut [f64; MAX_CURVES]) -> Option<()> {
         let (ia, ta) = bracket(&self.file.angles, angle)?;
         let (is, ts) = bracket(&self.file.speeds, speed)?;
@@ -302,7 +303,15 @@ impl RackTable {
             *o = if ts == 0.0 {
                 lo
             } else {
-                lo + ts * (at(is + 1, m) - lo)
+                let hi = at(is + 1, m);
+                match (lo.is_nan(), hi.is_nan()) {
+                    (false, false) => lo + ts * (hi - lo),
+                    // One speed has no data here: the nearest speed's curve if that is the one
+                    // with data (the paper's own choice of table), else none.
+                    (false, true) if ts <= 0.5 => lo,
+                    (true, false) if ts >= 0.5 => hi,
+                    _ => f64::NAN,
+                }
             };
         }
         Some(())
@@ -589,6 +598,30 @@ mod tests {
             t.invert(600.0, 0.05, 10.0, 1.0),
             TableInversion::Identified { .. }
         ));
+    }
+
+    #[test]
+    fn a_curve_missing_at_one_speed_falls_back_to_the_nearer_speed_only() {
+        // Two speeds; μ 0.6 has data at 10 m/s only. Nearer 10 m/s its value is used, nearer
+        // 20 m/s (which has none) the curve has no data.
+        let angles: Vec<f64> = (0..=10).map(|i| i as f64 * 0.01).collect();
+        let curve =
+            |m: f64| -> Vec<Option<f64>> { angles.iter().map(|&a| Some(1.0e4 * m * a)).collect() };
+        let json = serde_json::json!({
+            "format": FORMAT, "version": 2, "mu": [0.2, 0.6, 1.0], "speeds": [10.0, 20.0],
+            "angles": angles, "maxAngle": [[0.1, 0.1, 0.1], [0.1, null, 0.1]],
+            "force": [[curve(0.2), curve(0.6), curve(1.0)], [curve(0.2), vec![None::<f64>; 11], curve(1.0)]],
+        });
+        let t = RackTable::from_json_str(&json.to_string()).unwrap();
+        let mut f = [0.0; MAX_CURVES];
+        t.curves_at(0.05, 12.0, &mut f).unwrap();
+        assert!((f[1] - 300.0).abs() < 1e-9, "{}", f[1]);
+        t.curves_at(0.05, 18.0, &mut f).unwrap();
+        assert!(f[1].is_nan());
+        assert_eq!(
+            t.invert(300.0, 0.05, 18.0, 1.0),
+            TableInversion::NotIdentifiable
+        );
     }
 
     #[test]

@@ -91,5 +91,8 @@ class Slave:
         self._check(self._step(self.comp, t, dt, 1), "fmi2DoStep", t)
 
     def close(self) -> None:
+        # fmi2FreeInstance without fmpy's dlclose: a pythonfmu FMU's library holds Python state
+        # of this interpreter, and unloading it corrupts the heap at exit. The library stays
+        # loaded (once per process) until the process ends.
         self.fmu.terminate()
-        self.fmu.freeInstance()
+        self.fmu.fmi2FreeInstance(self.comp)

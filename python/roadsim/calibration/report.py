@@ -73,8 +73,9 @@ def _plot(table, curves, path, speeds_idx, ncols):
     ang = np.array(table["angles"]) * DEG
     n = len(speeds_idx)
     nrows = (n + ncols - 1) // ncols
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.2 * ncols, 2.6 * nrows), squeeze=False,
-                             sharex=True)
+    width = max(3.2 * ncols, 8.0)  # room for the title with one panel
+    fig, axes = plt.subplots(nrows, ncols, figsize=(width, 2.6 * nrows * width / (3.2 * ncols)),
+                             squeeze=False, sharex=True)
     cmap = plt.get_cmap("viridis")
     cut = {(c.speed, c.mu): c for c in curves if c.truncations}
     for ax, i in zip(axes.flat, speeds_idx):
