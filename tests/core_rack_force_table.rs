@@ -1,6 +1,6 @@
 //! The shipped force-plant table (resources/rack_table_force.json) inverted at forces the
 //! plant really produces between its curves: extra calibration sweeps at intermediate μ
-//! (`roadsim.calibrate.sweep(fmu, 13.888889, mu, "force", bootstrap)`, the shipped
+//! (`roadsim.calibration.calibrate_curve` on `roadsim.plants.default:make(mode="force")`, the shipped
 //! procedure with the held-state fixes, exact sensors), read at grid angles at 50 km/h (the
 //! paper's speed).
 
@@ -63,11 +63,6 @@ fn plant_forces_between_the_curves_invert_to_their_mu() {
     .unwrap();
     let t = RackTable::from_json_str(&json).unwrap();
     let table_error = RoadAdhesionEstimator::estimator::Params::default().rack_table_force_error;
-    let s = t
-        .speeds()
-        .iter()
-        .position(|v| (v - SPEED).abs() < 1e-6)
-        .unwrap();
     let (mut sum_sq, mut worst, mut n) = (0.0_f64, 0.0_f64, 0);
     for (mu, forces) in TRUTH {
         // The two curves around μ; where either has no data at this angle (its calibration

@@ -56,8 +56,9 @@ ESTIMATOR_TIRES = {
 # drag); a fit known to be good to 10 % (0.10). Dugoff keeps tireModelError's default.
 TIRE_FILE_ERROR = {"tir": 0.01, "tir_ky+10": 0.10, "tir_ky-10": 0.10, "tir_c+10": 0.10, "tir_c-10": 0.10}
 # Rack table for the plant on paper_car.tir: calibrated on that plant (5 speeds around 50 km/h,
-# `python -m roadsim.calibrate --mode force --tire-file resources/paper_car.tir --speeds-kmh
-# 40,45,50,55,60 --out resources/rack_table_force_tir.json`).
+# `python -m roadsim.calibrate --plant roadsim.plants.default:make --plant-arg mode=force
+# --plant-arg tire_file=resources/paper_car.tir --speeds 40,45,50,55,60
+# --out resources/rack_table_force_tir.json`).
 TIR_TABLE = ROOT / "resources" / "rack_table_force_tir.json"
 
 # Paper values: relative and absolute error per segment (Table 3: simulation of S1; Table 4: HIL

@@ -1,12 +1,14 @@
 """The first plant (`roadsim.plant.VehiclePlant`) with the calibration capabilities.
 
-`make(mode="peak")` is the `--plant` factory; `mode` is the plant's tire μ scaling
-(`peak` physical, `force` CarSim-like; see roadsim.tire). The plant itself is unchanged:
+`make(mode="peak", tire_file=None)` is the `--plant` factory; `mode` is the plant's tire μ
+scaling (`peak` physical, `force` CarSim-like; see roadsim.tire), `tire_file` a `.tir` the
+plant's tires are read from (roadsim.tir). The plant itself is unchanged:
 this wrapper names it, gives its wheelbase, and rebuilds it with a stiffer speed loop
 for `hold_speed`.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import replace
 
 from ..params import PlantParams
@@ -17,7 +19,9 @@ class DefaultPlant:
     def __init__(self, mode: str = "peak", params: PlantParams | None = None):
         self.mode = mode
         self.plant = VehiclePlant(params or PlantParams.from_estimator(), mode=mode)
-        self.name = f"roadsim.plant.VehiclePlant (Magic-Formula tire, mode '{mode}')"
+        tir = self.plant.p.tire_file
+        self.name = (f"roadsim.plant.VehiclePlant (Magic-Formula tire{' on ' + os.path.basename(tir) if tir else ''}, "
+                     f"mode '{mode}')")
         self.reset = self.plant.reset
         self.sensors = self.plant.sensors
         self.step = self.plant.step
@@ -36,5 +40,5 @@ class DefaultPlant:
         return {}  # the estimator's defaults are this plant's numbers (one source: params.rs)
 
 
-def make(mode: str = "peak") -> DefaultPlant:
-    return DefaultPlant(mode)
+def make(mode: str = "peak", tire_file: str | None = None) -> DefaultPlant:
+    return DefaultPlant(mode, PlantParams.from_estimator(tire_file=tire_file) if tire_file else None)
