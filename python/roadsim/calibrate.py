@@ -99,4 +99,11 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    code = main()
+    if any(a.startswith("--plant-fmu") for a in sys.argv[1:]):
+        # A pythonfmu plant leaves Python state in its loaded library that breaks interpreter
+        # finalization (heap corruption at exit): all output is written, so end here.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
