@@ -38,7 +38,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     plants = (args.only,) if args.only else rb.available_plants()
+    shown = plants + tuple(p for p in rb.table_less_plants() if not args.only)
     case_list = rb.cases(plants, full=args.full)
+    if args.only:
+        case_list = [c for c in case_list if c.plant == args.only]
     t0, c0 = time.time(), time.process_time()
     rows = rb.run_all(case_list, args.fmu, args.workers)
     wall = time.time() - t0
@@ -57,7 +60,8 @@ def main(argv=None) -> int:
         f"Generated {rb.timestamp()} by `python examples/robustness_campaign.py --fmu {args.fmu}"
         + (f" --baseline {args.baseline}" if args.baseline else "") + (" --full" if args.full else "")
         + (f" --only {args.only}" if args.only else "") + "`.",
-        f"Plants: {', '.join(plants)}. {len(rows)} runs; campaign wall {wall:.0f} s "
+        f"Plants with their own table: {', '.join(plants)}; without one (run with ours, wrong-table "
+        f"runs only): {', '.join(rb.table_less_plants()) or 'none'}. {len(rows)} runs; campaign wall {wall:.0f} s "
         f"(all, with baseline: {wall_all:.0f} s, CPU {cpu:.0f} s, {args.workers} workers, nice 10, "
         "on a shared 2-core machine).",
         "",
@@ -71,7 +75,7 @@ def main(argv=None) -> int:
     lines += ["## Totals", "",
               "| set | runs | valid share % | valid > 10 % off | in window |", "|---|---|---|---|---|",
               f"| all | {s['runs']} | {100 * s['valid_share']:.1f} | {s['violations']} | {s['in_window']} |"]
-    for p in plants:
+    for p in shown:
         for label, sel in (("own table", lambda r: r["table"] == r["plant"]),
                            ("wrong table", lambda r: r["table"] != r["plant"])):
             sub = [r for r in rows if r["plant"] == p and sel(r)]

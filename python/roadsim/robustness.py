@@ -117,8 +117,14 @@ def _brush():
 
 
 def available_plants() -> tuple[str, ...]:
-    """The plants this checkout has: ours, and the brush plant where `roadsim.plants` exists."""
-    return ("ours", "brush") if _brush() is not None else ("ours",)
+    """Plants with their own calibrated table."""
+    own = _brush() is not None and TABLES["brush"].is_file()
+    return ("ours", "brush") if own else ("ours",)
+
+
+def table_less_plants() -> tuple[str, ...]:
+    """Plants that exist but have no calibrated table yet: run only with another's table."""
+    return ("brush",) if _brush() is not None and not TABLES["brush"].is_file() else ()
 
 
 TABLES = {
@@ -226,6 +232,9 @@ def cases(plants: tuple[str, ...] | None = None, full: bool = False) -> list[Cas
         for other in others:
             out += [Case(plant, v, r, "steps", "hil", 1e-3, other)
                     for v in SPEEDS for r in ROADS if r not in MU_STEPS]
+    for plant in table_less_plants():
+        out += [Case(plant, v, r, "steps", "hil", 1e-3, "ours")
+                for v in SPEEDS for r in ROADS if r not in MU_STEPS]
     return out
 
 

@@ -20,6 +20,7 @@ pub mod linalg;
 pub mod magic_formula;
 mod magic_shape;
 pub mod params;
+pub mod plausibility;
 pub mod rack_mu;
 pub mod rack_observer;
 pub mod rack_table;
