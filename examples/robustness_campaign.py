@@ -14,9 +14,7 @@ import os
 import sys
 import time
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
-
-from roadsim import robustness as rb  # noqa: E402
+from roadsim import robustness as rb
 
 
 def fmt_row(r: dict, base: dict | None) -> str:

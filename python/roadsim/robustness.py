@@ -109,10 +109,8 @@ def steering(manoeuvre: str, speed: float, wheelbase: float) -> tuple[Callable[[
 # --- plants and their tables ----------------------------------------------------------------
 
 def _brush():
-    try:
-        from .plants import brush  # noqa: F401  (the calibration work's second plant)
-    except ImportError:
-        return None
+    from .plants import brush
+
     return brush
 
 
@@ -129,7 +127,7 @@ def table_less_plants() -> tuple[str, ...]:
 
 TABLES = {
     "ours": ROOT / "resources" / "rack_table.json",
-    "brush": ROOT / "resources" / "rack_table_brush.json",
+    "brush": ROOT / "resources" / "rack_table_plant2.json",
 }
 
 

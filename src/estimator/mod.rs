@@ -163,18 +163,17 @@ impl Estimator {
     /// or a bad `dt`) never reaches the filters or the outputs: the last outputs are held
     /// with `valid = false`, and validity returns only after `recoveryTime` of sane input.
     pub fn step(&mut self, u: &Inputs, dt: f64) -> Outputs {
-        let sane = validity::inputs_are_sane(u) && dt.is_finite() && dt > 0.0;
-        let dt = if sane { dt.clamp(1.0e-4, 1.0e-2) } else { 0.0 };
-        self.sane = sane;
+        let tick = validity::usable_tick(dt).filter(|_| validity::inputs_are_sane(u));
+        self.sane = tick.is_some();
         self.steps += 1;
-        if !sane {
+        let Some(dt) = tick else {
             self.recovery.observe(false, 0.0);
             self.observer.hold();
             self.aukf.hold();
             self.interval.restart();
             self.outputs.valid = false;
             return self.outputs;
-        }
+        };
         // Every path runs over the time since the previous sample ([`sample_hold`]).
         let dt = self.interval.take(dt);
         self.recovery.observe(true, dt);
@@ -206,8 +205,8 @@ impl Estimator {
     /// held, and the next [`Estimator::step`] runs over the whole time since the last sample.
     pub fn hold(&mut self, dt: f64) -> Outputs {
         self.steps += 1;
-        if self.sane && dt.is_finite() && dt > 0.0 {
-            self.interval.hold(dt.clamp(1.0e-4, 1.0e-2));
+        if let Some(dt) = validity::usable_tick(dt).filter(|_| self.sane) {
+            self.interval.hold(dt);
         }
         self.outputs
     }

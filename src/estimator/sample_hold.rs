@@ -1,11 +1,9 @@
-//! A sample held over several ticks is one sample (docs/method.md, "Host-step
-//! independence").
+//! A sample held over several ticks is one sample (docs/method.md#host-step-independence).
 //!
 //! A host that steps the FMU at h > `internalStepSize` holds its inputs over the h / Ts
 //! internal ticks. Processing the held sample at every tick feeds the observers a staircase:
-//! the ESO reads a rack that stops and jumps (its force went up to 760 N off while the rack
-//! moved), the yaw-rate derivative reads a spike per step, and the AUKF counts one
-//! measurement h / Ts times. So a tick on which the host has not set inputs since the last
+//! the ESO reads a rack that stops and jumps, the yaw-rate derivative reads a spike per
+//! step, and the AUKF counts one measurement h / Ts times. So a tick on which the host has not set inputs since the last
 //! sample is a held tick ([`SampleInterval::hold`]), and the next sample runs every observer
 //! once, over the time since the previous sample. A host that sets its inputs once and steps
 //! on holds a constant signal: that sample is processed again every [`MAX_INTERVAL`].

@@ -28,6 +28,12 @@ pub fn motor_torque_is_sane(t_m: f64) -> bool {
     within(t_m, MOTOR_TORQUE_LIMIT)
 }
 
+/// A tick length the observers accept: finite and positive, clamped to the
+/// `internalStepSize` range [1e-4, 1e-2] s.
+pub fn usable_tick(dt: f64) -> Option<f64> {
+    (dt.is_finite() && dt > 0.0).then(|| dt.clamp(1.0e-4, 1.0e-2))
+}
+
 /// Every input is finite and physically plausible.
 pub fn inputs_are_sane(u: &Inputs) -> bool {
     within(u.front_wheel_angle, ANGLE_LIMIT)
