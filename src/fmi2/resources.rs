@@ -1,8 +1,8 @@
 //! Finding the FMU's `resources/` folder and loading rack-force tables and `.tir` tire
 //! files from it.
 //!
-//! Deviation (README, "Method and deviations"): the paper's tables F_μ(δ; v) are data files here,
-//! not built in, so that another vehicle can be calibrated without a rebuild.
+//! Deviation: the paper's tables F_μ(δ; v) are data files here, not built in, so that another
+//! vehicle can be calibrated without a rebuild (docs/method.md#tables-as-data).
 
 use std::fs::File;
 use std::io::Read;
