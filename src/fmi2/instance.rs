@@ -292,8 +292,10 @@ impl Instance {
     /// after the host set inputs processes them, the rest hold them; the outputs are those
     /// of the last tick (zero-order hold).
     ///
-    /// Deviation (docs/method.md#fixed-rate-sampling): the paper states no sampling scheme; a
-    /// fixed ECU-like rate makes the estimate independent of the host's communication step.
+    /// Deviation (docs/method.md#fixed-rate-sampling): the paper states no sampling scheme; at a
+    /// fixed ECU-like rate the same input samples give the same outputs whatever step the host
+    /// takes, but fewer samples (a longer host step) still cost accuracy
+    /// (docs/method.md#host-step-independence).
     pub fn do_step(&mut self, t: f64, h: f64) -> CallResult {
         if !t.is_finite() || !h.is_finite() || h <= 0.0 {
             return Err(format!(
