@@ -116,13 +116,13 @@ def _brush():
 
 def available_plants() -> tuple[str, ...]:
     """Plants with their own calibrated table."""
-    own = _brush() is not None and TABLES["brush"].is_file()
+    own = TABLES["brush"].is_file()
     return ("ours", "brush") if own else ("ours",)
 
 
 def table_less_plants() -> tuple[str, ...]:
     """Plants that exist but have no calibrated table yet: run only with another's table."""
-    return ("brush",) if _brush() is not None and not TABLES["brush"].is_file() else ()
+    return () if TABLES["brush"].is_file() else ("brush",)
 
 
 TABLES = {
