@@ -230,3 +230,21 @@ fn malformed_tables_are_rejected_with_the_specific_reason() {
     let err = RackTable::from_json_str(&inf).unwrap_err();
     assert!(err.contains("number out of range"), "{err}");
 }
+
+#[test]
+fn every_shipped_table_loads() {
+    // A shipped table the loader refuses fails the FMU's initialization on that car.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if name.starts_with("rack_table") && name.ends_with(".json") {
+            let json = std::fs::read_to_string(&path).unwrap();
+            RackTable::from_json_str(&json).unwrap_or_else(|e| panic!("{name}: {e}"));
+            n += 1;
+        }
+    }
+    // rack_table.json, rack_table_force.json, rack_table_force_tir.json, rack_table_plant2.json.
+    assert!(n >= 4, "found {n} shipped tables");
+}

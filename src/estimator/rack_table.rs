@@ -26,8 +26,10 @@ const MAX_SPEEDS: usize = 64;
 const MAX_ANGLES: usize = 4096;
 const FORMAT: &str = "road-adhesion-rack-table";
 const VERSION: u32 = 2;
-/// Slack on `maxAngle` against the grid angles [rad] (the writer rounds angles to 1e-8).
-const ANGLE_SLACK: f64 = 1.0e-9;
+/// Slack on `maxAngle` against the grid angles [rad]: the writer rounds grid angles to 1e-8
+/// but stores `maxAngle` exact, so a grid angle within this of `maxAngle` may hold a value or
+/// null.
+const ANGLE_SLACK: f64 = 1.0e-8;
 
 /// The two fields read before the rest, so an old file gets its own reason.
 #[derive(Deserialize)]
@@ -231,13 +233,14 @@ impl RackTable {
                 }
                 for (a, (v, angle)) in curve.iter().zip(&f.angles).enumerate() {
                     let inside = top.is_some_and(|t| *angle <= t + ANGLE_SLACK);
+                    let boundary = top.is_some_and(|t| (*angle - t).abs() <= ANGLE_SLACK);
                     match (v, inside) {
                         (Some(x), true) if !x.is_finite() => {
                             return Err(format!(
                                 "rack table: force[{s}][{m}][{a}] = {x} is not finite"
                             ))
                         }
-                        (None, true) => {
+                        (None, true) if !boundary => {
                             return Err(format!(
                                 "rack table: force[{s}][{m}][{a}] is null inside maxAngle {top:?}"
                             ))
@@ -622,6 +625,36 @@ mod tests {
             t.invert(300.0, 0.05, 18.0, 1.0),
             TableInversion::NotIdentifiable
         );
+    }
+
+    #[test]
+    fn a_grid_angle_rounded_just_past_max_angle_may_be_null() {
+        // The writer rounds grid angles to 1e-8 and stores maxAngle exact: 13.5° is
+        // 0.2356194490 rad, its grid angle 0.23561945, past it by 1e-9, and may be null.
+        let angles = [0.0, 0.1, 0.2, 0.23561945, 0.25];
+        let top = 13.5_f64.to_radians();
+        let curve = |m: f64, last: usize| -> Vec<Option<f64>> {
+            (0..angles.len())
+                .map(|i| (i < last).then_some(1.0e3 * m * angles[i]))
+                .collect()
+        };
+        for last in [3, 4] {
+            let json = serde_json::json!({
+                "format": FORMAT, "version": 2, "mu": [0.2, 1.0], "speeds": [10.0],
+                "angles": angles, "maxAngle": [[top, top]],
+                "force": [[curve(0.2, last), curve(1.0, last)]],
+            });
+            RackTable::from_json_str(&json.to_string())
+                .unwrap_or_else(|e| panic!("{last} values: {e}"));
+        }
+        // A null a whole grid step inside maxAngle is still refused.
+        let json = serde_json::json!({
+            "format": FORMAT, "version": 2, "mu": [0.2, 1.0], "speeds": [10.0],
+            "angles": angles, "maxAngle": [[top, top]],
+            "force": [[curve(0.2, 2), curve(1.0, 4)]],
+        });
+        let e = RackTable::from_json_str(&json.to_string()).unwrap_err();
+        assert!(e.contains("force[0][0][2] is null inside maxAngle"), "{e}");
     }
 
     #[test]
