@@ -1,10 +1,14 @@
-"""Robustness campaign (roadsim.robustness): writes results/robustness.md.
+"""Robustness campaign (roadsim.robustness): writes results/robustness.md and .json.
 
-    python examples/robustness_campaign.py --fmu dist/RoadAdhesionEstimator.fmu \
-        [--baseline /work/baseline/RoadAdhesionEstimator.fmu] [--full] [--workers 2] [--only ours]
+    nice -n 10 python examples/robustness_campaign.py --fmu dist/RoadAdhesionEstimator.fmu \
+        [--baseline OTHER.fmu] [--full] [--workers 2 | --scheduler ADDRESS] [--only ours] \
+        [--match TEXT] [--table brush=PATH]
 
-`--baseline`: runs the same cases of our plant with another FMU (today's main) and lists
-both valid shares side by side.
+`--baseline`: runs the same cases with another FMU (e.g. the last release) and lists both side
+by side; a case that FMU refuses (e.g. a table it cannot read) is listed as refused.
+`--match`: only the cases whose name contains TEXT (a partial campaign, e.g. `_h20ms`).
+`--table PLANT=PATH`: use PATH as PLANT's table instead of the shipped one.
+The report is written after the campaign's own runs and again after the baseline's.
 """
 from __future__ import annotations
 
@@ -17,98 +21,190 @@ import time
 from roadsim import robustness as rb
 
 
+def pct(x: float) -> str:
+    return f"{100 * x:.1f}"
+
+
+def segs(d: dict) -> str:
+    return " / ".join(str(d[s]) for s in rb.SEGMENTS)
+
+
 def fmt_row(r: dict, base: dict | None) -> str:
-    mm = r.get("mismatch_time")
-    mm = "" if mm is None else ("never" if mm != mm else f"{mm:.2f}")
-    b = "" if base is None else f"{100 * base['valid_share']:.1f} | {base['violations']}"
-    return (f"| {r['name']} | {100 * r['valid_share']:.1f} | {r['violations']} | {r['in_window']} | "
-            f"{100 * r['worst']:.1f} | {100 * r['steady_err']:.2f} | {mm} | {b} |")
+    if "error" in r:
+        cells = ["refused"] + [""] * 6
+    else:
+        mm = r.get("mismatch_time")
+        mm = "" if mm is None else ("never" if mm != mm else f"{mm:.2f}")
+        cells = [pct(r["valid_share"]), str(r["violations"]), str(r["in_window"]),
+                 segs(r["violations_by_segment"]), pct(r["worst"]), f"{100 * r['steady_err']:.2f}", mm]
+    if base is None:
+        b = ["", ""]
+    elif "error" in base:
+        b = ["refused", ""]
+    else:
+        b = [pct(base["valid_share"]), str(base["violations"])]
+    return "| " + " | ".join([r["name"]] + cells + b) + " |"
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--fmu", default="dist/RoadAdhesionEstimator.fmu")
-    ap.add_argument("--baseline", default=None)
-    ap.add_argument("--out", default="results/robustness.md")
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--full", action="store_true")
-    ap.add_argument("--only", default=None, help="one plant")
-    args = ap.parse_args(argv)
+def sets(rows: list) -> list:
+    """(label, rows) of the report's totals: per plant, its own table per sensor set and host
+    step, then the other plant's table."""
+    out = [("all", rows)]
+    for p in dict.fromkeys(r["plant"] for r in rows):
+        mine = [r for r in rows if r["plant"] == p and r["table"] == p]
+        for sensors in dict.fromkeys(r["sensors"] for r in mine):
+            for h in sorted({r["host_step"] for r in mine if r["sensors"] == sensors}):
+                sub = [r for r in mine if r["sensors"] == sensors and r["host_step"] == h]
+                out.append((f"{p}, own table, {sensors}, {h * 1e3:g} ms", sub))
+        for t in dict.fromkeys(r["table"] for r in rows if r["plant"] == p and r["table"] != p):
+            out.append((f"{p}, table of {t} (wrong)", [r for r in rows if r["plant"] == p and r["table"] == t]))
+    return out
 
-    plants = (args.only,) if args.only else rb.available_plants()
-    shown = plants + tuple(p for p in rb.table_less_plants() if not args.only)
-    case_list = rb.cases(plants, full=args.full)
-    if args.only:
-        case_list = [c for c in case_list if c.plant == args.only]
-    t0, c0 = time.time(), time.process_time()
-    rows = rb.run_all(case_list, args.fmu, args.workers)
-    wall = time.time() - t0
-    base_rows = {}
-    if args.baseline:
-        ours = [c for c in case_list if c.plant == "ours"]
-        for c, r in zip(ours, rb.run_all(ours, args.baseline, args.workers)):
-            base_rows[c.name] = r
-    wall_all = time.time() - t0
-    cpu_children = os.times().children_user + os.times().children_system
-    cpu = time.process_time() - c0 + cpu_children
 
+def totals_lines(rows: list, base_rows: dict) -> list:
+    lines = ["| set | runs | refused | valid share % | valid > 10 % off | in window |"
+             " off by segment (aukf / blend / rack) | baseline: refused | valid share % | valid > 10 % off |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for label, sub in sets(rows):
+        s = rb.summary(sub)
+        line = (f"| {label} | {s['runs']} | {s['errors']} | {pct(s['valid_share'])} | {s['violations']} | "
+                f"{s['in_window']} | {segs(s['by_segment'])} |")
+        b = [base_rows[r["name"]] for r in sub if r["name"] in base_rows]
+        if b:
+            t = rb.summary(b)
+            line += f" {t['errors']} | {pct(t['valid_share'])} | {t['violations']} |"
+        else:
+            line += " | | |"
+        lines.append(line)
+    return lines
+
+
+def agreement_lines(rows: list, base_rows: dict) -> list:
+    lines = [f"| host step | runs | max abs Δ steady error [points] | max abs Δ valid share [points] | "
+             f"runs beyond {rb.AGREE_STEADY:g} pt / {rb.AGREE_VALID:g} pt | of which the 1 ms twin validates "
+             "(≥ 10 %): runs / beyond | baseline: runs beyond |",
+             "|---|---|---|---|---|---|---|"]
+    base = {a["host_step"]: a for a in rb.agreement_table(list(base_rows.values()))}
+    for a in rb.agreement_table(rows):
+        b = base.get(a["host_step"])
+        lines.append(f"| {a['host_step'] * 1e3:g} ms | {a['runs']} | {a['max_d_steady']:.2f} | "
+                     f"{a['max_d_valid']:.1f} | {a['beyond']} | {a['validating']} / {a['validating_beyond']} | "
+                     f"{'' if b is None else b['beyond']} |")
+    return lines
+
+
+def mismatch_lines(rows: list) -> list:
+    wrong = [r for r in rb.ok(rows) if r["table"] != r["plant"]]
+    if not wrong or "mismatch_time" not in wrong[0]:
+        return []
+    raised = [r for r in wrong if r["mismatch_time"] == r["mismatch_time"]]
+    lines = ["", "## Wrong table: tableMismatch", "",
+             f"{len(raised)} of {len(wrong)} wrong-table runs raise `tableMismatch`."]
+    if raised:
+        times = sorted(r["mismatch_time"] for r in raised)
+        lines.append(f"First rise: earliest {times[0]:.2f} s, median {times[len(times) // 2]:.2f} s, latest "
+                     f"{times[-1]:.2f} s (steering starts at 1 s).")
+    return lines
+
+
+def report(args, rows, base_rows, timing) -> list:
+    cmd = " ".join(["python examples/robustness_campaign.py"] + sys.argv[1:])
+    plants = list(dict.fromkeys(r["plant"] for r in rows))
+    s = rb.summary(rows)
     lines = [
         "# Robustness campaign",
         "",
-        f"Generated {rb.timestamp()} by `python examples/robustness_campaign.py --fmu {args.fmu}"
-        + (f" --baseline {args.baseline}" if args.baseline else "") + (" --full" if args.full else "")
-        + (f" --only {args.only}" if args.only else "") + "`.",
-        f"Plants with their own table: {', '.join(plants)}; without one (run with ours, wrong-table "
-        f"runs only): {', '.join(rb.table_less_plants()) or 'none'}. {len(rows)} runs; campaign wall {wall:.0f} s "
-        f"(all, with baseline: {wall_all:.0f} s, CPU {cpu:.0f} s, {args.workers} workers, nice 10, "
-        "on a shared 2-core machine).",
+        f"Generated {rb.timestamp()} by `{cmd}`.",
+        f"Plants: {', '.join(plants)}, each with its own table and with the other's. {len(rows)} runs "
+        f"({s['errors']} refused by the FMU). Run time: campaign {timing['wall']:.0f} s wall, "
+        f"{timing['cpu']:.0f} s CPU"
+        + (f"; baseline {timing['base_wall']:.0f} s wall, {timing['base_cpu']:.0f} s CPU" if base_rows else "")
+        + f"; {timing['workers']}; load average {timing['load'][0]:.1f} at the start, "
+        f"{timing['load'][1]:.1f} at the end ({os.cpu_count()} cores).",
         "",
         f"A sample counts as wrong when `valid` is true and |μ − μ_true| > {100 * rb.TOLERANCE:g} % of "
         f"μ_true; the {rb.DETECTION_WINDOW:g} s after a μ step (the stated detection window) is "
-        "counted separately (`in window`). Steady error: mean relative |error| over the last "
-        f"{rb.STEADY:g} s, valid or not.",
+        "counted separately (`in window`). `off by segment`: the wrong samples by the published "
+        "`segment` (the path that produced μ). Steady error: mean relative |error| over the last "
+        f"{rb.STEADY:g} s, valid or not. Valid share: sample-weighted over the set's runs.",
+        "",
+        "## Totals",
         "",
     ]
-    s = rb.summary(rows)
-    lines += ["## Totals", "",
-              "| set | runs | valid share % | valid > 10 % off | in window |", "|---|---|---|---|---|",
-              f"| all | {s['runs']} | {100 * s['valid_share']:.1f} | {s['violations']} | {s['in_window']} |"]
-    for p in shown:
-        for label, sel in (("own table", lambda r: r["table"] == r["plant"]),
-                           ("wrong table", lambda r: r["table"] != r["plant"])):
-            sub = [r for r in rows if r["plant"] == p and sel(r)]
-            if sub:
-                t = rb.summary(sub)
-                lines.append(f"| {p}, {label} | {t['runs']} | {100 * t['valid_share']:.1f} | "
-                             f"{t['violations']} | {t['in_window']} |")
-    if base_rows:
-        b = rb.summary(list(base_rows.values()))
-        lines.append(f"| ours, baseline FMU ({args.baseline}) | {b['runs']} | "
-                     f"{100 * b['valid_share']:.1f} | {b['violations']} | {b['in_window']} |")
-    agree = rb.host_step_agreement(rows)
-    if agree:
-        lines += ["", "## Host-step agreement (against the 1 ms run of the same case)", "",
-                  "| host step | runs | max abs Δ steady error [points] | max abs Δ valid share [points] |"
-                  " runs beyond 1 pt / 10 pt |", "|---|---|---|---|---|"]
-        for h in rb.HOST_STEPS[1:]:
-            a = [x for x in agree if x["host_step"] == h]
-            if a:
-                ds = max(abs(x["d_steady"]) for x in a)
-                dv = max(abs(x["d_valid"]) for x in a)
-                nb = sum(abs(x["d_steady"]) > 1.0 or abs(x["d_valid"]) > 10.0 for x in a)
-                lines.append(f"| {h * 1e3:g} ms | {len(a)} | {ds:.2f} | {dv:.1f} | {nb} |")
+    lines += totals_lines(rows, base_rows)
+    lines += ["", "## Host-step agreement (each run against its 1 ms twin)", ""]
+    lines += agreement_lines(rows, base_rows)
+    lines += mismatch_lines(rows)
+    refused = [r for r in rows if "error" in r]
+    if refused:
+        lines += ["", "## Refused runs", "", f"{len(refused)} runs; the first: `{refused[0]['error']}`."]
     lines += ["", "## Runs", "",
-              "| run | valid % | valid > 10 % off | in window | worst valid error % | steady error % |"
-              " tableMismatch first [s] | baseline valid % / > 10 % off |",
-              "|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append(fmt_row(r, base_rows.get(r["name"])))
+              "| run | valid % | valid > 10 % off | in window | off by segment | worst valid error % |"
+              " steady error % | tableMismatch first [s] | baseline valid % | baseline > 10 % off |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    lines += [fmt_row(r, base_rows.get(r["name"])) for r in rows]
+    return lines
+
+
+def write(args, rows, base_rows, timing):
+    lines = report(args, rows, base_rows, timing)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as fh:
         fh.write("\n".join(lines) + "\n")
     with open(os.path.splitext(args.out)[0] + ".json", "w") as fh:
-        json.dump(dict(rows=rows, baseline=base_rows, wall=wall, cpu=cpu), fh, indent=1)
-    print("\n".join(lines[:30]))
+        json.dump(dict(rows=rows, baseline=base_rows, timing=timing), fh, indent=1)
+    return lines
+
+
+def progress(label: str, total: int):
+    t0 = time.time()
+
+    def show(i: int, row: dict) -> None:
+        state = row.get("error", "")[:60] or f"valid {pct(row['valid_share'])} %, {row['violations']} off"
+        print(f"[{label} {i}/{total} {time.time() - t0:.0f} s] {row['name']}: {state}", flush=True)
+    return show
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--fmu", default="dist/RoadAdhesionEstimator.fmu")
+    ap.add_argument("--baseline", default=None)
+    ap.add_argument("--out", default="results/robustness.md")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler")
+    ap.add_argument("--full", action="store_true")
+    ap.add_argument("--only", default=None, help="one plant")
+    ap.add_argument("--match", default=None, help="only cases whose name contains this")
+    ap.add_argument("--table", action="append", default=[], metavar="PLANT=PATH")
+    args = ap.parse_args(argv)
+
+    tables = dict(t.split("=", 1) for t in args.table) or None
+    case_list = rb.cases(full=args.full)
+    if args.only:
+        case_list = [c for c in case_list if c.plant == args.only]
+    if args.match:
+        case_list = [c for c in case_list if args.match in c.name]
+    where = f"Dask {args.scheduler}" if args.scheduler else f"{args.workers} local processes"
+    timing = dict(workers=where, load=[os.getloadavg()[0], 0.0])
+
+    def campaign(fmu, label):
+        t0, c0 = time.time(), time.process_time()
+        rows = rb.run_all(case_list, fmu, args.workers, args.scheduler, tables,
+                          progress(label, len(case_list)))
+        # Worker CPU is each row's own; the parent's is the report's share.
+        cpu = sum(r["cpu"] for r in rows) + time.process_time() - c0
+        return rows, time.time() - t0, cpu
+
+    rows, timing["wall"], timing["cpu"] = campaign(args.fmu, "campaign")
+    timing["load"][1] = os.getloadavg()[0]
+    write(args, rows, {}, timing)
+    base_rows = {}
+    if args.baseline:
+        base, timing["base_wall"], timing["base_cpu"] = campaign(args.baseline, "baseline")
+        base_rows = {r["name"]: r for r in base}
+        timing["load"][1] = os.getloadavg()[0]
+    lines = write(args, rows, base_rows, timing)
+    print("\n".join(lines[:40]))
     return 0
 
 

@@ -163,7 +163,9 @@ def run_scenario(fmu_path: str, plant: PlantProtocol, scenario: Scenario, step: 
     t0 = _time.perf_counter()
     n = int(round(scenario.duration / step))
     every = max(int(round((host_step or step) / step)), 1)
-    est = Estimator(fmu_path, parameters)
+    # The FMU's own outputs: another build (a baseline) may have fewer or more than ours.
+    names = tuple(model_description.outputs(fmu_path, type=t) for t in ("Real", "Integer", "Boolean"))
+    est = Estimator(fmu_path, parameters, outputs=names)
     try:
         plant.reset(scenario, step)
         truth_rows, in_rows, out_rows = [], [], []
@@ -183,7 +185,7 @@ def run_scenario(fmu_path: str, plant: PlantProtocol, scenario: Scenario, step: 
     res.truth["time"] = np.arange(n) * step  # the sample's own time, not the plant's post-step time
     res.inputs = {k: np.array([r[k] for r in in_rows], dtype=float) for k in SIGNALS}
     out = np.array(out_rows, dtype=float)
-    for i, name in enumerate(OUTPUTS_REAL + OUTPUTS_INT + OUTPUTS_BOOL):
+    for i, name in enumerate(sum(names, ())):
         res.outputs[name] = out[:, i]
     res.wall_time = _time.perf_counter() - t0
     if csv_path:

@@ -7,8 +7,11 @@ neutral steer), so every speed asks the car for the same a_y: on a low road the 
 exceed the friction and the car drifts or spins, which is exactly what `valid` must see.
 
 Per run: valid share, valid samples more than 10 % off outside the detection window after each
-μ step (`DETECTION_WINDOW`), the worst valid error, the steady-state error of the last
-`STEADY` seconds, and, where the FMU has it, when `tableMismatch` first rose.
+μ step (`DETECTION_WINDOW`), both split by the published `segment` (which path produced them),
+the worst valid error, the steady-state error of the last `STEADY` seconds, and, where the FMU
+has it, when `tableMismatch` first rose. A run whose FMU refuses to initialise (e.g. it rejects
+the table) is a row with `error` set, not an exception: a baseline FMU may refuse what the
+current one accepts.
 """
 from __future__ import annotations
 
@@ -33,7 +36,9 @@ SPEEDS = (30, 50, 80, 110)  # km/h
 MUS = (0.2, 0.5, 0.85, 1.0)
 MU_STEPS = {"drop": (0.85, 0.2), "rise": (0.2, 0.85)}
 MANOEUVRES = ("steps", "ramp", "sine", "dlc")
+# Host steps of the campaign grid, and of the host-step agreement table (1 ms is the reference).
 HOST_STEPS = (1e-3, 5e-3, 20e-3)
+AGREEMENT_STEPS = (1e-3, 2e-3, 5e-3, 10e-3, 20e-3)
 # The stated detection window after a μ step [s]: samples inside it are reported, not counted.
 DETECTION_WINDOW = 0.1
 # The μ step's time; the manoeuvres are well under way by then.
@@ -41,6 +46,11 @@ MU_STEP_TIME = 4.0
 TOLERANCE = 0.10
 # Steady-state error: mean |μ̂ − μ|/μ over the last STEADY seconds.
 STEADY = 1.5
+# Host-step agreement (issue's done-means): steady error within 1 point, valid share within 10.
+AGREE_STEADY = 1.0
+AGREE_VALID = 10.0
+# `segment` output values, in order.
+SEGMENTS = ("aukf", "blend", "rack")
 
 
 def _hil_actuator_noise(factor: float) -> SensorSpec:
@@ -148,12 +158,16 @@ def wheelbase(plant: PlantProtocol) -> float:
     return float(plant.p.a + plant.p.b)
 
 
-def fmu_parameters(case: Case, plant: PlantProtocol) -> dict:
-    """FMU parameters for the case: the plant's own estimator parameters and the case's table."""
+def fmu_parameters(case: Case, plant: PlantProtocol, tables: dict | None = None) -> dict:
+    """FMU parameters for the case: the plant's own estimator parameters and the case's table
+    (`tables` maps a plant name to another table file than `TABLES`'s; ours' default is the
+    FMU's shipped table)."""
     params = dict(plant.estimator_parameters()) if hasattr(plant, "estimator_parameters") else {}
-    table = TABLES[case.table or case.plant]
-    if (case.table or case.plant) != "ours":
-        params["rackTableFile"] = str(table)
+    name = case.table or case.plant
+    if tables and name in tables:
+        params["rackTableFile"] = str(tables[name])
+    elif name != "ours":
+        params["rackTableFile"] = str(TABLES[name])
     return params
 
 
@@ -172,21 +186,24 @@ def evaluate(case: Case, res: Results) -> dict:
     mu_true = res.truth["mu"]
     mu = res.outputs["mu"]
     valid = res.outputs["valid"] > 0.5
+    segment = np.rint(res.outputs["segment"]).astype(int)
     rel = np.abs(mu - mu_true) / mu_true
     window = np.zeros_like(valid)
     if case.road in MU_STEPS:
         window = (t >= MU_STEP_TIME) & (t < MU_STEP_TIME + DETECTION_WINDOW)
     bad = valid & (rel > TOLERANCE)
     steady = t >= t[-1] - STEADY
-    row = dict(
-        name=case.name, plant=case.plant, speed=case.speed, road=case.road,
-        manoeuvre=case.manoeuvre, sensors=case.sensors, host_step=case.host_step,
-        table=case.table or case.plant, samples=int(t.size),
+    row = _case_row(case)
+    row.update(
+        samples=int(t.size),
         valid_share=float(valid.mean()),
         violations=int((bad & ~window).sum()),
         in_window=int((bad & window).sum()),
         worst=float(rel[valid & ~window].max()) if (valid & ~window).any() else 0.0,
         steady_err=float(rel[steady].mean()),
+        valid_by_segment={s: int((valid & (segment == i)).sum()) for i, s in enumerate(SEGMENTS)},
+        violations_by_segment={s: int((bad & ~window & (segment == i)).sum())
+                               for i, s in enumerate(SEGMENTS)},
         wall=res.wall_time,
     )
     if "tableMismatch" in res.outputs:
@@ -196,80 +213,141 @@ def evaluate(case: Case, res: Results) -> dict:
     return row
 
 
-def run(case: Case, fmu_path: str) -> dict:
-    """Run one case through the FMU and return its metrics row."""
+def _case_row(case: Case) -> dict:
+    return dict(name=case.name, plant=case.plant, speed=case.speed, road=case.road,
+                manoeuvre=case.manoeuvre, sensors=case.sensors, host_step=case.host_step,
+                table=case.table or case.plant)
+
+
+def run(case: Case, fmu_path: str, tables: dict | None = None) -> dict:
+    """Run one case through the FMU and return its metrics row, with the run's CPU time [s]
+    (`cpu`, this process: plant, driver and FMU). An FMU that refuses to initialise gives a
+    row with `error` (its message) instead of metrics."""
+    from fmpy.fmi1 import FMICallException
+
     from .driver import run_scenario
 
+    c0 = time.process_time()
     plant = make_plant(case.plant)
     sc = scenario(case, plant)
-    res = run_scenario(fmu_path, plant, sc, 1e-3, fmu_parameters(case, plant),
-                       host_step=case.host_step)
-    return evaluate(case, res)
+    params = fmu_parameters(case, plant, tables)
+    try:
+        res = run_scenario(fmu_path, plant, sc, 1e-3, params, host_step=case.host_step)
+    except FMICallException as e:
+        table = params.get("rackTableFile", "the shipped table")
+        return dict(_case_row(case), error=f"{e} (table: {table})", cpu=time.process_time() - c0)
+    row = evaluate(case, res)
+    row["cpu"] = time.process_time() - c0
+    return row
 
 
 # --- the campaign ----------------------------------------------------------------------------
 
 ROADS = tuple(f"{m:g}" for m in MUS) + tuple(MU_STEPS)
+# Speeds of the sensor-set and host-step runs (all four with `full`).
+SUB_SPEEDS = (30, 80)
 
 
 def cases(plants: tuple[str, ...] | None = None, full: bool = False) -> list[Case]:
-    """The campaign. Per plant: the whole grid (speed × road × manoeuvre) with `hil` sensors at
-    1 ms; the other sensor sets and host steps on the grid with every second speed (all four
-    with `full`); the wrong-table runs on the constant roads, steps manoeuvre."""
+    """The campaign. Per plant, with its own table: the whole grid (speed × road × manoeuvre)
+    with `hil` sensors at 1 ms; `sim` and 3× `hil` actuator noise at 1 ms and the host steps
+    2, 5, 10 and 20 ms on the grid at `SUB_SPEEDS` (all speeds with `full`). With the other
+    plant's table: every speed, constant road and manoeuvre (μ steps too with `full`).
+    Each case runs once: no set repeats another's (plant, table, sensors, host step)."""
     plants = plants or available_plants()
     out = []
     for plant in plants:
         grid = [(v, r, m) for v in SPEEDS for r in ROADS for m in MANOEUVRES]
         out += [Case(plant, v, r, m) for v, r, m in grid]
-        sub = grid if full else [g for g in grid if g[0] in (30, 80)]
+        sub = grid if full else [g for g in grid if g[0] in SUB_SPEEDS]
         for sensors in ("sim", "hil3x"):
             out += [Case(plant, v, r, m, sensors) for v, r, m in sub]
-        for h in HOST_STEPS[1:]:
+        for h in sorted(set(HOST_STEPS + AGREEMENT_STEPS) - {1e-3}):
             out += [Case(plant, v, r, m, "hil", h) for v, r, m in sub]
-        others = [p for p in plants if p != plant]
-        for other in others:
-            out += [Case(plant, v, r, "steps", "hil", 1e-3, other)
-                    for v in SPEEDS for r in ROADS if r not in MU_STEPS]
+        roads = ROADS if full else tuple(r for r in ROADS if r not in MU_STEPS)
+        for other in (p for p in plants if p != plant):
+            out += [Case(plant, v, r, m, "hil", 1e-3, other)
+                    for v in SPEEDS for r in roads for m in MANOEUVRES]
     for plant in table_less_plants():
         out += [Case(plant, v, r, "steps", "hil", 1e-3, "ours")
                 for v in SPEEDS for r in ROADS if r not in MU_STEPS]
     return out
 
 
-def run_all(case_list: list[Case], fmu_path: str, workers: int = 2) -> list[dict]:
-    """Metrics rows of every case, in order, on `workers` processes (niced)."""
-    if workers <= 1:
-        return [run(c, fmu_path) for c in case_list]
-    from multiprocessing import get_context
+def _task(args) -> dict:
+    return run(*args)
 
-    with get_context("fork").Pool(workers, initializer=os.nice, initargs=(10,)) as pool:
-        return pool.starmap(run, [(c, fmu_path) for c in case_list], chunksize=1)
+
+def run_all(case_list: list[Case], fmu_path: str, workers: int = 2, scheduler: str | None = None,
+            tables: dict | None = None, progress=None) -> list[dict]:
+    """Metrics rows of every case, in order: on `workers` local processes, or on the Dask
+    scheduler at `scheduler` (roadsim.calibration's executor). `progress(i, row)` is called
+    as each row arrives."""
+    from .calibration.run import execute
+
+    tasks = [(c, os.path.abspath(fmu_path), tables) for c in case_list]
+    rows = []
+    for row in execute(_task, tasks, workers, scheduler, ordered=True):
+        rows.append(row)
+        if progress:
+            progress(len(rows), row)
+    return rows
+
+
+def ok(rows: list) -> list:
+    """The rows that ran (no `error`)."""
+    return [r for r in rows if "error" not in r]
+
+
+def _twin_key(r: dict) -> tuple:
+    return (r["plant"], r["speed"], r["road"], r["manoeuvre"], r["sensors"], r["table"])
 
 
 def host_step_agreement(rows: list) -> list:
-    """Each host-step run against its 1 ms twin: Δ steady-state error [points], Δ valid share."""
-    base = {(r["plant"], r["speed"], r["road"], r["manoeuvre"], r["sensors"], r["table"]): r
-            for r in rows if r["host_step"] == 1e-3}
+    """Each host-step run against its 1 ms twin: Δ steady-state error [points], Δ valid share
+    [points], and the twin's valid share."""
+    base = {_twin_key(r): r for r in ok(rows) if r["host_step"] == 1e-3}
     out = []
-    for r in rows:
-        if r["host_step"] == 1e-3:
+    for r in ok(rows):
+        b = base.get(_twin_key(r))
+        if r["host_step"] == 1e-3 or b is None:
             continue
-        b = base.get((r["plant"], r["speed"], r["road"], r["manoeuvre"], r["sensors"], r["table"]))
-        if b is None:
-            continue
-        out.append(dict(name=r["name"], host_step=r["host_step"],
+        out.append(dict(name=r["name"], host_step=r["host_step"], twin_valid=b["valid_share"],
                         d_steady=100.0 * (r["steady_err"] - b["steady_err"]),
                         d_valid=100.0 * (r["valid_share"] - b["valid_share"])))
     return out
 
 
+def agreement_table(rows: list) -> list:
+    """Per host step: runs, max |Δ| of steady error and valid share, runs beyond the stated
+    limits, and the same over the runs whose 1 ms twin validates (valid share ≥ 10 %)."""
+    agree = host_step_agreement(rows)
+    out = []
+    for h in AGREEMENT_STEPS[1:]:
+        a = [x for x in agree if x["host_step"] == h]
+        if not a:
+            continue
+        beyond = [x for x in a if abs(x["d_steady"]) > AGREE_STEADY or abs(x["d_valid"]) > AGREE_VALID]
+        validating = [x for x in a if x["twin_valid"] >= 0.1]
+        out.append(dict(
+            host_step=h, runs=len(a),
+            max_d_steady=max(abs(x["d_steady"]) for x in a),
+            max_d_valid=max(abs(x["d_valid"]) for x in a),
+            beyond=len(beyond), validating=len(validating),
+            validating_beyond=sum(x in beyond for x in validating)))
+    return out
+
+
 def summary(rows: list) -> dict:
-    """Totals over the rows: runs, samples, sample-weighted valid share, violations."""
-    n = sum(r["samples"] for r in rows)
-    return dict(runs=len(rows), samples=n,
-                valid_share=sum(r["valid_share"] * r["samples"] for r in rows) / max(n, 1),
-                violations=sum(r["violations"] for r in rows),
-                in_window=sum(r["in_window"] for r in rows))
+    """Totals over the rows that ran: runs, samples, sample-weighted valid share, violations
+    (also per segment), refused runs."""
+    done = ok(rows)
+    n = sum(r["samples"] for r in done)
+    return dict(runs=len(done), errors=len(rows) - len(done), samples=n,
+                valid_share=sum(r["valid_share"] * r["samples"] for r in done) / max(n, 1),
+                violations=sum(r["violations"] for r in done),
+                in_window=sum(r["in_window"] for r in done),
+                by_segment={s: sum(r["violations_by_segment"][s] for r in done) for s in SEGMENTS})
 
 
 def timestamp() -> str:
