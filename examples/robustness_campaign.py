@@ -2,12 +2,13 @@
 
     nice -n 10 python examples/robustness_campaign.py --fmu dist/RoadAdhesionEstimator.fmu \
         [--baseline OTHER.fmu] [--full] [--workers 2 | --scheduler ADDRESS] [--only ours] \
-        [--match TEXT] [--table brush=PATH]
+        [--match TEXT] [--table brush=PATH] [--baseline-table brush=PATH]
 
 `--baseline`: runs the same cases with another FMU (e.g. the last release) and lists both side
 by side; a case that FMU refuses (e.g. a table it cannot read) is listed as refused.
 `--match`: only the cases whose name contains TEXT (a partial campaign, e.g. `_h20ms`).
-`--table PLANT=PATH`: use PATH as PLANT's table instead of the shipped one.
+`--table PLANT=PATH`: use PATH as PLANT's table instead of the shipped one; `--baseline-table`
+the same for the baseline FMU only (e.g. a table in a form an older build reads).
 The report is written after the campaign's own runs and again after the baseline's.
 """
 from __future__ import annotations
@@ -19,6 +20,9 @@ import sys
 import time
 
 from roadsim import robustness as rb
+
+# Runs listed in the report's worst-runs section.
+TOP = 25
 
 
 def pct(x: float) -> str:
@@ -135,6 +139,15 @@ def report(args, rows, base_rows, timing) -> list:
     lines += ["", "## Host-step agreement (each run against its 1 ms twin)", ""]
     lines += agreement_lines(rows, base_rows)
     lines += mismatch_lines(rows)
+    worst = sorted((r for r in rb.ok(rows) if r["violations"]), key=lambda r: -r["violations"])
+    if worst:
+        lines += ["", f"## Runs with valid samples more than 10 % off ({len(worst)}, most first)", "",
+                  "| run | valid > 10 % off | off by segment (aukf / blend / rack) | worst valid error % |",
+                  "|---|---|---|---|"]
+        lines += [f"| {r['name']} | {r['violations']} | {segs(r['violations_by_segment'])} | {pct(r['worst'])} |"
+                  for r in worst[:TOP]]
+        if len(worst) > TOP:
+            lines.append(f"| … {len(worst) - TOP} more (table below) | | | |")
     refused = [r for r in rows if "error" in r]
     if refused:
         lines += ["", "## Refused runs", "", f"{len(refused)} runs; the first: `{refused[0]['error']}`."]
@@ -176,9 +189,11 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default=None, help="one plant")
     ap.add_argument("--match", default=None, help="only cases whose name contains this")
     ap.add_argument("--table", action="append", default=[], metavar="PLANT=PATH")
+    ap.add_argument("--baseline-table", action="append", default=[], metavar="PLANT=PATH")
     args = ap.parse_args(argv)
 
     tables = dict(t.split("=", 1) for t in args.table) or None
+    base_tables = dict(t.split("=", 1) for t in args.baseline_table) or tables
     case_list = rb.cases(full=args.full)
     if args.only:
         case_list = [c for c in case_list if c.plant == args.only]
@@ -187,7 +202,7 @@ def main(argv=None) -> int:
     where = f"Dask {args.scheduler}" if args.scheduler else f"{args.workers} local processes"
     timing = dict(workers=where, load=[os.getloadavg()[0], 0.0])
 
-    def campaign(fmu, label):
+    def campaign(fmu, label, tables):
         t0, c0 = time.time(), time.process_time()
         rows = rb.run_all(case_list, fmu, args.workers, args.scheduler, tables,
                           progress(label, len(case_list)))
@@ -195,12 +210,12 @@ def main(argv=None) -> int:
         cpu = sum(r["cpu"] for r in rows) + time.process_time() - c0
         return rows, time.time() - t0, cpu
 
-    rows, timing["wall"], timing["cpu"] = campaign(args.fmu, "campaign")
+    rows, timing["wall"], timing["cpu"] = campaign(args.fmu, "campaign", tables)
     timing["load"][1] = os.getloadavg()[0]
     write(args, rows, {}, timing)
     base_rows = {}
     if args.baseline:
-        base, timing["base_wall"], timing["base_cpu"] = campaign(args.baseline, "baseline")
+        base, timing["base_wall"], timing["base_cpu"] = campaign(args.baseline, "baseline", base_tables)
         base_rows = {r["name"]: r for r in base}
         timing["load"][1] = os.getloadavg()[0]
     lines = write(args, rows, base_rows, timing)
