@@ -97,17 +97,31 @@ def agreement_lines(rows: list, base_rows: dict) -> list:
     return lines
 
 
-def mismatch_lines(rows: list) -> list:
-    wrong = [r for r in rb.ok(rows) if r["table"] != r["plant"]]
-    if not wrong or "mismatch_time" not in wrong[0]:
-        return []
-    raised = [r for r in wrong if r["mismatch_time"] == r["mismatch_time"]]
-    lines = ["", "## Wrong table: tableMismatch", "",
-             f"{len(raised)} of {len(wrong)} wrong-table runs raise `tableMismatch`."]
-    if raised:
-        times = sorted(r["mismatch_time"] for r in raised)
-        lines.append(f"First rise: earliest {times[0]:.2f} s, median {times[len(times) // 2]:.2f} s, latest "
-                     f"{times[-1]:.2f} s (steering starts at 1 s).")
+def criteria_lines(rows: list, base_rows: dict) -> list:
+    done = rb.ok(rows)
+    own = [r for r in done if r["table"] == r["plant"]]
+    wrong = [r for r in done if r["table"] != r["plant"]]
+    bad = [r for r in done if r["violations"]]
+    lines = [f"- Valid samples more than 10 % off (outside the detection window): {sum(r['violations'] for r in done)} "
+             f"in {len(bad)} of {len(done)} runs ({sum(r['violations'] for r in own)} with the plant's own table, "
+             f"{sum(r['violations'] for r in wrong)} with the other's)."]
+    if wrong and "mismatch_time" in wrong[0]:
+        # Steering, and so small-angle driving, starts at 1 s in every manoeuvre.
+        soon = sum(r["mismatch_time"] <= 2.0 for r in wrong)
+        times = sorted(r["mismatch_time"] for r in wrong if r["mismatch_time"] == r["mismatch_time"])
+        when = (f" (first rise at {times[0]:.2f}–{times[-1]:.2f} s, median {times[len(times) // 2]:.2f} s)"
+                if times else "")
+        lines.append(f"- Wrong table: `tableMismatch` raised within 1 s of steering in {soon} of {len(wrong)} "
+                     f"runs, at all in {len(times)}{when}.")
+    agree = rb.agreement_table(rows)
+    if agree:
+        lines.append("- Host-step agreement: runs beyond the limits per host step "
+                     + ", ".join(f"{a['host_step'] * 1e3:g} ms {a['beyond']} of {a['runs']}" for a in agree) + ".")
+    ours = [r for r in own if r["plant"] == "ours" and r["sensors"] == "hil" and r["host_step"] == 1e-3]
+    base = [base_rows[r["name"]] for r in ours if r["name"] in base_rows and "error" not in base_rows[r["name"]]]
+    if base:
+        lines.append(f"- Valid share on our plant with its own table, hil, 1 ms: "
+                     f"{pct(rb.summary(ours)['valid_share'])} %, baseline {pct(rb.summary(base)['valid_share'])} %.")
     return lines
 
 
@@ -136,9 +150,9 @@ def report(args, rows, base_rows, timing) -> list:
         "",
     ]
     lines += totals_lines(rows, base_rows)
+    lines += ["", "## Criteria (issue's done-means)", ""] + criteria_lines(rows, base_rows)
     lines += ["", "## Host-step agreement (each run against its 1 ms twin)", ""]
     lines += agreement_lines(rows, base_rows)
-    lines += mismatch_lines(rows)
     worst = sorted((r for r in rb.ok(rows) if r["violations"]), key=lambda r: -r["violations"])
     if worst:
         lines += ["", f"## Runs with valid samples more than 10 % off ({len(worst)}, most first)", "",
