@@ -36,9 +36,8 @@ SPEEDS = (30, 50, 80, 110)  # km/h
 MUS = (0.2, 0.5, 0.85, 1.0)
 MU_STEPS = {"drop": (0.85, 0.2), "rise": (0.2, 0.85)}
 MANOEUVRES = ("steps", "ramp", "sine", "dlc")
-# Host steps of the campaign grid, and of the host-step agreement table (1 ms is the reference).
-HOST_STEPS = (1e-3, 5e-3, 20e-3)
-AGREEMENT_STEPS = (1e-3, 2e-3, 5e-3, 10e-3, 20e-3)
+# Host steps [s]; 1 ms is the reference of the host-step agreement.
+HOST_STEPS = (1e-3, 2e-3, 5e-3, 10e-3, 20e-3)
 # The stated detection window after a μ step [s]: samples inside it are reported, not counted.
 DETECTION_WINDOW = 0.1
 # The μ step's time; the manoeuvres are well under way by then.
@@ -262,7 +261,7 @@ def cases(plants: tuple[str, ...] | None = None, full: bool = False) -> list[Cas
         sub = grid if full else [g for g in grid if g[0] in SUB_SPEEDS]
         for sensors in ("sim", "hil3x"):
             out += [Case(plant, v, r, m, sensors) for v, r, m in sub]
-        for h in sorted(set(HOST_STEPS + AGREEMENT_STEPS) - {1e-3}):
+        for h in HOST_STEPS[1:]:
             out += [Case(plant, v, r, m, "hil", h) for v, r, m in sub]
         roads = ROADS if full else tuple(r for r in ROADS if r not in MU_STEPS)
         for other in (p for p in plants if p != plant):
@@ -323,7 +322,7 @@ def agreement_table(rows: list) -> list:
     limits, and the same over the runs whose 1 ms twin validates (valid share ≥ 10 %)."""
     agree = host_step_agreement(rows)
     out = []
-    for h in AGREEMENT_STEPS[1:]:
+    for h in HOST_STEPS[1:]:
         a = [x for x in agree if x["host_step"] == h]
         if not a:
             continue
