@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{7b8c4337-a1ad-c330-1fa9-33da67d25b9a}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{a2cd3e96-e200-e66e-b45d-6a5212718026}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -413,18 +413,22 @@
       <Real unit="N" start="15" min="0" max="100000"/>
     </ScalarVariable>
     <!-- index 86 -->
-    <ScalarVariable name="tireModel" valueReference="1059" description="Tire model of the AUKF&apos;s normalized forces F0: 0 Dugoff with cornering/longitudinalStiffness (the paper&apos;s), 1 Magic Formula (MF 5.2 / PAC2002 pure and combined slip) read from tireFile. A .tir file that cannot be read fails fmi2ExitInitializationMode with the reason." causality="parameter" variability="fixed" initial="exact">
-      <Integer start="0" min="0" max="1"/>
+    <ScalarVariable name="esoNoiseLearningTime" valueReference="1059" description="Time over which the ESO learns its sensor noise from its innovations while the rack is slow (the esoMotorAngleNoise, esoRackPositionNoise and esoMotorTorqueNoise values are the initial guess; the gains, the rack muStd and the quasi-static innovation test follow the learned noise); 0 keeps the parameters. Choice: 1 s." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="s" start="1" min="0" max="100"/>
     </ScalarVariable>
     <!-- index 87 -->
-    <ScalarVariable name="tireFileError" valueReference="1060" description="With tireModel 1: 1-sigma relative error of the .tir file&apos;s normalized force against the real tire, at any friction utilisation (a stiffness error shows in the linear range, a peak error near saturation, and both map 1:1 onto mu); enters the AUKF&apos;s muStd as a bias bound that no averaging removes, in place of tireModelError. Choice: 0.05, so that a file of unknown fit quality alone never makes the small-angle estimate valid (maxValidRelStd 0.05); set it to the fit&apos;s known error." causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" start="0.05" min="0" max="1"/>
+    <ScalarVariable name="tireModel" valueReference="1060" description="Tire model of the AUKF&apos;s normalized forces F0: 0 Dugoff with cornering/longitudinalStiffness (the paper&apos;s), 1 Magic Formula (MF 5.2 / PAC2002 pure and combined slip) read from tireFile. A .tir file that cannot be read fails fmi2ExitInitializationMode with the reason." causality="parameter" variability="fixed" initial="exact">
+      <Integer start="0" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 88 -->
+    <ScalarVariable name="tireFileError" valueReference="1061" description="With tireModel 1: 1-sigma relative error of the .tir file&apos;s normalized force against the real tire, at any friction utilisation (a stiffness error shows in the linear range, a peak error near saturation, and both map 1:1 onto mu); enters the AUKF&apos;s muStd as a bias bound that no averaging removes, in place of tireModelError. Choice: 0.05, so that a file of unknown fit quality alone never makes the small-angle estimate valid (maxValidRelStd 0.05); set it to the fit&apos;s known error." causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" start="0.05" min="0" max="1"/>
+    </ScalarVariable>
+    <!-- index 89 -->
     <ScalarVariable name="rackTableFile" valueReference="2000" description="Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>
-    <!-- index 89 -->
+    <!-- index 90 -->
     <ScalarVariable name="tireFile" valueReference="2001" description="Magic Formula .tir file read when tireModel = 1: empty for resources/paper_car.tir (the paper&apos;s car), else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>

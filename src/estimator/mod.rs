@@ -15,6 +15,7 @@
 //! - `rack_table::RackTable::from_json_str(&str) -> Result<RackTable, String>`.
 
 pub mod aukf;
+pub mod eso_noise;
 pub mod fusion;
 pub mod linalg;
 pub mod magic_formula;

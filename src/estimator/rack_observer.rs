@@ -21,9 +21,12 @@
 //!   the `eso*` parameters, since eq. 41 gives no values and bandwidth-placed gains amplify
 //!   the X_r noise into kilonewtons (#eso-gains). [`RackForceObserver::injection_gains`]
 //!   expresses them in eq. 40's layout (Z_1…Z_6, plus the cross terms eq. 40 omits).
+//! - the noise those gains are for is learned online from the innovations, the `eso*`
+//!   parameters being the initial guess (`eso_noise`, #eso-noise-learning).
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Matrix2, SMatrix, SVector};
 
+use super::eso_noise::{ForceScatter, NoiseLearner, NOISE_RANGE};
 use super::linalg::expm_balanced;
 use super::params::Params;
 use super::state_io::StateVisitor;
@@ -215,27 +218,48 @@ impl ObserverDesign {
         let ikc = StateMatrix::identity() - self.gain * c;
         let a = ikc * self.phi;
         let g = ikc * self.gamma;
-        let mut n = g * g.transpose() * noise.sigma_torque.powi(2)
+        let n = g * g.transpose() * noise.sigma_torque.powi(2)
             + self.gain * self.r * self.gain.transpose();
-        // Smith doubling: P_s = Σ_k A^k N A^kᵀ, 2^j terms after j rounds.
-        let mut ak = a;
-        let mut p_s = n;
-        for _ in 0..64 {
-            let next = p_s + ak * p_s * ak.transpose();
-            ak *= ak;
-            let done =
-                (next[(FORCE, FORCE)] - p_s[(FORCE, FORCE)]).abs() <= 1e-15 * next[(FORCE, FORCE)];
-            p_s = next;
-            if done {
-                break;
-            }
-        }
-        n = p_s;
+        let n = stationary_covariance(&a, &n, &[FORCE]);
         let Some(inv) = (StateMatrix::identity() - a).try_inverse() else {
             return f64::INFINITY;
         };
         let tail = a * inv * n;
         (n + tail + tail.transpose())[(FORCE, FORCE)]
+    }
+
+    /// Steady-state innovation covariance S = C P⁻ Cᵀ + R.
+    pub fn innovation_covariance(&self) -> Matrix2<f64> {
+        let c = output_matrix();
+        c * self.p_prior * c.transpose() + self.r
+    }
+
+    /// The innovation covariance of this design's gain as four parts: per unit variance of
+    /// θ_m noise, X_r noise and T_m noise, and the part of `noise`'s force-rate drift. With
+    /// the gain fixed the prior error e⁻_{k+1} = Φ(I − KC) e⁻_k − ΦK v_k + Γ n_T + w_F is
+    /// linear in the noise, so S = Σ σ_i² S_i + S_F ([`super::eso_noise::fit`]).
+    pub fn innovation_parts(&self, noise: &NoiseModel) -> [Matrix2<f64>; 4] {
+        let c = output_matrix();
+        let a = self.error_dynamics();
+        let phik = self.phi * self.gain;
+        let unit = |i: usize| {
+            let mut e = Matrix2::zeros();
+            e[(i, i)] = 1.0;
+            e
+        };
+        let part = |n: &StateMatrix, direct: Matrix2<f64>| {
+            let p = stationary_covariance(&a, n, &[0, 2]);
+            c * p * c.transpose() + direct
+        };
+        let sensor = |i: usize| part(&(phik * unit(i) * phik.transpose()), unit(i));
+        let torque = self.gamma * self.gamma.transpose();
+        let force = self.q - torque * noise.sigma_torque.powi(2);
+        [
+            sensor(0),
+            sensor(1),
+            part(&torque, Matrix2::zeros()),
+            part(&force, Matrix2::zeros()),
+        ]
     }
 
     /// Error dynamics e⁻_{k+1} = Φ(I − K C) e⁻_k.
@@ -247,6 +271,25 @@ impl ObserverDesign {
     pub fn time_constant(&self) -> f64 {
         -self.dt / self.spectral_radius.ln()
     }
+}
+
+/// The stationary covariance P = Σ_k A^k N A^kᵀ of e_{k+1} = A e_k + n_k (Cov n = N) by Smith
+/// doubling (2^j terms after j rounds), until the diagonal entries `watch` stop changing.
+fn stationary_covariance(a: &StateMatrix, n: &StateMatrix, watch: &[usize]) -> StateMatrix {
+    let mut ak = *a;
+    let mut p_s = *n;
+    for _ in 0..64 {
+        let next = p_s + ak * p_s * ak.transpose();
+        ak *= ak;
+        let done = watch
+            .iter()
+            .all(|&i| (next[(i, i)] - p_s[(i, i)]).abs() <= 1e-15 * next[(i, i)]);
+        p_s = next;
+        if done {
+            break;
+        }
+    }
+    p_s
 }
 
 /// The observer's own settling allowance: five slowest time constants (e⁻⁵ ≈ 0.7 % of an
@@ -267,7 +310,14 @@ const DESIGN_DT_TOLERANCE: f64 = 1.0e-9;
 #[derive(Clone, Debug, PartialEq)]
 pub struct RackForceObserver {
     model: ActuatorModel,
+    /// The noise the design is for: learned, starting at `initial` (docs/method.md#eso-noise-learning).
     noise: NoiseModel,
+    /// The `eso*` parameters, the learning's initial guess.
+    initial: NoiseModel,
+    learner: NoiseLearner,
+    scatter: ForceScatter,
+    /// `esoNoiseLearningTime` [s]; 0 keeps the initial noise.
+    learning_time: f64,
     limits: QuasiStaticLimits,
     design: ObserverDesign,
     /// The design of the interval used before `design`'s: a host whose samples alternate
@@ -294,9 +344,13 @@ impl RackForceObserver {
         let design = ObserverDesign::new(&model, &noise, dt);
         Self {
             spare: design,
+            learner: NoiseLearner::new(&design.innovation_covariance()),
             design,
             model,
             noise,
+            initial: noise,
+            scatter: ForceScatter::default(),
+            learning_time: p.eso_noise_learning_time,
             limits: QuasiStaticLimits::from_params(p),
             x_prior: StateVector::zeros(),
             last_torque: 0.0,
@@ -311,15 +365,34 @@ impl RackForceObserver {
     /// Re-derives the design when the actuator or noise parameters change.
     pub fn set_params(&mut self, p: &Params) {
         self.limits = QuasiStaticLimits::from_params(p);
+        self.learning_time = p.eso_noise_learning_time;
         let model = ActuatorModel::new(p);
         let noise = NoiseModel::from_params(p);
-        if model != self.model || noise != self.noise {
+        if model != self.model || noise != self.initial {
             self.model = model;
+            self.initial = noise;
             self.noise = noise;
             self.design = ObserverDesign::new(&self.model, &self.noise, self.design.dt);
             self.spare = self.design;
+            self.learner = NoiseLearner::new(&self.design.innovation_covariance());
+            self.scatter = ForceScatter::default();
             self.since_sync = 0.0;
         }
+    }
+
+    /// The noise the current design is for (learned from the innovations).
+    pub fn noise(&self) -> &NoiseModel {
+        &self.noise
+    }
+
+    /// Re-derives the design for `noise` at the current interval; the other interval's
+    /// design is solved again when next needed.
+    fn redesign(&mut self, noise: NoiseModel) {
+        self.noise = noise;
+        self.design = ObserverDesign::new(&self.model, &self.noise, self.design.dt);
+        self.spare.dt = f64::NAN;
+        self.learner
+            .restart_at(&self.design.innovation_covariance());
     }
 
     pub fn design(&self) -> &ObserverDesign {
@@ -358,7 +431,8 @@ impl RackForceObserver {
         }
         let y = nalgebra::Vector2::new(motor_angle, rack_position);
         let mut innovation = y - output_matrix() * self.x_prior;
-        if self.is_jump(&innovation) {
+        let jump = self.is_jump(&innovation);
+        if jump {
             // A sensor dropout or glitch, not motion: restart from the measurement at rest,
             // with the force that balances T_m (the last force is stale and rings through
             // ±1e5 N), and count as unsettled again.
@@ -372,7 +446,42 @@ impl RackForceObserver {
         self.last_torque = motor_torque;
         self.since_sync += dt;
         self.track_quasi_static(&innovation, dt);
+        if !jump {
+            self.learn_noise(&innovation, dt);
+        }
+        let long_run = self.design.force_long_run_variance;
+        let quasi_static = self.quasi_static();
+        self.scatter.observe(
+            self.x_post[FORCE],
+            dt,
+            long_run,
+            quasi_static,
+            self.learning_time,
+        );
         self.x_post[FORCE]
+    }
+
+    /// Learns the sensor noise from the innovation while the rack is slow and the observer
+    /// settled (a moving rack's innovations carry the force change the model lags), and
+    /// re-derives the design when the fitted noise has moved ([`super::eso_noise`]).
+    fn learn_noise(&mut self, innovation: &nalgebra::Vector2<f64>, dt: f64) {
+        if self.learning_time <= 0.0
+            || !self.settled()
+            || self.rack_speed().abs() > self.limits.rack_speed
+        {
+            return;
+        }
+        let s = self.design.innovation_covariance();
+        if !self.learner.observe(innovation, &s, dt, self.learning_time) {
+            return;
+        }
+        let allowance = self.limits.innovation;
+        if let Some(noise) = self
+            .learner
+            .refit(&self.design, &self.noise, &self.initial, allowance)
+        {
+            self.redesign(noise);
+        }
     }
 
     /// Makes `design` the one for sampling interval `dt`: kept, swapped with the spare, or
@@ -402,10 +511,9 @@ impl RackForceObserver {
         self.static_for = if still { self.static_for + dt } else { 0.0 };
     }
 
-    /// Steady-state innovation covariance S = C P⁻ Cᵀ + R.
+    /// Steady-state innovation covariance of the current design.
     fn innovation_covariance(&self) -> SMatrix<f64, 2, 2> {
-        let c = output_matrix();
-        c * self.design.p_prior * c.transpose() + self.design.r
+        self.design.innovation_covariance()
     }
 
     /// An innovation beyond [`JUMP_SIGMAS`] of its steady-state 1-σ on either channel.
@@ -427,12 +535,23 @@ impl RackForceObserver {
     /// Long-run variance of F̂_e's error from sensor noise [N²]
     /// ([`ObserverDesign::force_long_run_variance`]).
     pub fn force_long_run_variance(&self) -> f64 {
-        self.design.force_long_run_variance
+        self.design.force_long_run_variance * self.scatter_factor()
     }
 
     /// 1-σ of F̂_e from the design covariance [N].
     pub fn force_std(&self) -> f64 {
-        self.design.p_post[(FORCE, FORCE)].sqrt()
+        (self.design.p_post[(FORCE, FORCE)] * self.scatter_factor()).sqrt()
+    }
+
+    /// The observed scatter of the force mean over the design's ([`ForceScatter`]), once the
+    /// noise is learned; with the parameters' own noise the design's variances stand
+    /// (docs/method.md#rack-sigma measured them).
+    fn scatter_factor(&self) -> f64 {
+        if self.noise == self.initial {
+            1.0
+        } else {
+            self.scatter.ratio
+        }
     }
 
     /// Settled once it has run on good input for five slowest error time constants.
@@ -482,6 +601,31 @@ impl RackForceObserver {
         v.bool(&mut self.synced)?;
         v.f64(&mut self.since_sync)?;
         v.f64(&mut self.innovation_mean)?;
-        v.f64(&mut self.static_for)
+        v.f64(&mut self.static_for)?;
+        let before = self.noise;
+        v.f64(&mut self.noise.sigma_theta)?;
+        v.f64(&mut self.noise.sigma_xr)?;
+        v.f64(&mut self.noise.sigma_torque)?;
+        self.learner.visit_state(v)?;
+        self.scatter.visit_state(v)?;
+        if V::LOADING {
+            let (n, i) = (self.noise, self.initial);
+            let inside = |x: f64, x0: f64| x >= x0 / NOISE_RANGE && x <= x0 * NOISE_RANGE;
+            if !(inside(n.sigma_theta, i.sigma_theta)
+                && inside(n.sigma_xr, i.sigma_xr)
+                && inside(n.sigma_torque, i.sigma_torque))
+            {
+                return Err(format!(
+                    "estimator state: learned ESO noise ({}, {}, {}) outside the learning range",
+                    n.sigma_theta, n.sigma_xr, n.sigma_torque
+                ));
+            }
+            if self.noise != before {
+                let dt = self.design.dt;
+                self.design = ObserverDesign::new(&self.model, &self.noise, dt);
+                self.spare.dt = f64::NAN;
+            }
+        }
+        Ok(())
     }
 }
