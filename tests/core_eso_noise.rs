@@ -133,18 +133,22 @@ fn noise_that_fits_the_parameters_keeps_them() {
 
 #[test]
 fn a_force_step_is_not_learned_as_noise() {
-    // A 1 kN step in the rack force (a μ step under a held wheel) at 3 s, after the 3x
-    // noise is learned: the learned σ's move by less than 15 % (the learning's own scatter
-    // between two marks without a step is a few %).
+    // A 3 kN step in the rack force (a μ step under a held wheel) at 3 s, with 3x noise:
+    // the σ's learned by 4 s stay within 25 % above the true ones (3x the parameters). 25 %:
+    // the learning's own scatter between 3 and 4 s without a step is about that; a mean of
+    // ν² clipped at 5σ instead of the log mean learned σ_Tm 4.9x here.
     let p = Params::default();
-    let step = |t: f64| if t < 3.0 { 1000.0 } else { 2000.0 };
-    let out = run(&p, 1e-3, 3.0, step, 4.0, &[2.99, 3.99]);
-    let (before, after) = (out.learned[0], out.learned[1]);
-    for (a, b, name) in [
-        (before.sigma_theta, after.sigma_theta, "theta"),
-        (before.sigma_xr, after.sigma_xr, "x_r"),
-        (before.sigma_torque, after.sigma_torque, "torque"),
+    let step = |t: f64| if t < 3.0 { 1000.0 } else { 4000.0 };
+    let n = run(&p, 1e-3, 3.0, step, 4.0, &[3.99]).learned[0];
+    for (learned, parameter, name) in [
+        (n.sigma_theta, p.eso_motor_angle_noise, "theta"),
+        (n.sigma_xr, p.eso_rack_position_noise, "x_r"),
+        (n.sigma_torque, p.eso_motor_torque_noise, "torque"),
     ] {
-        assert!((b / a - 1.0).abs() < 0.15, "{name}: {a} -> {b}");
+        let factor = learned / parameter;
+        assert!(
+            factor < 3.0 * 1.25,
+            "{name}: learned {factor}x the parameter, true 3x"
+        );
     }
 }
