@@ -125,14 +125,10 @@ fn aukf_converges_within_one_second_in_a_well_excited_turn() {
 
 #[test]
 fn rack_segment_reads_mu_from_the_table_at_large_angles() {
-    // 5° at 20 m/s: the rack segment, μ from the settled ESO and the table within 0.03 (the
+    // 5° at 10 m/s: the rack segment, μ from the settled ESO and the table within 0.03 (the
     // table's between-curve interpolation error bound) within 0.5 s.
     for mu in [0.35, 0.75] {
-        let s = Scenario {
-            delta: 5.0_f64.to_radians(),
-            ..Scenario::cornering(mu)
-        }
-        .steady(&Params::default());
+        let s = Scenario::rack_turn(mu);
         let mut e = estimator(Params::default());
         let trace = run(&mut e, &s, 0.0, 1.0);
         let (_, o) = trace[499];
@@ -150,11 +146,10 @@ fn rack_segment_reads_mu_from_the_table_at_large_angles() {
 #[test]
 fn right_turns_read_like_left_turns() {
     // The rack force is odd in δ; folding its sign must give the same μ for a right turn.
+    let left = Scenario::rack_turn(0.6);
     let s = Scenario {
-        delta: -5.0_f64.to_radians(),
-        yaw_rate: -0.3,
-        sideslip: 0.02,
-        ..Scenario::cornering(0.6)
+        delta: -left.delta,
+        ..left
     }
     .steady(&Params::default());
     let mut e = estimator(Params::default());
@@ -485,11 +480,7 @@ fn held_ticks_make_one_sample_over_their_interval() {
     // A host holding each sample over 10 ticks of 1 ms (step + 9 holds) must give what the
     // core gives for one sample every 10 ms: the observers run once per sample, over its
     // interval. 1e-9 relative: the two intervals differ only by float summation.
-    let s = Scenario {
-        delta: 5.0_f64.to_radians(),
-        ..Scenario::cornering(0.6)
-    }
-    .steady(&Params::default());
+    let s = Scenario::rack_turn(0.6);
     let p = Params::default();
     let (mut held, mut direct) = (estimator(p), estimator(p));
     let (mut a, mut b) = (Outputs::default(), Outputs::default());

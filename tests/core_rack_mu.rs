@@ -26,11 +26,7 @@ struct Stats {
 
 fn noisy_rack_run(mu: f64, seed: u64) -> Stats {
     let p = Params::default();
-    let s = Scenario {
-        delta: 5.0_f64.to_radians(),
-        ..Scenario::cornering(mu)
-    }
-    .steady(&p);
+    let s = Scenario::rack_turn(mu);
     let mut e = Estimator::new(p, core_table()).unwrap();
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let n = Normal::new(0.0, 1.0).unwrap();
@@ -72,7 +68,7 @@ fn noisy_rack_run(mu: f64, seed: u64) -> Stats {
 
 #[test]
 fn averaging_removes_the_eso_noise_and_the_sigma_covers_the_rest() {
-    // 5° at 20 m/s, μ 0.35 and 0.75, three seeds each, last second of two. The ESO force
+    // 5° at 10 m/s, μ 0.35 and 0.75, three seeds each, last second of two. The ESO force
     // error (≈ 28 N 1-σ) is correlated over ≈ 3 ms, so the 0.1 s mean keeps ≈ 1/9 of its σ
     // (the long-run variance test in core_rack_observer.rs); required: at most 1/3, which
     // per-sample publishing (ratio 1) fails. Honesty: the published muStd (the averaged

@@ -162,9 +162,9 @@ fn the_flag_holds_without_evidence_and_clears_once_the_force_fits() {
 
 #[test]
 fn the_rack_mu_is_not_valid_while_the_flag_is_raised() {
-    // Rack segment at 5° after 1 s of small-angle driving: with the fitting table the rack μ
+    // Rack segment at 5° (10 m/s) after 1 s of small-angle driving: with the fitting table the rack μ
     // turns valid; with the 1.25 table, never.
-    let large = turn(5.0_f64.to_radians());
+    let large = Scenario::rack_turn(0.85);
     for (scale, seed) in [(1.0, 7), (1.25, 8)] {
         let mut d = Drive::new(scale, seed);
         d.run(&turn(SMALL), 1.0, |_, _| {});

@@ -46,6 +46,7 @@ use std::sync::Arc;
 use aukf::Aukf;
 use fusion::{SegmentSelector, Source, Weighting};
 use magic_formula::MagicFormula;
+use plausibility::Plausibility;
 use rack_mu::RackMuAverage;
 use rack_observer::RackForceObserver;
 use sample_hold::SampleInterval;
@@ -76,6 +77,8 @@ pub struct Estimator {
     sane: bool,
     /// Whether the table fits the car where μ cannot matter.
     monitor: TableMonitor,
+    /// Whether the car moves as the models assume (no spin, drift or skid).
+    plausibility: Plausibility,
     outputs: Outputs,
     steps: u64,
 }
@@ -111,6 +114,7 @@ impl Estimator {
             interval: SampleInterval::default(),
             sane: false,
             monitor: TableMonitor::default(),
+            plausibility: Plausibility::default(),
             outputs: Outputs::default(),
             steps: 0,
             params,
@@ -171,6 +175,7 @@ impl Estimator {
             self.recovery.observe(false, 0.0);
             self.observer.hold();
             self.aukf.hold();
+            self.plausibility.restart();
             self.interval.restart();
             self.outputs.valid = false;
             return self.outputs;
@@ -182,12 +187,24 @@ impl Estimator {
         let force = self
             .observer
             .step(u.motor_angle, u.rack_position, u.motor_torque, dt);
-        let aukf_valid = self
-            .aukf
-            .step(p, u, validity::yaw_settled(&self.recovery, p), dt);
-        let rack_valid = self
-            .rack_mu
-            .observe(p, &self.table, &self.observer, u, force, dt);
+        // Neither path learns or is valid while the car leaves the motion its models
+        // describe, nor for `recoveryTime` after (docs/method.md#plausibility-gate). The
+        // AUKF's signal conditioning forgets the violation, as it forgets unusable input.
+        let plausible = self.plausibility.update(p, u, dt).is_ok();
+        if !plausible {
+            self.aukf.hold();
+        }
+        let settled = self.plausibility.settled(p);
+        let yaw_settled = validity::yaw_settled(&self.recovery, p)
+            && validity::yaw_settled(self.plausibility.timer(), p);
+        let aukf_valid = self.aukf.step(p, u, yaw_settled && plausible, dt) && settled;
+        let rack_valid = if settled {
+            self.rack_mu
+                .observe(p, &self.table, &self.observer, u, force, dt)
+        } else {
+            self.rack_mu.interrupt();
+            false
+        };
         let mismatch = self
             .monitor
             .observe(p, &self.table, &self.observer, u, force, dt);
@@ -257,6 +274,7 @@ impl Estimator {
         self.interval.visit_state(v)?;
         v.bool(&mut self.sane)?;
         self.monitor.visit_state(v)?;
+        self.plausibility.visit_state(v)?;
         self.outputs.visit_state(v)
     }
 

@@ -23,44 +23,56 @@ pub struct Scenario {
 
 impl Scenario {
     /// A steady left turn at 20 m/s with ≈ 2.3° of wheel angle (AUKF segment) and tires
-    /// well into their nonlinear range; the yaw rate balances the yaw moment.
+    /// well into their nonlinear range; sideslip and yaw rate balance the model's lateral
+    /// force and yaw moment ([`Scenario::steady`]).
     pub fn cornering(mu: f64) -> Self {
         Scenario {
             mu,
             speed: 20.0,
             delta: 0.04,
-            sideslip: -0.02,
-            yaw_rate: 0.3,
+            sideslip: 0.0,
+            yaw_rate: 0.0,
             slip: 2.0e-5,
             rack: CurveFamily::CORE,
         }
         .steady(&Params::default())
     }
 
-    /// The same scenario with the yaw rate at which the model's yaw acceleration vanishes
-    /// (bisection; the moment falls monotonically with r as the rear slip angles grow), so
-    /// that the inputs are consistent for any duration.
+    /// A steady left turn at 5° and 10 m/s (rack segment, a_y 2.9–3.3 m/s² on μ 0.35–1).
+    /// At 20 m/s this angle takes the model car to its limit, where it is neutral (no load
+    /// sensitivity in the tire model) and holds the turn only drifting, at |β| > 0.2 rad on
+    /// μ below 0.6.
+    pub fn rack_turn(mu: f64) -> Self {
+        Scenario {
+            delta: 5.0_f64.to_radians(),
+            speed: 10.0,
+            ..Scenario::cornering(mu)
+        }
+        .steady(&Params::default())
+    }
+
+    /// The same scenario in steady cornering: the sideslip and the yaw rate at which the
+    /// model's yaw acceleration vanishes and its lateral acceleration is v_x·r (β̇ = 0), so
+    /// that the inputs are those of a real car holding the turn for any duration. Nested
+    /// bisections: for each β, r balances the yaw moment (it falls monotonically with r as
+    /// the rear slip angles grow); a_y − v_x·r then falls monotonically with β (every slip
+    /// angle shrinks, and for an understeering car r grows with β). The `sideslip` and
+    /// `yaw_rate` given are overwritten.
     pub fn steady(self, p: &Params) -> Self {
-        let yaw_acc = |r: f64| {
-            Scenario {
+        let balanced = |beta: f64| {
+            let at = |r: f64| Scenario {
+                sideslip: beta,
                 yaw_rate: r,
                 ..self
-            }
-            .accelerations(p)[2]
+            };
+            let r = bisect(-2.0, 2.0, |r| at(r).accelerations(p)[2]);
+            at(r)
         };
-        let (mut lo, mut hi) = (-2.0, 2.0);
-        for _ in 0..80 {
-            let mid = 0.5 * (lo + hi);
-            if yaw_acc(mid) > 0.0 {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        Scenario {
-            yaw_rate: 0.5 * (lo + hi),
-            ..self
-        }
+        let beta = bisect(-0.5, 0.5, |beta| {
+            let s = balanced(beta);
+            s.accelerations(p)[1] - s.speed * s.yaw_rate
+        });
+        balanced(beta)
     }
 
     pub fn wheel_speeds(&self, p: &Params) -> [f64; 4] {
@@ -124,6 +136,61 @@ impl Scenario {
             motor_angle: p.gearbox_ratio / p.pinion_radius * x_r + torque / p.shaft_stiffness,
             rack_position: x_r,
             motor_torque: torque,
+        }
+    }
+}
+
+/// The root of `f`, falling on [`lo`, `hi`] (80 halvings: below 1e-23 of the bracket).
+fn bisect(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> f64 {
+    for _ in 0..80 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use RoadAdhesionEstimator::estimator::plausibility::SIDESLIP_MAX;
+
+    /// Every steady scenario the tests use (AUKF, blend and rack segments, both turn
+    /// directions, μ 0.3–1) is a steady state: ṙ and β̇ = a_y/v_x − r vanish to 1e-9 (the
+    /// bisections resolve far finer; 1e-9 leaves room for the load fixed point), and the
+    /// sideslip is one the vehicle-plausibility gate accepts.
+    #[test]
+    fn steady_cornering_balances_the_yaw_moment_and_the_lateral_force() {
+        let p = Params::default();
+        for mu in [0.3, 0.35, 0.45, 0.6, 0.75, 0.85, 1.0] {
+            let turns = [0.004, 0.04, 0.0524].map(|delta| {
+                Scenario {
+                    delta,
+                    ..Scenario::cornering(mu)
+                }
+                .steady(&p)
+            });
+            let rack = Scenario::rack_turn(mu);
+            let right = Scenario {
+                delta: -rack.delta,
+                ..rack
+            }
+            .steady(&p);
+            for s in turns.into_iter().chain([rack, right]) {
+                let delta = s.delta;
+                let [_, a_y, yaw_acc] = s.accelerations(&p);
+                let beta_rate = a_y / s.speed - s.yaw_rate;
+                assert!(
+                    yaw_acc.abs() < 1e-9
+                        && beta_rate.abs() < 1e-9
+                        && s.sideslip.abs() <= SIDESLIP_MAX,
+                    "μ {mu}, δ {delta}: ṙ {yaw_acc}, β̇ {beta_rate}, β {}",
+                    s.sideslip
+                );
+            }
         }
     }
 }
