@@ -20,6 +20,14 @@ struct Outcome {
 
 /// Runs `duration` s at sample interval `dt` with sensor noise `factor` × the parameters'
 /// and rack force `force(t)`; records the learned noise at each time in `marks`.
+/// The default parameters with noise learning on (1 s).
+fn learning() -> Params {
+    Params {
+        eso_noise_learning_time: 1.0,
+        ..Params::default()
+    }
+}
+
 fn run(
     p: &Params,
     dt: f64,
@@ -91,7 +99,7 @@ fn the_innovation_parts_add_up_to_the_designs_covariance() {
 
 #[test]
 fn three_times_the_parameters_noise_is_learned_and_the_rack_turns_quasi_static() {
-    let p = Params::default();
+    let p = learning();
     let out = run(&p, 1e-3, 3.0, |_| 1000.0, 4.0, &[3.99]);
     let n = out.learned[0];
     // The position sensors' factor: 3 within ±20 % (a 1 s log mean of ~1000 samples scatters
@@ -126,7 +134,7 @@ fn three_times_the_parameters_noise_is_learned_and_the_rack_turns_quasi_static()
 fn noise_that_fits_the_parameters_keeps_them() {
     // The innovations pass the quasi-static test's allowance, so the design is the
     // parameters' one, bit for bit.
-    let p = Params::default();
+    let p = learning();
     let out = run(&p, 1e-3, 1.0, |_| 1000.0, 3.0, &[2.99]);
     assert_eq!(out.learned[0], NoiseModel::from_params(&p));
 }
@@ -137,7 +145,7 @@ fn a_force_step_is_not_learned_as_noise() {
     // the σ's learned by 4 s stay within 25 % above the true ones (3x the parameters). 25 %:
     // the learning's own scatter between 3 and 4 s without a step is about that; a mean of
     // ν² clipped at 5σ instead of the log mean learned σ_Tm 4.9x here.
-    let p = Params::default();
+    let p = learning();
     let step = |t: f64| if t < 3.0 { 1000.0 } else { 4000.0 };
     let n = run(&p, 1e-3, 3.0, step, 4.0, &[3.99]).learned[0];
     for (learned, parameter, name) in [
