@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{6f05f8af-98cd-720d-d950-d5e63c8f0882}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{3734d4df-307d-2d5f-2d26-4671aff62920}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -425,10 +425,14 @@
       <Real unit="1" start="0.05" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 89 -->
+    <ScalarVariable name="rackTableCheck" valueReference="1062" description="True: the rack mu is valid only once the table monitor has checked the table against the car (0.2 s of steady driving where the table&apos;s curves coincide, fitting); until then a table from another car cannot give a valid rack mu. False: the table is trusted until the monitor finds a mismatch (tableMismatch)." causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 90 -->
     <ScalarVariable name="rackTableFile" valueReference="2000" description="Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>
-    <!-- index 90 -->
+    <!-- index 91 -->
     <ScalarVariable name="tireFile" valueReference="2001" description="Magic Formula .tir file read when tireModel = 1: empty for resources/paper_car.tir (the paper&apos;s car), else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>

@@ -70,8 +70,10 @@ fn a_wrong_table_warns_once_per_rising_edge() {
     let (raised, _) = drive(&fitting, 2.0);
     assert!(!raised);
     assert_eq!(warnings(&f), 1);
-    // A second rising edge, a second warning.
-    let (raised, _) = drive(&wrong, 1.0);
+    // A second rising edge, a second warning. Later than the first: the mean must first
+    // forget the fitting stretch (z from ≈ 0 past −2 takes ≈ MEMORY · ln(3.3 / 1.3) = 0.47 s
+    // of evidence, then PERSISTENCE), after the steady tests hold again (0.15 s).
+    let (raised, _) = drive(&wrong, 1.5);
     assert!(raised);
     assert_eq!(warnings(&f), 2);
 }

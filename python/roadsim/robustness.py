@@ -101,6 +101,8 @@ def steering(manoeuvre: str, speed: float, wheelbase: float) -> tuple[Callable[[
 
     if manoeuvre == "steps":  # 2 then 5 m/s²
         return (lambda t: 0.0 if t < 1.0 else (2.0 * k if t < 4.5 else 5.0 * k)), 8.0
+    if manoeuvre == "gentle-steps":  # "steps" after 2 s at 0.3 m/s² (small-angle driving)
+        return (lambda t: 0.0 if t < 1.0 else k * (0.3 if t < 3.0 else 2.0 if t < 5.5 else 5.0)), 9.0
     if manoeuvre == "ramp":  # 1 m/s² per s from 1 s, up to 7 m/s²
         return (lambda t: k * min(max(t - 1.0, 0.0), 7.0)), 8.0
     if manoeuvre == "sine":  # 0.5 Hz, 4 m/s²

@@ -208,7 +208,7 @@ impl Estimator {
         let mismatch = self
             .monitor
             .observe(p, &self.table, &self.observer, u, force, dt);
-        let rack_valid = validity::rack_trusted(rack_valid, mismatch);
+        let rack_valid = validity::rack_trusted(rack_valid, mismatch, self.monitor.checked, p);
         let weighting = self.selector.weigh(u.front_wheel_angle.abs(), p);
         self.outputs = self.publish(weighting, aukf_valid, rack_valid);
         self.outputs

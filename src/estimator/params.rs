@@ -165,6 +165,9 @@ params! {
     // --- Tire model option (appended: earlier value references stay stable) ---
     tire_model: i32 = 0; "tireModel", Integer, "", false, [0.0, 1.0], "Tire model of the AUKF's normalized forces F0: 0 Dugoff with cornering/longitudinalStiffness (the paper's), 1 Magic Formula (MF 5.2 / PAC2002 pure and combined slip) read from tireFile. A .tir file that cannot be read fails fmi2ExitInitializationMode with the reason.";
     tire_file_error: f64 = 0.05; "tireFileError", Real, "1", true, [0.0, 1.0], "With tireModel 1: 1-sigma relative error of the .tir file's normalized force against the real tire, at any friction utilisation (a stiffness error shows in the linear range, a peak error near saturation, and both map 1:1 onto mu); enters the AUKF's muStd as a bias bound that no averaging removes, in place of tireModelError. Choice: 0.05, so that a file of unknown fit quality alone never makes the small-angle estimate valid (maxValidRelStd 0.05); set it to the fit's known error.";
+
+    // --- Table check (appended: earlier value references stay stable) ---
+    rack_table_check: bool = false; "rackTableCheck", Boolean, "", true, [0.0, 1.0], "True: the rack mu is valid only once the table monitor has checked the table against the car (0.2 s of steady driving where the table's curves coincide, fitting); until then a table from another car cannot give a valid rack mu. False: the table is trusted until the monitor finds a mismatch (tableMismatch).";
 }
 
 impl Params {

@@ -58,6 +58,11 @@ pub struct TableMonitor {
     pub raised: bool,
     /// Evidence time for which z has been past the threshold that toggles the flag [s].
     crossing_for: f64,
+    /// Coincident evidence time with the flag down and |z| below [`RAISE_AT`] [s].
+    fitting_for: f64,
+    /// The table has been checked against the car: [`PERSISTENCE`] of coincident evidence
+    /// that fits. Cleared while the flag is raised.
+    pub checked: bool,
     pre_mean: PreMean,
 }
 
@@ -66,6 +71,8 @@ pub struct TableMonitor {
 pub struct Evidence {
     pub residual: f64,
     pub weight: f64,
+    /// Taken where the curves coincide: evidence that can also confirm the table.
+    pub coincident: bool,
 }
 
 /// Time constant [s] of the matched pre-mean of δ and F̂_e. δ's own noise (0.017° at the
@@ -95,6 +102,14 @@ pub const RATE_LIMIT: f64 = 100.0;
 pub const SIDESLIP_ACCELERATION_LIMIT: f64 = 0.2;
 pub const SIDESLIP_LIMIT: f64 = 0.05;
 
+/// Time [s] the rate test must hold before a sample is evidence: the slow mean's span, so
+/// both means, and the rate between them, describe a stretch that was steady throughout.
+/// The rate test alone passes at every turning point of an oscillating force, and a single
+/// step's ringing ESO force passed it by chance: one such sample put z at 5.5 on our own
+/// table (steps, 30 km/h), and the turning points of a double lane change at 110 km/h, where
+/// the force leads δ, put it at 10 on the brush plant's own.
+pub const STEADY_HOLD: f64 = SLOW_MEAN;
+
 /// δ and F̂_e averaged since the ESO last settled at speed: plain means while that is shorter
 /// than their time constants (so nothing from before the stretch is mixed in), exponential
 /// after.
@@ -107,6 +122,8 @@ pub struct PreMean {
     pub sideslip_acceleration: f64,
     /// How long the means have run without a break [s].
     pub since: f64,
+    /// How long the rate test has held without a break [s].
+    pub steady_for: f64,
 }
 
 impl PreMean {
@@ -121,16 +138,27 @@ impl PreMean {
         self.sideslip_acceleration += w * (a - self.sideslip_acceleration);
         self.force_slow += dt / self.since.min(SLOW_MEAN) * (force - self.force_slow);
         let rate = (self.force - self.force_slow) / (SLOW_MEAN - PRE_MEAN);
-        let steady = rate.abs() <= RATE_LIMIT
-            && self.sideslip_acceleration.abs() <= SIDESLIP_ACCELERATION_LIMIT
+        let cornering = self.sideslip_acceleration.abs() <= SIDESLIP_ACCELERATION_LIMIT
             && u.sideslip_angle.abs() <= SIDESLIP_LIMIT;
-        (self.since >= SLOW_MEAN && steady).then_some((self.delta, self.force))
+        self.steady_for = if rate.abs() <= RATE_LIMIT {
+            self.steady_for + dt
+        } else {
+            0.0
+        };
+        (self.since >= SLOW_MEAN && self.steady_for >= STEADY_HOLD && cornering)
+            .then_some((self.delta, self.force))
     }
 }
 
-/// The evidence in the pre-means (δ̄, F̄_e), if any: where the curves coincide to within
-/// `rackTableForceError` and the table's force is at least that error (below it, no relative
-/// mismatch short of 100 % can show, and the sign of δ is noise).
+/// The evidence in the pre-means (δ̄, F̄_e), if any. Where the curves coincide to within
+/// `rackTableForceError` σ_T (every curve has data, the spread is ≤ σ_T): the residual against
+/// their midpoint, both ways. Elsewhere only a force above the envelope of the curves, against
+/// its top curve, and only where the top two curves (both with data) are within σ_T: the
+/// force has saturated in μ there, so (F concave in μ) a road one grid step above the table's
+/// top μ reads at most σ_T above it. A force inside the envelope fits some μ and is no
+/// evidence either way; one below it may be a road below the table's lowest μ. Below a table
+/// force of σ_T there is none (no relative mismatch short of 100 % can show, and the sign of δ
+/// is noise). The weight is the table force the residual is taken against.
 pub fn evidence(
     p: &Params,
     table: &RackTable,
@@ -143,19 +171,28 @@ pub fn evidence(
     let f = &f[..table.mu_values().len()];
     let (lo, hi) = f
         .iter()
+        .filter(|x| x.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
             (lo.min(x), hi.max(x))
         });
     let error = p.rack_table_force_error;
-    let mid = 0.5 * (lo + hi);
-    // A NaN curve (no data there) fails the test.
-    if !(hi - lo <= error && mid >= error && f.iter().all(|x| x.is_finite())) {
-        return None;
-    }
     let folded = if delta < 0.0 { -force } else { force };
-    Some(Evidence {
-        residual: folded - mid,
-        weight: mid,
+    let coincident = f.iter().all(|x| x.is_finite()) && hi - lo <= error;
+    let saturated = match f {
+        [.., below, top] => (top - below).abs() <= error && *top >= hi,
+        _ => false,
+    };
+    let reference = if coincident {
+        0.5 * (lo + hi)
+    } else if folded > hi && saturated {
+        hi
+    } else {
+        return None;
+    };
+    (reference >= error).then_some(Evidence {
+        residual: folded - reference,
+        weight: reference,
+        coincident,
     })
 }
 
@@ -236,6 +273,9 @@ impl TableMonitor {
             self.raised = !self.raised;
             self.crossing_for = 0.0;
         }
+        let fits = e.coincident && !self.raised && self.stat.abs() < RAISE_AT;
+        self.fitting_for = if fits { self.fitting_for + dt } else { 0.0 };
+        self.checked = !self.raised && (self.checked || self.fitting_for >= PERSISTENCE);
     }
 
     /// The dynamic state, in its serialized order. A loaded state the monitor cannot reach
@@ -247,18 +287,24 @@ impl TableMonitor {
         v.f64(&mut self.stat)?;
         v.bool(&mut self.raised)?;
         v.f64(&mut self.crossing_for)?;
+        v.f64(&mut self.fitting_for)?;
+        v.bool(&mut self.checked)?;
         v.f64(&mut self.pre_mean.delta)?;
         v.f64(&mut self.pre_mean.force)?;
         v.f64(&mut self.pre_mean.force_slow)?;
         v.f64(&mut self.pre_mean.sideslip_acceleration)?;
         v.f64(&mut self.pre_mean.since)?;
+        v.f64(&mut self.pre_mean.steady_for)?;
         if V::LOADING
             && !(self.weight >= 0.0
                 && self.weight_sq >= 0.0
                 && self.weight_sq <= self.weight * self.weight * (1.0 + 1e-12)
                 && self.crossing_for >= 0.0
                 && self.crossing_for < PERSISTENCE
-                && self.pre_mean.since >= 0.0)
+                && self.fitting_for >= 0.0
+                && !(self.checked && self.raised)
+                && self.pre_mean.since >= 0.0
+                && self.pre_mean.steady_for >= 0.0)
         {
             return Err(format!(
                 "estimator state: table monitor (weight {}, Σ squared weights {}, crossing for {} s) is unreachable",
@@ -282,7 +328,17 @@ mod tests {
     fn feed(m: &mut TableMonitor, residual: f64, weight: f64, seconds: f64) -> Option<f64> {
         let mut first = None;
         for k in 0..(seconds / DT).round() as usize {
-            m.update(Evidence { residual, weight }, P_POST, LONG_RUN, SIGMA_T, DT);
+            m.update(
+                Evidence {
+                    residual,
+                    weight,
+                    coincident: true,
+                },
+                P_POST,
+                LONG_RUN,
+                SIGMA_T,
+                DT,
+            );
             if m.raised && first.is_none() {
                 first = Some((k + 1) as f64 * DT);
             }
@@ -305,6 +361,7 @@ mod tests {
                 Evidence {
                     residual: 0.0,
                     weight: 150.0,
+                    coincident: true,
                 },
                 P_POST,
                 LONG_RUN,
@@ -343,5 +400,104 @@ mod tests {
         // Weightless residuals (any size) leave the weighted mean and its σ as they were.
         feed(&mut m, 1.0e4, 0.0, 5.0);
         assert!((m.stat - z).abs() < 1e-9 * z.abs(), "{} vs {z}", m.stat);
+    }
+    /// Curves μ 0.2, 0.6, 1.0 at one speed (10 m/s): F = 10⁴ δ up to 0.02 rad, where all
+    /// coincide, then 200 + 10⁴ g(μ) (δ − 0.02), diverging, with g 0.2, 0.975, 1.0 (saturating:
+    /// the top two are 10 N apart at 0.06 rad), the top curve raised by `top` [N] beyond
+    /// 0.02 rad. `lowest`: the μ 0.2 curve has data.
+    fn fanned(lowest: bool, top: f64) -> RackTable {
+        let angles: Vec<f64> = (0..=10).map(|i| i as f64 * 0.01).collect();
+        let mu = [0.2, 0.6, 1.0];
+        let force = |m: f64, a: f64| {
+            let g = [(0.2, 0.2), (0.6, 0.975), (1.0, 1.0)]
+                .iter()
+                .find(|x| x.0 == m)
+                .unwrap()
+                .1;
+            if a <= 0.02 {
+                1.0e4 * a
+            } else {
+                200.0 + 1.0e4 * g * (a - 0.02) + if m == 1.0 { top } else { 0.0 }
+            }
+        };
+        let has = |m: f64| lowest || m > 0.2;
+        let curves: Vec<Vec<Option<f64>>> = mu
+            .iter()
+            .map(|&m| {
+                angles
+                    .iter()
+                    .map(|&a| has(m).then(|| force(m, a)))
+                    .collect()
+            })
+            .collect();
+        let max: Vec<Option<f64>> = mu.iter().map(|&m| has(m).then_some(0.1)).collect();
+        let json = serde_json::json!({
+            "format": "road-adhesion-rack-table", "version": 2, "mu": mu, "speeds": [10.0],
+            "angles": angles, "maxAngle": [max], "force": [curves],
+        });
+        RackTable::from_json_str(&json.to_string()).unwrap()
+    }
+
+    #[test]
+    fn evidence_is_the_midpoint_where_the_curves_coincide_and_the_saturated_top_elsewhere() {
+        let p = Params::default();
+        let t = fanned(true, 0.0);
+        // Coincident at 0.015 rad (150 N): the residual is against the midpoint, both ways,
+        // and a left turn folds.
+        let e = evidence(&p, &t, 10.0, -0.015, -170.0).expect("coincident evidence");
+        assert!((e.residual - 20.0).abs() < 1e-9 && e.coincident, "{e:?}");
+        let e = evidence(&p, &t, 10.0, 0.015, 120.0).expect("coincident evidence");
+        assert!((e.residual + 30.0).abs() < 1e-9 && e.coincident, "{e:?}");
+        // At 0.06 rad the curves span 280..600 N, the top two 10 N apart (saturated).
+        // Inside is no evidence either way, above is against the top curve.
+        assert_eq!(evidence(&p, &t, 10.0, 0.06, 450.0), None);
+        let e = evidence(&p, &t, 10.0, 0.06, 700.0).expect("above");
+        assert!((e.residual - 100.0).abs() < 1e-9 && (e.weight - 600.0).abs() < 1e-9);
+        assert!(!e.coincident);
+        // Below the lowest curve: a road below the table's range, no evidence.
+        assert_eq!(evidence(&p, &t, 10.0, 0.06, 200.0), None);
+        // Below the table's error in force (1 mrad, 10 N): no evidence at all.
+        assert_eq!(evidence(&p, &t, 10.0, 0.001, 40.0), None);
+    }
+
+    #[test]
+    fn above_an_unsaturated_top_or_without_every_curve_the_evidence_is_narrower() {
+        let p = Params::default();
+        // The top two curves 30 N apart at 0.06 rad: a road above μ 1.0 may read above it.
+        let t = fanned(true, 20.0);
+        assert_eq!(evidence(&p, &t, 10.0, 0.06, 700.0), None);
+        // μ 0.2 has no data: the other curves' coincidence is not the table's (μ 0.2 may
+        // depart first), but a force above the saturated top still counts.
+        let t = fanned(false, 0.0);
+        assert_eq!(evidence(&p, &t, 10.0, 0.015, 120.0), None);
+        let e = evidence(&p, &t, 10.0, 0.015, 200.0).expect("above");
+        assert!((e.residual - 50.0).abs() < 1e-9 && !e.coincident);
+        assert!(evidence(&p, &t, 10.0, 0.06, 700.0).is_some());
+    }
+
+    fn take(m: &mut TableMonitor, residual: f64, coincident: bool, seconds: f64) {
+        for _ in 0..(seconds / DT).round() as usize {
+            let e = Evidence {
+                residual,
+                weight: 150.0,
+                coincident,
+            };
+            m.update(e, P_POST, LONG_RUN, SIGMA_T, DT);
+        }
+    }
+
+    #[test]
+    fn the_table_counts_as_checked_after_the_persistence_of_fitting_coincident_evidence() {
+        let mut m = TableMonitor::default();
+        // Envelope evidence that fits (a force at the edge) checks nothing.
+        take(&mut m, 5.0, false, 1.0);
+        assert!(!m.checked);
+        take(&mut m, 5.0, true, PERSISTENCE - 0.01);
+        assert!(!m.checked);
+        take(&mut m, 5.0, true, 0.02);
+        assert!(m.checked);
+        // A mismatch raises the flag and the check is gone.
+        take(&mut m, 60.0, false, 1.0);
+        assert!(m.raised && !m.checked);
     }
 }

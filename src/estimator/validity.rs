@@ -149,9 +149,15 @@ pub fn rack_usable(vehicle_speed: f64, quasi_static: bool) -> bool {
     vehicle_speed >= 0.0 && quasi_static
 }
 
-/// The rack μ counts only while the table fits the car (docs/method.md#table-monitor).
-pub fn rack_trusted(supported: bool, table_mismatch: bool) -> bool {
-    supported && !table_mismatch
+/// The rack μ counts only while the table fits the car, and, with `rackTableCheck`, only
+/// once the table has been checked against it (docs/method.md#table-monitor).
+pub fn rack_trusted(
+    supported: bool,
+    table_mismatch: bool,
+    table_checked: bool,
+    p: &Params,
+) -> bool {
+    supported && !table_mismatch && (table_checked || !p.rack_table_check)
 }
 
 /// A fused μ is valid when every source with non-zero weight is.

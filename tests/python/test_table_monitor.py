@@ -3,10 +3,12 @@
 One drive per case: 1 s straight, 2 s of steady small-angle driving at 0.3° (inside the
 shipped table's coincident region at 50 km/h, which ends at 0.35°), then 2 s in the rack
 segment at 4°, μ 0.85, hil sensors; the plant runs at 1 ms, the host steps the FMU at 1, 5
-and 20 ms, holding each sample. Our plant with its own (shipped) table must never raise
-`tableMismatch`; the brush plant (its rack force is ≈ 0.7× the shipped table's at small δ)
-with the shipped table must raise it within 1 s of the small-angle driving, and no valid
-sample may then be more than 10 % off.
+and 20 ms, holding each sample. Each plant with its own table must never raise
+`tableMismatch`; each plant with the other's table must raise it within 1 s of the
+small-angle driving, and no valid sample may then be more than 10 % off: the brush plant's
+force is ≈ 0.7× the shipped table's (the coincident region's test), ours is ≈ 1.3× the brush
+table's, whose μ 0.2 curve is missing, so only the envelope test (a force above the
+saturated top curve) can see it.
 """
 import numpy as np
 import pytest
@@ -15,6 +17,7 @@ from roadsim.driver import run_scenario
 from roadsim.params import PlantParams
 from roadsim.plant import VehiclePlant
 from roadsim.plants import brush
+from roadsim.robustness import TABLES
 from roadsim.scenario import DEG, KMH, Scenario, Steps, constant
 
 SMALL_FROM = 1.0
@@ -23,13 +26,15 @@ LATENCY = 1.0
 TOLERANCE = 0.10
 
 
-def drive(fmu_path, plant_name, host_step):
+def drive(fmu_path, plant_name, host_step, table=None):
     if plant_name == "brush":
         plant = brush.make()
         params = dict(plant.estimator_parameters())
     else:
         plant = VehiclePlant(PlantParams.from_estimator(), mode="peak")
         params = {}
+    if table is not None:
+        params["rackTableFile"] = str(TABLES[table])
     delta = Steps([(0.0, 0.0), (SMALL_FROM, 0.3 * DEG), (3.0, 4.0 * DEG)])
     sc = Scenario("table-monitor", 5.0, 50 * KMH, delta, constant(0.85), preset="hil", seed=3)
     res = run_scenario(fmu_path, plant, sc, step=1e-3, parameters=params, host_step=host_step)
@@ -41,13 +46,15 @@ def drive(fmu_path, plant_name, host_step):
 
 
 @pytest.mark.parametrize("host_step", [1e-3, 5e-3, 20e-3])
-def test_own_table_is_never_flagged(fmu_path, host_step):
-    _, flag, _ = drive(fmu_path, "ours", host_step)
-    assert not flag.any(), f"flag raised on {flag.sum()} samples at host step {host_step}"
+@pytest.mark.parametrize("plant", ["ours", "brush"])
+def test_own_table_is_never_flagged(fmu_path, host_step, plant):
+    _, flag, _ = drive(fmu_path, plant, host_step, plant if plant == "brush" else None)
+    assert not flag.any(), f"{plant}: flag raised on {flag.sum()} samples at host step {host_step}"
 
 
-def test_another_cars_table_is_flagged_within_1_s(fmu_path):
-    t, flag, bad = drive(fmu_path, "brush", 1e-3)
+@pytest.mark.parametrize("plant,table", [("brush", None), ("ours", "brush")])
+def test_another_cars_table_is_flagged_within_1_s(fmu_path, plant, table):
+    t, flag, bad = drive(fmu_path, plant, 1e-3, table)
     assert flag.any(), "wrong table never flagged"
     first = t[flag][0]
     assert SMALL_FROM < first <= SMALL_FROM + LATENCY, f"flagged at {first} s"
