@@ -4,6 +4,7 @@
 use nalgebra::{SMatrix, SVector, Vector3};
 
 use super::fusion::Source;
+use super::mu_change;
 use super::params::Params;
 use super::signals::Inputs;
 use super::state_io::StateVisitor;
@@ -34,6 +35,9 @@ const CONSISTENCY_WINDOW: f64 = 0.5;
 /// One sample's NIS counts at most this much: a single outlier (a 10σ spike) must not flag
 /// a whole window as untrusted.
 const NIS_CEILING: f64 = 100.0;
+/// Time constant [s] of the recent mean of μ̂ ([`mu_change::departed`]): the divergence
+/// test's window, so a jump within it counts, a drift over a steering segment does not.
+const RECENT_MU_TIME: f64 = 0.1;
 
 /// σ²·(c·11ᵀ + (1 − c)·I): equal variances σ² per wheel, correlation c between wheels.
 fn wheel_covariance(variance: f64, correlation: f64) -> SMatrix<f64, 4, 4> {
@@ -128,6 +132,8 @@ pub struct Aukf {
     /// shrink σ at once (the first sample after a steering step), so the AUKF source counts
     /// as supported only after `recoveryTime` of continuous updates, like the input check.
     pub(super) support: RecoveryTimer,
+    /// Mean of μ̂ over the last [`RECENT_MU_TIME`], against which a jump is tested.
+    pub(super) recent_mu: f64,
 }
 
 impl Aukf {
@@ -144,6 +150,7 @@ impl Aukf {
             consistency: 1.0,
             utilisation: 0.0,
             support: RecoveryTimer::default(),
+            recent_mu: p.mu_initial,
         }
     }
 
@@ -181,7 +188,14 @@ impl Aukf {
             p.load_transfer_filter_time,
         );
         let updated = self.update(p, u, yaw_acc, &op, yaw_settled, dt);
-        self.support.observe(updated, dt);
+        // A change of μ (docs/method.md#mu-change) restarts the support time, like a break
+        // in the updates: a fired divergence test (P inflated, it must re-converge) or a μ
+        // that jumped away from its recent mean.
+        let mu = self.filter.x.mean();
+        let jumped = mu_change::departed(p, mu, self.recent_mu);
+        self.recent_mu += dt / (RECENT_MU_TIME + dt) * (mu - self.recent_mu);
+        self.support
+            .observe(updated && !self.filter.diverged && !jumped, dt);
         updated && self.support.recovered(p)
     }
 
@@ -274,6 +288,11 @@ impl Aukf {
         self.operating_point.visit_state(v)?;
         self.slip_noise.visit_state(v)?;
         v.f64(&mut self.consistency)?;
-        v.f64(&mut self.utilisation)
+        v.f64(&mut self.utilisation)?;
+        v.f64(&mut self.recent_mu)?;
+        if V::LOADING && !self.recent_mu.is_finite() {
+            return Err("estimator state: recent AUKF mu is not finite".into());
+        }
+        Ok(())
     }
 }

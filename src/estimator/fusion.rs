@@ -144,6 +144,6 @@ pub fn fuse(aukf: Source, rack: Source, w: &Weighting) -> Source {
     Source {
         mu: wa * aukf.mu + wr * rack.mu,
         std: ((wa * aukf.std).powi(2) + (wr * rack.std).powi(2) + disagreement).sqrt(),
-        valid: validity::fused(wa, wr, aukf.valid, rack.valid),
+        valid: validity::fused(wa, wr, &aukf, &rack),
     }
 }

@@ -20,6 +20,7 @@ pub mod fusion;
 pub mod linalg;
 pub mod magic_formula;
 mod magic_shape;
+pub mod mu_change;
 pub mod params;
 pub mod plausibility;
 pub mod rack_mu;
@@ -176,6 +177,7 @@ impl Estimator {
             self.observer.hold();
             self.aukf.hold();
             self.plausibility.restart();
+            self.rack_mu.hold();
             self.interval.restart();
             self.outputs.valid = false;
             return self.outputs;

@@ -4,8 +4,10 @@
 //! Deviation (the paper publishes each sample's inversion; docs/method.md#rack-averaging):
 //! the ESO force error is 27 N (1-σ, hil sensor noise) but correlated over only ~3 ms, and
 //! the force a table stores is quasi-static, so a mean over `AVERAGING_TIME` keeps ≈ 3 N of
-//! it. Its 1-σ: docs/method.md#rack-sigma.
+//! it. Its 1-σ: docs/method.md#rack-sigma. A change of μ, or a car that leaves steady
+//! cornering, restarts the mean ([`mu_change`], docs/method.md#mu-change).
 
+use super::mu_change::{self, JumpTest, SteadyCornering};
 use super::params::Params;
 use super::rack_observer::RackForceObserver;
 use super::rack_table::{RackTable, TableInversion};
@@ -34,6 +36,10 @@ pub struct RackMuAverage {
     weight_sq: f64,
     /// How long the rack force has been usable without a break [s].
     since: f64,
+    /// Detects a change of the inverted μ against `mu`.
+    jump: JumpTest,
+    /// Whether the car corners as steadily as the tables' calibration did.
+    steady: SteadyCornering,
 }
 
 impl RackMuAverage {
@@ -43,6 +49,8 @@ impl RackMuAverage {
             std,
             weight_sq: 1.0,
             since: 0.0,
+            jump: JumpTest::default(),
+            steady: SteadyCornering::default(),
         }
     }
 
@@ -50,6 +58,13 @@ impl RackMuAverage {
     /// usable sample starts a new mean.
     pub fn interrupt(&mut self) {
         self.since = 0.0;
+        self.jump.interrupt();
+    }
+
+    /// Unusable input: the mean is interrupted and the steady-cornering filter restarts.
+    pub fn hold(&mut self) {
+        self.interrupt();
+        self.steady.restart();
     }
 
     /// Adds one inversion `mu` with sensitivity `dmu_dforce` [1/N]. `force_var` is the ESO's
@@ -65,20 +80,21 @@ impl RackMuAverage {
         dt: f64,
     ) {
         let w = dt / (self.since + dt).min(AVERAGING_TIME);
-        self.mu += w * (mu - self.mu);
-        self.weight_sq = (1.0 - w).powi(2) * self.weight_sq + w * w;
+        (self.mu, self.weight_sq) = mu_change::mean_update(self.mu, self.weight_sq, mu, w);
         self.since += dt;
         // Correlated noise: a mean keeps long-run variance × Σw², but never more than one
         // sample's own variance. The table's own error does not average away.
-        let noise_var = force_var.min(force_long_run_var * self.weight_sq);
+        let noise_var =
+            mu_change::mean_noise_variance(force_var, force_long_run_var, self.weight_sq);
         self.std = dmu_dforce.abs() * (noise_var + table_error * table_error).sqrt();
     }
 
     /// Inverts the observed rack force `force` through the table and averages the result
     /// over the current quasi-static stretch; holds the last μ where it is not identifiable,
     /// the car reverses, or the ESO force is not the quasi-static force the tables store
-    /// (steering transient, observer not settled). Returns whether the rack μ is supported
-    /// this sample.
+    /// (steering transient, observer not settled, the car not cornering steadily). A detected
+    /// change of μ restarts the mean, which is not supported while it re-arms. Returns
+    /// whether the rack μ is supported this sample.
     pub fn observe(
         &mut self,
         p: &Params,
@@ -91,7 +107,9 @@ impl RackMuAverage {
         let d = u.front_wheel_angle;
         // Tables hold F_e at +|δ|; fold the sign so a left and a right turn read alike.
         let folded = if d < 0.0 { -force } else { force };
-        let inverted = if validity::rack_usable(u.vehicle_speed, observer.quasi_static()) {
+        let steady = self.steady.update(u, dt);
+        let quasi_static = observer.quasi_static() && steady;
+        let inverted = if validity::rack_usable(u.vehicle_speed, quasi_static) {
             table.invert(folded, d.abs(), u.vehicle_speed, p.rack_force_resolution)
         } else {
             TableInversion::NotIdentifiable
@@ -105,15 +123,17 @@ impl RackMuAverage {
                     observer.force_std().powi(2),
                     observer.force_long_run_variance(),
                 );
-                self.update(
-                    mu.clamp(p.mu_min, p.mu_max),
-                    dmu_dforce,
-                    var,
-                    long_run,
-                    p.rack_table_force_error,
-                    dt,
-                );
-                true
+                let mu = mu.clamp(p.mu_min, p.mu_max);
+                let changed = self
+                    .jump
+                    .observe(p, mu, self.mu, dmu_dforce, var, long_run, dt);
+                // While re-arming each sample starts the mean again: it publishes the newest
+                // inversion, and the mean that counts holds no sample of the transition.
+                if changed || self.jump.rearming() {
+                    self.since = 0.0;
+                }
+                self.update(mu, dmu_dforce, var, long_run, p.rack_table_force_error, dt);
+                !self.jump.rearming()
             }
             TableInversion::NotIdentifiable => {
                 self.interrupt();
@@ -135,6 +155,8 @@ impl RackMuAverage {
         v.f64(&mut self.std)?;
         v.f64(&mut self.weight_sq)?;
         v.f64(&mut self.since)?;
+        self.jump.visit_state(v)?;
+        self.steady.visit_state(v)?;
         if !V::LOADING {
             return Ok(());
         }

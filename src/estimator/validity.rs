@@ -1,8 +1,9 @@
 //! Every rule that decides whether an input, a source or the published μ counts as valid:
 //! input sanity, the AUKF's excitation gate, the recovery timers, the rack path's
 //! quasi-static test, the table monitor's veto on the rack μ, the fused source's validity
-//! and the σ limits of the published μ.
+//! (with the two paths' consistency) and the σ limits of the published μ.
 
+use super::fusion::Source;
 use super::params::Params;
 use super::signals::Inputs;
 
@@ -160,9 +161,18 @@ pub fn rack_trusted(
     supported && !table_mismatch && (table_checked || !p.rack_table_check)
 }
 
-/// A fused μ is valid when every source with non-zero weight is.
-pub fn fused(w_aukf: f64, w_rack: f64, aukf_valid: bool, rack_valid: bool) -> bool {
-    (w_aukf == 0.0 || aukf_valid) && (w_rack == 0.0 || rack_valid)
+/// Two valid sources that differ by more than this many σ of their difference contradict
+/// each other: two independent unbiased estimates do so with probability 4.6 %
+/// (docs/method.md#cross-path-consistency).
+pub const CONSISTENCY_SIGMAS: f64 = 2.0;
+
+/// A fused μ is valid when every source with non-zero weight is, and the two paths, where
+/// both are valid, agree within [`CONSISTENCY_SIGMAS`] of their combined 1-σ: one of two
+/// contradicting estimates is biased, and the weights cannot say which.
+pub fn fused(w_aukf: f64, w_rack: f64, aukf: &Source, rack: &Source) -> bool {
+    let consistent = !(aukf.valid && rack.valid)
+        || (aukf.mu - rack.mu).abs() <= CONSISTENCY_SIGMAS * aukf.std.hypot(rack.std);
+    (w_aukf == 0.0 || aukf.valid) && (w_rack == 0.0 || rack.valid) && consistent
 }
 
 /// The published `valid`: the fused source is valid, the inputs have recovered, and its

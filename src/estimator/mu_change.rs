@@ -1,0 +1,240 @@
+//! μ-change detection on both paths: when the road's μ changes, or the car leaves the
+//! steady cornering the tables hold, the rack average must restart, not lag its way over
+//! (docs/method.md#mu-change).
+//!
+//! No estimator knows of a μ step before its signals show it; these tests bound how long a
+//! stale rack μ can stay valid after one (the detection window, docs/method.md#mu-change).
+//! - [`JumpTest`]: a short mean of the table inversions against the rack average. A
+//!   departure beyond [`JUMP_SIGMAS`] of its noise and beyond `maxValidRelStd`·μ̄ restarts
+//!   the average, which stays invalid for [`REARM_TIME`] while the ESO force settles.
+//! - [`departed`] on the AUKF path: an AUKF μ that leaves its recent mean by more than
+//!   `maxValidRelStd` restarts the AUKF's support time, as its divergence test does.
+//! - [`SteadyCornering`]: the tables store the steady cornering force, so an inversion counts
+//!   only while a_y ≈ v_x·r (v_x·β̇ = a_y − v_x·r). After a μ drop the car slides, after a
+//!   steering step it is still turning in: either way the rack force is not the table's.
+
+use super::params::Params;
+use super::signals::Inputs;
+use super::state_io::StateVisitor;
+
+/// Time constant [s] of the short mean: three correlation times of the ESO error (≈ 3 ms)
+/// keep its noise near the long-run variance, and a step of μ shows in it within ≈ 10 ms.
+pub const SHORT_MEAN: f64 = 0.01;
+
+/// A departure counts as a change beyond this many σ of the short mean's noise: Gaussian
+/// noise exceeds 4 σ with probability 6e-5, about once per 15 s of samples correlated
+/// over 10 ms, and each false alarm costs only [`REARM_TIME`] of validity.
+pub const JUMP_SIGMAS: f64 = 4.0;
+
+/// Validity held off after a detected change [s]: the ESO's settling allowance (five error
+/// time constants, 46 ms at the default design), so the restarted average holds no sample
+/// of the force's transition.
+pub const REARM_TIME: f64 = 0.05;
+
+/// Largest |a_y − v_x r| [m/s²] (low-passed over [`SIDESLIP_FILTER_TIME`]) at which the car
+/// corners steadily enough for the tables, the larger of an absolute floor and a share of
+/// |a_y|. The floor: a steady turn reads only the hil IMU and gyro biases (0.02 + 0.001·v_x,
+/// ≤ 0.05 at 110 km/h) and the filtered noise (≈ 0.01), a 1 m/s² per s ramp ≈ 0.03 at
+/// 50 km/h. The share: the rack force
+/// follows the axle's lateral force, so a_y − v_x r against a_y is the share by which the
+/// force is not yet the steady one; 3 % of it moves μ 10 % where the curves lie closest
+/// (a steering step's turn-in at 2.78°). A car sliding after a μ drop shows 10–50 %
+/// (docs/method.md#mu-change).
+pub const STEADY_CORNERING_FLOOR: f64 = 0.07;
+pub const STEADY_CORNERING_SHARE: f64 = 0.03;
+
+/// Low-pass time constant [s] of a_y − v_x r: cuts the hil IMU and gyro noise (0.065 m/s² per
+/// sample at 50 km/h) ≈ 6× at 1 ms and lags a turn-in by less than its own decay.
+pub const SIDESLIP_FILTER_TIME: f64 = 0.02;
+
+/// An estimate `mu` has left its recent mean `mean` by more than `maxValidRelStd` of it: a
+/// move that large takes a valid μ most of the way out of ±10 %, so whatever caused it (a
+/// change of road, a model-error burst) must settle before the estimate is valid again.
+pub fn departed(p: &Params, mu: f64, mean: f64) -> bool {
+    (mu - mean).abs() > p.max_valid_rel_std * mean
+}
+
+/// An exponential mean's update with weight `w`: the new mean and Σ of the squared sample
+/// weights (the share of one sample's noise variance the mean keeps for independent samples).
+pub fn mean_update(mean: f64, weight_sq: f64, x: f64, w: f64) -> (f64, f64) {
+    (mean + w * (x - mean), (1.0 - w).powi(2) * weight_sq + w * w)
+}
+
+/// Noise variance [N²] of a mean with Σw² `weight_sq` of correlated ESO force errors: the
+/// long-run variance × Σw², never more than one sample's own variance `force_var`.
+pub fn mean_noise_variance(force_var: f64, force_long_run_var: f64, weight_sq: f64) -> f64 {
+    force_var.min(force_long_run_var * weight_sq)
+}
+
+/// The short mean of the inversions and the re-arm timer.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JumpTest {
+    /// Short mean of the inverted μ and its Σw².
+    short: f64,
+    short_weight_sq: f64,
+    primed: bool,
+    /// Time left before the restarted average may be valid [s].
+    rearm: f64,
+}
+
+impl JumpTest {
+    /// Adds an inversion `mu` (sensitivity `dmu_dforce` [1/N], ESO one-sample and long-run
+    /// variances [N²]) and tests it against the rack average `average` (before this sample).
+    /// Returns true when a change is detected: the caller restarts the average.
+    #[allow(clippy::too_many_arguments)]
+    pub fn observe(
+        &mut self,
+        p: &Params,
+        mu: f64,
+        average: f64,
+        dmu_dforce: f64,
+        force_var: f64,
+        force_long_run_var: f64,
+        dt: f64,
+    ) -> bool {
+        if self.rearm > 0.0 {
+            self.rearm = (self.rearm - dt).max(0.0);
+            self.primed = false;
+            return false;
+        }
+        if !self.primed {
+            (self.short, self.short_weight_sq, self.primed) = (mu, 1.0, true);
+            return false;
+        }
+        let w = (dt / SHORT_MEAN).min(1.0);
+        (self.short, self.short_weight_sq) = mean_update(self.short, self.short_weight_sq, mu, w);
+        let noise = mean_noise_variance(force_var, force_long_run_var, self.short_weight_sq);
+        let departure = (self.short - average).abs();
+        let changed = departure > JUMP_SIGMAS * dmu_dforce.abs() * noise.sqrt()
+            && departed(p, self.short, average);
+        if changed {
+            self.rearm = REARM_TIME;
+            self.primed = false;
+        }
+        changed
+    }
+
+    /// The rack μ evidence paused: the short mean starts again with the next inversion.
+    pub fn interrupt(&mut self) {
+        self.primed = false;
+    }
+
+    /// A detected change is still settling: the rack μ may not be valid.
+    pub fn rearming(&self) -> bool {
+        self.rearm > 0.0
+    }
+
+    /// The dynamic state, in its serialized order; a loaded state must be reachable.
+    pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
+        v.f64(&mut self.short)?;
+        v.f64(&mut self.short_weight_sq)?;
+        v.bool(&mut self.primed)?;
+        v.f64(&mut self.rearm)?;
+        if V::LOADING
+            && !(self.short.is_finite()
+                && self.short_weight_sq > 0.0
+                && self.short_weight_sq <= 1.0
+                && (0.0..=REARM_TIME).contains(&self.rearm))
+        {
+            return Err(format!(
+                "estimator state: rack jump test (mean {}, weights {}, re-arm {}) is unreachable",
+                self.short, self.short_weight_sq, self.rearm
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Low-passed a_y − v_x r, the test of steady cornering.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SteadyCornering {
+    sideslip_acceleration: f64,
+    primed: bool,
+}
+
+impl SteadyCornering {
+    /// One sample `dt` after the last; returns whether the car corners steadily.
+    pub fn update(&mut self, u: &Inputs, dt: f64) -> bool {
+        let a = u.lateral_acceleration - u.vehicle_speed * u.yaw_rate;
+        self.sideslip_acceleration = if self.primed {
+            let w = dt / (SIDESLIP_FILTER_TIME + dt);
+            self.sideslip_acceleration + w * (a - self.sideslip_acceleration)
+        } else {
+            a
+        };
+        self.primed = true;
+        self.sideslip_acceleration.abs()
+            <= STEADY_CORNERING_FLOOR.max(STEADY_CORNERING_SHARE * u.lateral_acceleration.abs())
+    }
+
+    /// Unusable input: the filter starts again from the next sample.
+    pub fn restart(&mut self) {
+        self.primed = false;
+    }
+
+    pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
+        v.f64(&mut self.sideslip_acceleration)?;
+        v.bool(&mut self.primed)?;
+        if V::LOADING && !self.sideslip_acceleration.is_finite() {
+            return Err("estimator state: sideslip acceleration is not finite".into());
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DT: f64 = 1.0e-3;
+
+    /// Feeds `n` samples of `mu` against a fixed average with one-sample ESO noise of
+    /// 27 N (hil) at |dμ/dF| = 5e-4, the long-run variance 2.2× that; returns the sample
+    /// index of the first alarm.
+    fn first_alarm(t: &mut JumpTest, mu: f64, average: f64, n: usize) -> Option<usize> {
+        let p = Params::default();
+        let var = 27.0_f64.powi(2);
+        (0..n).find(|_| t.observe(&p, mu, average, 5.0e-4, var, 2.2 * var, DT))
+    }
+
+    #[test]
+    fn a_step_of_mu_is_detected_within_a_few_samples_and_rearms() {
+        // 0.85 → 0.2 against the old average: 4 σ of the short mean's noise is ≈ 0.02 and
+        // the floor 0.05·0.85 = 0.04, so the first departure past the floor alarms; it must
+        // within 10 samples (10 ms) of the step.
+        let mut t = JumpTest::default();
+        assert_eq!(first_alarm(&mut t, 0.85, 0.85, 100), None);
+        let at = first_alarm(&mut t, 0.2, 0.85, 100).expect("no alarm");
+        assert!(at < 10, "alarm after {at} samples");
+        assert!(t.rearming());
+        // Re-armed after REARM_TIME: no alarm while rearming, then quiet on the new road.
+        assert_eq!(first_alarm(&mut t, 0.2, 0.2, 200), None);
+        assert!(!t.rearming());
+    }
+
+    #[test]
+    fn a_change_below_the_validity_floor_never_alarms() {
+        // 4 % of μ: below maxValidRelStd (5 %), it cannot take a valid μ out of ±10 %.
+        let mut t = JumpTest::default();
+        first_alarm(&mut t, 0.5, 0.5, 10);
+        assert_eq!(first_alarm(&mut t, 0.52, 0.5, 1000), None);
+    }
+
+    #[test]
+    fn steady_cornering_reads_the_sideslip_rate() {
+        let mut s = SteadyCornering::default();
+        let mut u = Inputs {
+            vehicle_speed: 13.9,
+            yaw_rate: 0.25,
+            lateral_acceleration: 13.9 * 0.25,
+            ..Inputs::default()
+        };
+        assert!(s.update(&u, DT));
+        // Sliding: a_y 0.4 m/s² below v_x r (a car after a μ drop), flagged within 30 ms.
+        u.lateral_acceleration -= 0.4;
+        let n = (0..100)
+            .position(|_| !s.update(&u, DT))
+            .expect("never flagged");
+        assert!(n < 30, "flagged after {n} samples");
+    }
+}
