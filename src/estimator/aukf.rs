@@ -4,7 +4,6 @@
 use nalgebra::{SMatrix, SVector, Vector3};
 
 use super::fusion::Source;
-use super::mu_change;
 use super::params::Params;
 use super::signals::Inputs;
 use super::state_io::StateVisitor;
@@ -35,8 +34,9 @@ const CONSISTENCY_WINDOW: f64 = 0.5;
 /// One sample's NIS counts at most this much: a single outlier (a 10σ spike) must not flag
 /// a whole window as untrusted.
 const NIS_CEILING: f64 = 100.0;
-/// Time constant [s] of the recent mean of μ̂ ([`mu_change::departed`]): the divergence
-/// test's window, so a jump within it counts, a drift over a steering segment does not.
+/// Time constant [s] of the recent mean of μ̂, whose distance from μ̂ enters muStd: the
+/// divergence test's window, so a jump within it counts, a drift over a steering segment
+/// hardly does (docs/method.md#mu-change).
 const RECENT_MU_TIME: f64 = 0.1;
 
 /// σ²·(c·11ᵀ + (1 − c)·I): equal variances σ² per wheel, correlation c between wheels.
@@ -132,7 +132,7 @@ pub struct Aukf {
     /// shrink σ at once (the first sample after a steering step), so the AUKF source counts
     /// as supported only after `recoveryTime` of continuous updates, like the input check.
     pub(super) support: RecoveryTimer,
-    /// Mean of μ̂ over the last [`RECENT_MU_TIME`], against which a jump is tested.
+    /// Mean of μ̂ over the last [`RECENT_MU_TIME`].
     pub(super) recent_mu: f64,
 }
 
@@ -188,14 +188,11 @@ impl Aukf {
             p.load_transfer_filter_time,
         );
         let updated = self.update(p, u, yaw_acc, &op, yaw_settled, dt);
-        // A change of μ (docs/method.md#mu-change) restarts the support time, like a break
-        // in the updates: a fired divergence test (P inflated, it must re-converge) or a μ
-        // that jumped away from its recent mean.
+        // A fired divergence test (a change of μ, docs/method.md#mu-change) restarts the
+        // support time, like a break in the updates: the inflated P must re-converge first.
+        self.support.observe(updated && !self.filter.diverged, dt);
         let mu = self.filter.x.mean();
-        let jumped = mu_change::departed(p, mu, self.recent_mu);
         self.recent_mu += dt / (RECENT_MU_TIME + dt) * (mu - self.recent_mu);
-        self.support
-            .observe(updated && !self.filter.diverged && !jumped, dt);
         updated && self.support.recovered(p)
     }
 
@@ -257,7 +254,9 @@ impl Aukf {
     /// innovations larger than P_yy predicts. Added to it is the tire-model bias bound
     /// μ̂·tireModelError·utilisation: a Dugoff curve fitted to another tire's forces is off
     /// by a share of μ that grows with how far into the curve the tire works, and no number
-    /// of samples averages that away.
+    /// of samples averages that away. Added too is μ̂'s distance from its recent mean: an
+    /// estimate that moved that far within 0.1 s (a change of μ, a burst of model error) is
+    /// at least that uncertain (docs/method.md#mu-change).
     pub fn source(&self, p: &Params, valid: bool) -> Source {
         let x = &self.filter.x;
         Source {
@@ -265,7 +264,8 @@ impl Aukf {
             std: (self.filter.p.sum() / 16.0 * self.consistency.max(1.0))
                 .max(0.0)
                 .sqrt()
-                .hypot(self.tire_model_bias(p, x.mean())),
+                .hypot(self.tire_model_bias(p, x.mean()))
+                .hypot(x.mean() - self.recent_mu),
             valid,
         }
     }

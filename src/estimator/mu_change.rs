@@ -1,14 +1,13 @@
-//! μ-change detection on both paths: when the road's μ changes, or the car leaves the
+//! μ-change detection on the rack path: when the road's μ changes, or the car leaves the
 //! steady cornering the tables hold, the rack average must restart, not lag its way over
 //! (docs/method.md#mu-change).
 //!
 //! No estimator knows of a μ step before its signals show it; these tests bound how long a
 //! stale rack μ can stay valid after one (the detection window, docs/method.md#mu-change).
 //! - [`JumpTest`]: a short mean of the table inversions against the rack average. A
-//!   departure beyond [`JUMP_SIGMAS`] of its noise and beyond `maxValidRelStd`·μ̄ restarts
-//!   the average, which stays invalid for [`REARM_TIME`] while the ESO force settles.
-//! - [`departed`] on the AUKF path: an AUKF μ that leaves its recent mean by more than
-//!   `maxValidRelStd` restarts the AUKF's support time, as its divergence test does.
+//!   departure beyond [`JUMP_SIGMAS`] of its noise (the larger of the ESO design's and the
+//!   departure's own recent spread) and beyond `maxValidRelStd`·μ̄ restarts the average,
+//!   which stays invalid for [`REARM_TIME`] while the ESO force settles.
 //! - [`SteadyCornering`]: the tables store the steady cornering force, so an inversion counts
 //!   only while a_y ≈ v_x·r (v_x·β̇ = a_y − v_x·r). After a μ drop the car slides, after a
 //!   steering step it is still turning in: either way the rack force is not the table's.
@@ -16,6 +15,7 @@
 use super::params::Params;
 use super::signals::Inputs;
 use super::state_io::StateVisitor;
+use super::validity::RecoveryTimer;
 
 /// Time constant [s] of the short mean: three correlation times of the ESO error (≈ 3 ms)
 /// keep its noise near the long-run variance, and a step of μ shows in it within ≈ 10 ms.
@@ -25,6 +25,11 @@ pub const SHORT_MEAN: f64 = 0.01;
 /// noise exceeds 4 σ with probability 6e-5, about once per 15 s of samples correlated
 /// over 10 ms, and each false alarm costs only [`REARM_TIME`] of validity.
 pub const JUMP_SIGMAS: f64 = 4.0;
+
+/// Time constant [s] of the departure's own mean square: long against a change (one change
+/// adds at most its square × dt/SPREAD_TIME), long enough to learn force noise the ESO
+/// design does not know of (a plant whose steering adds 30–50 Hz force content).
+pub const SPREAD_TIME: f64 = 1.0;
 
 /// Validity held off after a detected change [s]: the ESO's settling allowance (five error
 /// time constants, 46 ms at the default design), so the restarted average holds no sample
@@ -73,6 +78,8 @@ pub struct JumpTest {
     short: f64,
     short_weight_sq: f64,
     primed: bool,
+    /// Mean square of the departure while no change was detected [1].
+    spread: f64,
     /// Time left before the restarted average may be valid [s].
     rearm: f64,
 }
@@ -104,12 +111,15 @@ impl JumpTest {
         let w = (dt / SHORT_MEAN).min(1.0);
         (self.short, self.short_weight_sq) = mean_update(self.short, self.short_weight_sq, mu, w);
         let noise = mean_noise_variance(force_var, force_long_run_var, self.short_weight_sq);
-        let departure = (self.short - average).abs();
-        let changed = departure > JUMP_SIGMAS * dmu_dforce.abs() * noise.sqrt()
+        let design = dmu_dforce * dmu_dforce * noise;
+        let departure = self.short - average;
+        let changed = departure.abs() > JUMP_SIGMAS * design.max(self.spread).sqrt()
             && departed(p, self.short, average);
         if changed {
             self.rearm = REARM_TIME;
             self.primed = false;
+        } else {
+            self.spread += dt / (SPREAD_TIME + dt) * (departure * departure - self.spread);
         }
         changed
     }
@@ -129,31 +139,35 @@ impl JumpTest {
         v.f64(&mut self.short)?;
         v.f64(&mut self.short_weight_sq)?;
         v.bool(&mut self.primed)?;
+        v.f64(&mut self.spread)?;
         v.f64(&mut self.rearm)?;
         if V::LOADING
             && !(self.short.is_finite()
-                && self.short_weight_sq > 0.0
-                && self.short_weight_sq <= 1.0
+                && self.spread.is_finite()
+                && self.spread >= 0.0
+                && (0.0..=1.0).contains(&self.short_weight_sq)
                 && (0.0..=REARM_TIME).contains(&self.rearm))
         {
             return Err(format!(
-                "estimator state: rack jump test (mean {}, weights {}, re-arm {}) is unreachable",
-                self.short, self.short_weight_sq, self.rearm
+                "estimator state: rack jump test (mean {}, weights {}, spread {}, re-arm {}) is unreachable",
+                self.short, self.short_weight_sq, self.spread, self.rearm
             ));
         }
         Ok(())
     }
 }
 
-/// Low-passed a_y − v_x r, the test of steady cornering.
+/// Low-passed a_y − v_x r, the test of steady cornering, and how long it has held.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SteadyCornering {
     sideslip_acceleration: f64,
     primed: bool,
+    steady: RecoveryTimer,
 }
 
 impl SteadyCornering {
-    /// One sample `dt` after the last; returns whether the car corners steadily.
+    /// One sample `dt` after the last; returns whether the car corners steadily and has for
+    /// [`REARM_TIME`] (the turn-in's last, small force error decays meanwhile).
     pub fn update(&mut self, u: &Inputs, dt: f64) -> bool {
         let a = u.lateral_acceleration - u.vehicle_speed * u.yaw_rate;
         self.sideslip_acceleration = if self.primed {
@@ -163,8 +177,11 @@ impl SteadyCornering {
             a
         };
         self.primed = true;
-        self.sideslip_acceleration.abs()
-            <= STEADY_CORNERING_FLOOR.max(STEADY_CORNERING_SHARE * u.lateral_acceleration.abs())
+        let limit =
+            STEADY_CORNERING_FLOOR.max(STEADY_CORNERING_SHARE * u.lateral_acceleration.abs());
+        self.steady
+            .observe(self.sideslip_acceleration.abs() <= limit, dt);
+        self.steady.sane_for >= REARM_TIME
     }
 
     /// Unusable input: the filter starts again from the next sample.
@@ -175,8 +192,13 @@ impl SteadyCornering {
     pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
         v.f64(&mut self.sideslip_acceleration)?;
         v.bool(&mut self.primed)?;
-        if V::LOADING && !self.sideslip_acceleration.is_finite() {
-            return Err("estimator state: sideslip acceleration is not finite".into());
+        v.f64(&mut self.steady.sane_for)?;
+        if V::LOADING
+            && !(self.sideslip_acceleration.is_finite()
+                && self.steady.sane_for >= 0.0
+                && self.steady.sane_for.is_finite())
+        {
+            return Err("estimator state: steady-cornering filter is unreachable".into());
         }
         Ok(())
     }
@@ -229,7 +251,9 @@ mod tests {
             lateral_acceleration: 13.9 * 0.25,
             ..Inputs::default()
         };
-        assert!(s.update(&u, DT));
+        // Steady only after REARM_TIME of it.
+        assert!(!s.update(&u, DT));
+        assert!((0..60).any(|_| s.update(&u, DT)));
         // Sliding: a_y 0.4 m/s² below v_x r (a car after a μ drop), flagged within 30 ms.
         u.lateral_acceleration -= 0.4;
         let n = (0..100)
