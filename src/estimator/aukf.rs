@@ -36,7 +36,7 @@ const CONSISTENCY_WINDOW: f64 = 0.5;
 const NIS_CEILING: f64 = 100.0;
 /// Time constant [s] of the recent mean of μ̂, whose distance from μ̂ enters muStd: the
 /// divergence test's window, so a jump within it counts, a drift over a steering segment
-/// hardly does (docs/method.md#mu-change).
+/// hardly does (docs/method.md#mu-change-aukf).
 const RECENT_MU_TIME: f64 = 0.1;
 
 /// σ²·(c·11ᵀ + (1 − c)·I): equal variances σ² per wheel, correlation c between wheels.
@@ -188,7 +188,7 @@ impl Aukf {
             p.load_transfer_filter_time,
         );
         let updated = self.update(p, u, yaw_acc, &op, yaw_settled, dt);
-        // A fired divergence test (a change of μ, docs/method.md#mu-change) restarts the
+        // A fired divergence test (a change of μ, docs/method.md#mu-change-aukf) restarts the
         // support time, like a break in the updates: the inflated P must re-converge first.
         self.support.observe(updated && !self.filter.diverged, dt);
         let mu = self.filter.x.mean();
@@ -256,7 +256,7 @@ impl Aukf {
     /// by a share of μ that grows with how far into the curve the tire works, and no number
     /// of samples averages that away. Added too is μ̂'s distance from its recent mean: an
     /// estimate that moved that far within 0.1 s (a change of μ, a burst of model error) is
-    /// at least that uncertain (docs/method.md#mu-change).
+    /// at least that uncertain (docs/method.md#mu-change-aukf).
     pub fn source(&self, p: &Params, valid: bool) -> Source {
         let x = &self.filter.x;
         Source {

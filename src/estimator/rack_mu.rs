@@ -20,6 +20,11 @@ use super::validity;
 /// change of road, and the ESO itself needs 46 ms to count as settled after a transient.
 pub const AVERAGING_TIME: f64 = 0.1;
 
+/// A restarted mean counts only once it spans this long [s], about seven correlation times
+/// of the ESO error: before, one burst of force noise is most of it, and its σ rests on the
+/// ESO design's one-sample noise alone (docs/method.md#mu-change).
+pub const MIN_SPAN: f64 = 0.02;
+
 /// Largest σ a loaded state may carry (see `visit_state`).
 const MAX_STD: f64 = 1.0e3;
 
@@ -133,7 +138,7 @@ impl RackMuAverage {
                     self.since = 0.0;
                 }
                 self.update(mu, dmu_dforce, var, long_run, p.rack_table_force_error, dt);
-                !self.jump.rearming()
+                !self.jump.rearming() && self.since >= MIN_SPAN
             }
             TableInversion::NotIdentifiable => {
                 self.interrupt();
