@@ -48,7 +48,7 @@ def test_rack_path_mu_step(fmu_path, road):
     # Not bought with silence: the rack is valid on the new road (measured 36 % of the
     # samples after the window on 0.2, of which the steady-cornering test holds off the
     # car's settling; at 0.85 and 4.3° its σ is above the limit before the step).
-    assert after > 0.3, (before, after)
+    assert after > 0.3, after
 
 
 @pytest.mark.parametrize("preset", ["sim", "hil"])
