@@ -65,7 +65,13 @@ fn average_band_gives_the_mean_of_the_two_methods() {
     // Agreeing sources keep the independent-error σ: sqrt(0.25·0.04² + 0.25·0.03²) = 0.025.
     let agree = fuse(Source { mu: 0.7, ..a }, Source { mu: 0.7, ..r }, &w);
     assert!((agree.std - 0.025).abs() < 1e-15);
-    assert!(f.valid);
+    // 0.2 apart is 4 σ of their difference (√(0.04² + 0.03²) = 0.05): past the 2 σ
+    // consistency limit, the blend is not valid; agreeing sources are.
+    assert!(!f.valid);
+    assert!(agree.valid);
+    // At 2 σ (0.1 apart) they still count as consistent, just past it they do not.
+    let at = |d: f64| fuse(Source { mu: 0.7 + d, ..a }, Source { mu: 0.7, ..r }, &w).valid;
+    assert!(at(0.0999) && !at(0.1001));
 }
 
 #[test]

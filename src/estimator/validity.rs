@@ -166,11 +166,12 @@ pub fn rack_trusted(
 /// (docs/method.md#cross-path-consistency).
 pub const CONSISTENCY_SIGMAS: f64 = 2.0;
 
-/// A fused μ is valid when every source with non-zero weight is, and the two paths, where
-/// both are valid, agree within [`CONSISTENCY_SIGMAS`] of their combined 1-σ: one of two
+/// A fused μ is valid when every source with non-zero weight is, and, where both have
+/// weight, they agree within [`CONSISTENCY_SIGMAS`] of their combined 1-σ: one of two
 /// contradicting estimates is biased, and the weights cannot say which.
 pub fn fused(w_aukf: f64, w_rack: f64, aukf: &Source, rack: &Source) -> bool {
-    let consistent = !(aukf.valid && rack.valid)
+    let consistent = w_aukf == 0.0
+        || w_rack == 0.0
         || (aukf.mu - rack.mu).abs() <= CONSISTENCY_SIGMAS * aukf.std.hypot(rack.std);
     (w_aukf == 0.0 || aukf.valid) && (w_rack == 0.0 || rack.valid) && consistent
 }
