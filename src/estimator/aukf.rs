@@ -290,8 +290,12 @@ impl Aukf {
         v.f64(&mut self.consistency)?;
         v.f64(&mut self.utilisation)?;
         v.f64(&mut self.recent_mu)?;
-        if V::LOADING && !self.recent_mu.is_finite() {
-            return Err("estimator state: recent AUKF mu is not finite".into());
+        // A mean of μ̂, which the ranges of muMin, muMax and muInitial keep inside [0, 2].
+        if V::LOADING && !(0.0..=2.0).contains(&self.recent_mu) {
+            return Err(format!(
+                "estimator state: recent AUKF mu {} outside [0, 2]",
+                self.recent_mu
+            ));
         }
         Ok(())
     }

@@ -37,16 +37,34 @@ pub const SPREAD_TIME: f64 = 1.0;
 pub const REARM_TIME: f64 = 0.05;
 
 /// Largest |a_y − v_x r| [m/s²] (low-passed over [`SIDESLIP_FILTER_TIME`]) at which the car
-/// corners steadily enough for the tables, the larger of an absolute floor and a share of
-/// |a_y|. The floor: a steady turn reads only the hil IMU and gyro biases (0.02 + 0.001·v_x,
-/// ≤ 0.05 at 110 km/h) and the filtered noise (≈ 0.01), a 1 m/s² per s ramp ≈ 0.03 at
-/// 50 km/h. The share: the rack force
-/// follows the axle's lateral force, so a_y − v_x r against a_y is the share by which the
-/// force is not yet the steady one; 3 % of it moves μ 10 % where the curves lie closest
-/// (a steering step's turn-in at 2.78°). A car sliding after a μ drop shows 10–50 %
-/// (docs/method.md#mu-change).
+/// corners steadily enough for the tables: the larger of [`STEADY_CORNERING_FLOOR`] and the
+/// share of |a_y| that [`steady_cornering_limit`] allows. The floor: a steady turn reads only
+/// the hil IMU and gyro biases (0.02 + 0.001·v_x, ≤ 0.05 at 110 km/h) and the filtered noise
+/// (≈ 0.01); a 1 m/s² per s ramp ≈ 0.03 at 50 km/h.
 pub const STEADY_CORNERING_FLOOR: f64 = 0.07;
+
+/// The share of a lateral mismatch (a_y − v_x r)/a_y by which the rack force is not yet its
+/// steady value: 0.3 measured in a turn-in at 2.78° (0.26 m/s² of 2.9, the force 5 % below
+/// its steady 1300 N), 0.7 in a car sliding after a μ drop (docs/method.md#mu-change).
+pub const TRANSIENT_FORCE_SHARE: f64 = 0.5;
+
+/// The share of |a_y| allowed while the rack μ's relative sensitivity |dμ/dF|·|F|/μ is not
+/// yet known (3 %: the turn-in at 2.78°, where the curves lie closest).
 pub const STEADY_CORNERING_SHARE: f64 = 0.03;
+
+/// The steady-cornering limit [m/s²] at lateral acceleration `a_y` for a rack μ whose
+/// relative sensitivity to the force is `sensitivity` (0: unknown): the mismatch at which the
+/// force's transient error, [`TRANSIENT_FORCE_SHARE`] of it, moves μ by `maxValidRelStd`.
+/// Where the curves lie close (a small angle) μ is several times as sensitive as the force
+/// and the limit tight; on a saturated road far apart, and the limit loose.
+pub fn steady_cornering_limit(p: &Params, a_y: f64, sensitivity: f64) -> f64 {
+    let share = if sensitivity > 0.0 {
+        p.max_valid_rel_std / (TRANSIENT_FORCE_SHARE * sensitivity)
+    } else {
+        STEADY_CORNERING_SHARE
+    };
+    STEADY_CORNERING_FLOOR.max(share * a_y.abs())
+}
 
 /// Low-pass time constant [s] of a_y − v_x r: cuts the hil IMU and gyro noise (0.065 m/s² per
 /// sample at 50 km/h) ≈ 6× at 1 ms and lags a turn-in by less than its own decay.
@@ -141,10 +159,11 @@ impl JumpTest {
         v.bool(&mut self.primed)?;
         v.f64(&mut self.spread)?;
         v.f64(&mut self.rearm)?;
+        // The short mean is one of clamped inversions, inside [0, 2] (the muMin/muMax ranges),
+        // and so the departure's square is at most 4.
         if V::LOADING
-            && !(self.short.is_finite()
-                && self.spread.is_finite()
-                && self.spread >= 0.0
+            && !((0.0..=2.0).contains(&self.short)
+                && (0.0..=4.0).contains(&self.spread)
                 && (0.0..=1.0).contains(&self.short_weight_sq)
                 && (0.0..=REARM_TIME).contains(&self.rearm))
         {
@@ -166,9 +185,10 @@ pub struct SteadyCornering {
 }
 
 impl SteadyCornering {
-    /// One sample `dt` after the last; returns whether the car corners steadily and has for
-    /// [`REARM_TIME`] (the turn-in's last, small force error decays meanwhile).
-    pub fn update(&mut self, u: &Inputs, dt: f64) -> bool {
+    /// One sample `dt` after the last; returns whether |a_y − v_x r| has been within `limit`
+    /// ([`steady_cornering_limit`]) for [`REARM_TIME`] (the turn-in's last, small force
+    /// error decays meanwhile).
+    pub fn update(&mut self, u: &Inputs, dt: f64, limit: f64) -> bool {
         let a = u.lateral_acceleration - u.vehicle_speed * u.yaw_rate;
         self.sideslip_acceleration = if self.primed {
             let w = dt / (SIDESLIP_FILTER_TIME + dt);
@@ -177,8 +197,6 @@ impl SteadyCornering {
             a
         };
         self.primed = true;
-        let limit =
-            STEADY_CORNERING_FLOOR.max(STEADY_CORNERING_SHARE * u.lateral_acceleration.abs());
         self.steady
             .observe(self.sideslip_acceleration.abs() <= limit, dt);
         self.steady.sane_for >= REARM_TIME
@@ -243,6 +261,20 @@ mod tests {
     }
 
     #[test]
+    fn the_steady_cornering_limit_follows_the_sensitivity() {
+        let p = Params::default();
+        // Unknown sensitivity: 3 % of a_y; μ 3.75× as sensitive as the force (2.78°): 2.7 %;
+        // 1× (a saturated 0.32 road): 10 %; never below the floor.
+        assert!((steady_cornering_limit(&p, 3.0, 0.0) - 0.09).abs() < 1e-12);
+        assert!((steady_cornering_limit(&p, 3.0, 3.75) - 3.0 * 0.05 / 1.875).abs() < 1e-12);
+        assert!((steady_cornering_limit(&p, 3.0, 1.0) - 0.3).abs() < 1e-12);
+        assert_eq!(
+            steady_cornering_limit(&p, 0.5, 3.75),
+            STEADY_CORNERING_FLOOR
+        );
+    }
+
+    #[test]
     fn steady_cornering_reads_the_sideslip_rate() {
         let mut s = SteadyCornering::default();
         let mut u = Inputs {
@@ -252,12 +284,13 @@ mod tests {
             ..Inputs::default()
         };
         // Steady only after REARM_TIME of it.
-        assert!(!s.update(&u, DT));
-        assert!((0..60).any(|_| s.update(&u, DT)));
-        // Sliding: a_y 0.4 m/s² below v_x r (a car after a μ drop), flagged within 30 ms.
+        assert!(!s.update(&u, DT, 0.1));
+        assert!((0..60).any(|_| s.update(&u, DT, 0.1)));
+        // Sliding: a_y 0.4 m/s² below v_x r (a car after a μ drop), past a 0.1 m/s² limit
+        // within 30 ms.
         u.lateral_acceleration -= 0.4;
         let n = (0..100)
-            .position(|_| !s.update(&u, DT))
+            .position(|_| !s.update(&u, DT, 0.1))
             .expect("never flagged");
         assert!(n < 30, "flagged after {n} samples");
     }

@@ -45,6 +45,9 @@ pub struct RackMuAverage {
     jump: JumpTest,
     /// Whether the car corners as steadily as the tables' calibration did.
     steady: SteadyCornering,
+    /// |dμ/dF|·|F|/μ of the last inversion (0 before the first): how much more sensitive μ
+    /// is than the force, which sets the steady-cornering limit.
+    sensitivity: f64,
 }
 
 impl RackMuAverage {
@@ -56,6 +59,7 @@ impl RackMuAverage {
             since: 0.0,
             jump: JumpTest::default(),
             steady: SteadyCornering::default(),
+            sensitivity: 0.0,
         }
     }
 
@@ -112,7 +116,8 @@ impl RackMuAverage {
         let d = u.front_wheel_angle;
         // Tables hold F_e at +|δ|; fold the sign so a left and a right turn read alike.
         let folded = if d < 0.0 { -force } else { force };
-        let steady = self.steady.update(u, dt);
+        let limit = mu_change::steady_cornering_limit(p, u.lateral_acceleration, self.sensitivity);
+        let steady = self.steady.update(u, dt, limit);
         let quasi_static = observer.quasi_static() && steady;
         let inverted = if validity::rack_usable(u.vehicle_speed, quasi_static) {
             table.invert(folded, d.abs(), u.vehicle_speed, p.rack_force_resolution)
@@ -129,6 +134,7 @@ impl RackMuAverage {
                     observer.force_long_run_variance(),
                 );
                 let mu = mu.clamp(p.mu_min, p.mu_max);
+                self.sensitivity = (dmu_dforce * folded / mu).abs();
                 let changed = self
                     .jump
                     .observe(p, mu, self.mu, dmu_dforce, var, long_run, dt);
@@ -162,6 +168,7 @@ impl RackMuAverage {
         v.f64(&mut self.since)?;
         self.jump.visit_state(v)?;
         self.steady.visit_state(v)?;
+        v.f64(&mut self.sensitivity)?;
         if !V::LOADING {
             return Ok(());
         }
@@ -175,6 +182,8 @@ impl RackMuAverage {
         // one of 10³ for a μ inside [muMin, muMax] is unreachable, and its square overflows
         // the fused variance.
         if !((0.0..=MAX_STD).contains(&std)
+            && self.sensitivity >= 0.0
+            && self.sensitivity.is_finite()
             && weight_sq > 0.0
             && weight_sq <= 1.0
             && since >= 0.0
