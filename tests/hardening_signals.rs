@@ -21,6 +21,8 @@ use hardening_support::{core_of, rack_cornering, report, size};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use test_kit::rack::CurveFamily;
+use RoadAdhesionEstimator::estimator::mu_change::REARM_TIME;
+use RoadAdhesionEstimator::estimator::rack_mu::MIN_SPAN;
 
 const TS: f64 = 0.001;
 const MU_MIN: f64 = 0.05;
@@ -181,13 +183,16 @@ fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
 
     // The stated recovery time: recoveryTime (0.2 s) of sane input for validity, and the
     // ESO's settling (5 error time constants) before the rack force is trusted, whichever
-    // is longer, plus one tick for the zero-order hold of the outputs.
+    // is longer, plus one tick for the zero-order hold of the outputs. On the rack path the
+    // μ-change tests may add a re-arm and the restarted mean's minimum span after that
+    // (docs/method.md#mu-change): a settling force that moves the inversion past the jump
+    // test's floor is treated as a change.
     let eso_settle = 5.0
         * core_of(&s.f.serialize())
             .observer()
             .design()
             .time_constant();
-    let recovery = s.f.real("recoveryTime").max(eso_settle) + TS;
+    let recovery = s.f.real("recoveryTime").max(eso_settle) + REARM_TIME + MIN_SPAN + TS;
     let recovery_ticks = (recovery / TS).ceil() as usize;
 
     let mut garbage_ticks = 0;
