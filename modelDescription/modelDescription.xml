@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{3734d4df-307d-2d5f-2d26-4671aff62920}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{f5168135-bbe3-a14a-2454-d46c507f9035}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -413,7 +413,7 @@
       <Real unit="N" start="15" min="0" max="100000"/>
     </ScalarVariable>
     <!-- index 86 -->
-    <ScalarVariable name="esoNoiseLearningTime" valueReference="1059" description="Time over which the ESO learns its sensor noise from its innovations while the rack is slow (the esoMotorAngleNoise, esoRackPositionNoise and esoMotorTorqueNoise values are the initial guess; the gains, the rack muStd and the quasi-static innovation test follow the learned noise); 0 keeps the parameters. Choice: 0 (off) until the table monitor copes with the noisier learned force: at a 5 ms host a wrong table then goes unflagged and the rack mu valid off; 1 s validates the rack at 3x the hil actuator noise." causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="esoNoiseLearningTime" valueReference="1059" description="Time over which the ESO learns its sensor noise from its innovations while the rack is slow (the esoMotorAngleNoise, esoRackPositionNoise and esoMotorTorqueNoise values are the initial guess; the gains, the rack muStd and the quasi-static innovation test follow the learned noise); 0 keeps the parameters. Default 0 (off): why, and what 1 s gives, in docs/method.md#eso-noise-learning." causality="parameter" variability="tunable" initial="exact">
       <Real unit="s" start="0" min="0" max="100"/>
     </ScalarVariable>
     <!-- index 87 -->
