@@ -119,11 +119,13 @@ def test_force_mode_valid_estimates_are_within_ten_percent(paper_run, scenario, 
 @pytest.mark.parametrize("preset", paper.PRESETS)
 def test_force_mode_valid_where_sigma_supports_it(paper_run, preset):
     # A flag that is never true is useless too. On μ = 0.85 in S1 both sources' σ sit below 5 % of
-    # μ (AUKF 4.0 % at 2.22°, rack 2.7 % at 11.11°) and their errors below 6 %: the levels must be
-    # valid for at least 90 % of their 6 s (0.2 s recovery and ≤ 0.4 s convergence leave ≥ 93 %).
+    # μ (AUKF 4.0 % at 2.22°, rack 2.7 % at 11.11°) and their errors below 6 %. Small level: 0.2 s
+    # recovery and ≤ 0.4 s convergence leave ≥ 93 % of its 6 s, so ≥ 90 %. Large level: the step
+    # to 11.11° leaves the car turning in for ≈ 1.05 s (|a_y − v_x r| up to 1 m/s²), while the rack
+    # force is not the quasi-static one the table stores (docs/method.md#mu-change): ≥ 80 %.
     _, m = run(paper_run, paper.Case("S1", 0.85, preset, 1, "force"))
-    for level in ("small", "large"):
-        assert m[level].valid_share >= 0.9, m[level]
+    for level, least in (("small", 0.9), ("large", 0.8)):
+        assert m[level].valid_share >= least, m[level]
 
 
 # --- Tire option: the plant on resources/paper_car.tir, the estimator on the same file ---------
