@@ -231,22 +231,15 @@ impl Drop for Library {
     }
 }
 
-/// This thread's CPU time [s].
-fn thread_cpu() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-}
-
 /// Wall and thread-CPU time per step [s] of one batch.
 fn batch(lib: &mut Library, samples: &[[f64; 13]]) -> (f64, f64) {
-    let (t0, c0) = (Instant::now(), thread_cpu());
+    let (t0, c0) = (Instant::now(), bench::thread_cpu_seconds());
     lib.run(samples, BATCH);
     let n = BATCH as f64;
-    (t0.elapsed().as_secs_f64() / n, (thread_cpu() - c0) / n)
+    (
+        t0.elapsed().as_secs_f64() / n,
+        (bench::thread_cpu_seconds() - c0) / n,
+    )
 }
 
 fn median(mut x: Vec<f64>) -> f64 {

@@ -35,18 +35,6 @@ fn instance(internal: Option<f64>) -> Fmu {
     Fmu::new(&params)
 }
 
-/// CPU time of the calling thread [s]: unlike wall time, it does not grow when other jobs
-/// take the core away.
-fn thread_cpu_seconds() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: a valid clock id and a pointer to a live timespec.
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-}
-
 /// Wall seconds for `fmu` to co-simulate `sim_seconds` with communication step `h`.
 fn drive(fmu: &mut Fmu, h: f64, sim_seconds: f64, inputs: &[[f64; 13]]) -> f64 {
     drive_timed(fmu, h, sim_seconds, inputs).0
@@ -56,7 +44,7 @@ fn drive(fmu: &mut Fmu, h: f64, sim_seconds: f64, inputs: &[[f64; 13]]) -> f64 {
 fn drive_timed(fmu: &mut Fmu, h: f64, sim_seconds: f64, inputs: &[[f64; 13]]) -> (f64, f64) {
     let mut out = vec![0.0; fmu.real_outputs()];
     let calls = (sim_seconds / h).round() as usize;
-    let c0 = thread_cpu_seconds();
+    let c0 = bench::thread_cpu_seconds();
     let t0 = Instant::now();
     for k in 0..calls {
         // The input sample of the current millisecond (inputs are 1 ms samples).
@@ -64,7 +52,7 @@ fn drive_timed(fmu: &mut Fmu, h: f64, sim_seconds: f64, inputs: &[[f64; 13]]) ->
         fmu.step(std::hint::black_box(&inputs[sample]), h, &mut out);
     }
     std::hint::black_box(&out);
-    (t0.elapsed().as_secs_f64(), thread_cpu_seconds() - c0)
+    (t0.elapsed().as_secs_f64(), bench::thread_cpu_seconds() - c0)
 }
 
 fn run(h: f64, internal: Option<f64>, sim_seconds: f64, inputs: &[[f64; 13]]) -> f64 {

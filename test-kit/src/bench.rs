@@ -100,3 +100,15 @@ pub fn warm_up(est: &mut Estimator, inputs: &[Inputs]) {
         est.step(u, DT);
     }
 }
+
+/// CPU time of the calling thread [s]: unlike wall time, it does not grow when other jobs
+/// take the core away.
+pub fn thread_cpu_seconds() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid clock id and a pointer to a live timespec.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
