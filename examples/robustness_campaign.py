@@ -179,7 +179,7 @@ def write(args, rows, base_rows, timing):
     with open(args.out, "w") as fh:
         fh.write("\n".join(lines) + "\n")
     with open(os.path.splitext(args.out)[0] + ".json", "w") as fh:
-        json.dump(dict(rows=rows, baseline=base_rows, timing=timing), fh, indent=1)
+        json.dump(dict(rows=rows, baseline=base_rows, timing=timing), fh, separators=(",", ":"))
     return lines
 
 
