@@ -17,7 +17,7 @@
 //! - `fmi2_do_step`: setReal of all 13 inputs + fmi2DoStep(1 ms) + getReal of all 9 Real
 //!   outputs, through the exported C functions.
 
-use test_kit::bench;
+use test_kit::bench::{self, DELTA_AUKF, DELTA_RACK};
 use test_kit::host;
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -27,9 +27,6 @@ use RoadAdhesionEstimator::estimator::{vehicle, Estimator, Inputs, MuFilter};
 
 /// Samples cycled by every bench (1 s of driving).
 const CYCLE: usize = 1000;
-/// |δ| of the AUKF segment (below angleLow = 2.78°) and of the rack segment (above 3.2°).
-const DELTA_AUKF: f64 = 0.04;
-const DELTA_RACK: f64 = 0.1;
 
 /// A warmed-up estimator and the samples to cycle through.
 fn setup(filter_type: i32, delta: f64) -> (Estimator, Vec<Inputs>) {

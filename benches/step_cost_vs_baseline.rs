@@ -29,7 +29,7 @@ const BATCH: usize = 1000;
 /// Rounds (one batch of each library per round) unless `RAE_BENCH_ROUNDS` says otherwise.
 const ROUNDS: usize = 200;
 /// |δ| of the AUKF and rack segments (as the criterion benches).
-const CASES: [(&str, f64); 2] = [("aukf", 0.04), ("rack", 0.1)];
+const CASES: [(&str, f64); 2] = [("aukf", bench::DELTA_AUKF), ("rack", bench::DELTA_RACK)];
 
 type Instantiate = unsafe extern "C" fn(
     fmi2String,

@@ -91,7 +91,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 fn main() {
     let argv: Vec<String> = std::env::args().collect();
-    let inputs: Vec<[f64; 13]> = bench::drive(0.04, bench::SIM_NOISE, 1000, 2)
+    let inputs: Vec<[f64; 13]> = bench::drive(bench::DELTA_AUKF, bench::SIM_NOISE, 1000, 2)
         .iter()
         .map(input_values)
         .collect();

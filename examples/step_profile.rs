@@ -13,7 +13,10 @@ use std::hint::black_box;
 fn main() {
     let mut args = std::env::args().skip(1);
     let steps: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(10_000);
-    let delta: f64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(0.04);
+    let delta: f64 = args
+        .next()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(bench::DELTA_AUKF);
     let filter_type: i32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(1);
     let noise: f64 = args
         .next()

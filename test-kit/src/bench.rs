@@ -1,4 +1,4 @@
-//! The bench drive: a steady turn at 50 km/h on μ = 0.8 with sensor noise, and a ready
+//! The bench drive: a steady turn at 50 km/h on μ = 0.5 with sensor noise, and a ready
 //! estimator on the bench table. Used by the criterion benches and the profiling examples.
 //!
 //! Why synthetic: the benches must not depend on the Python plant or on a calibrated
@@ -20,8 +20,13 @@ use crate::scenario::Scenario;
 pub const DT: f64 = 1.0e-3;
 /// 50 km/h, the paper's test speed.
 pub const SPEED: f64 = 50.0 / 3.6;
-/// True road friction of the bench drive.
-pub const MU: f64 = 0.8;
+/// True road friction of the bench drive: low enough that the steady turn at
+/// [`DELTA_AUKF`] uses more than `minTireUtilisation` of it, so the AUKF gate is open.
+pub const MU: f64 = 0.5;
+/// |δ| [rad] of the AUKF segment's bench turn (below angleLow = 2.78°).
+pub const DELTA_AUKF: f64 = 0.04;
+/// |δ| [rad] of the rack segment's bench turn (above angleHigh = 3.2°).
+pub const DELTA_RACK: f64 = 0.1;
 /// Sensor noise of the roadsim `sim` preset (the paper's CarSim co-simulation), relative to
 /// the `hil` preset's σ's written in [`drive`].
 pub const SIM_NOISE: f64 = 0.1;
