@@ -20,10 +20,10 @@ use super::validity;
 /// change of road, and the ESO itself needs 46 ms to count as settled after a transient.
 pub const AVERAGING_TIME: f64 = 0.1;
 
-/// A restarted mean counts only once it spans this long [s], about seven correlation times
-/// of the ESO error: before, one burst of force noise is most of it, and its σ rests on the
-/// ESO design's one-sample noise alone (docs/method.md#mu-change).
-pub const MIN_SPAN: f64 = 0.02;
+/// A restarted mean counts only once it spans this long [s], the whole averaging time:
+/// before, a few correlated ESO samples are most of it, and its σ rests on the ESO design's
+/// one-sample noise alone (docs/method.md#mu-change).
+pub const MIN_SPAN: f64 = AVERAGING_TIME;
 
 /// Largest σ a loaded state may carry (see `visit_state`).
 const MAX_STD: f64 = 1.0e3;
