@@ -134,18 +134,24 @@ def write(out_dir, table, curves, spec, fmu_path, wall, table_path, command="",
         f"- held-state check: {len(rows)} points, {held_wall:.0f} s wall", "",
         "## Truncated sweeps", "",
         f"{len(cut)} of {len(curves)} curves failed a self-check at some angle. Each was re-swept to the "
-        "angle reached 0.2 s before the last calm sample; the table stores the curve up to the last "
-        "passing sweep's top and null beyond it (no data: every attempt failed).", "",
+        "angle reached 0.2 s before the last calm sample; if four such sweeps failed, the lowest failing "
+        "top was halved until a sweep passed and then bisected three times (search sweeps). The table "
+        "stores the curve up to the highest passing sweep's top and null beyond it (no data: every "
+        "attempt failed).", "",
     ]
     if cut:
-        lines += ["| v [km/h] | μ | first reason | at δ [deg] | attempts | stored to [deg] |",
-                  "|---:|---:|---|---:|---:|---:|"]
+        lines += ["| v [km/h] | μ | first reason | at δ [deg] | attempts | search sweeps | stored to [deg] |",
+                  "|---:|---:|---|---:|---:|---:|---:|"]
         for c in cut:
             first = c.truncations[0]
             top = "no data" if c.max_angle is None else f"{c.max_angle * DEG:.2f}"
             attempts = len(c.truncations) + (c.max_angle is not None)
+            # The stored sweep is a search sweep if the search ran (it always lists its
+            # bisections). Entries without "step" are from reports before the search existed.
+            search = sum(t.get("step", "shrink") != "shrink" for t in c.truncations)
+            search += search > 0 and c.max_angle is not None
             lines.append(f"| {c.speed * 3.6:.0f} | {c.mu:g} | {first['reason']} | "
-                         f"{first['delta'] * DEG:.2f} | {attempts} | {top} |")
+                         f"{first['delta'] * DEG:.2f} | {attempts} | {search} | {top} |")
         lines.append("")
     full = [c for c in curves if c.margins]
     if full:

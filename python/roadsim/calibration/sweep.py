@@ -12,7 +12,10 @@ cancel to first order).
   quasi-static in lateral acceleration; around the tire peak (BAND) it is SLOW times slower.
 - Every record is self-checked (`checks`), the held top included. On the first bad sample the
   sweep is re-run to the angle reached LOOKBACK before the last calm sample, up to ATTEMPTS
-  times; the curve is stored up to the last passing sweep's top and null beyond it.
+  times. If none of them passes, the lowest failing top is halved until a sweep passes (not
+  below MIN_ANGLE), then bisected BISECT times between the highest passing and the lowest
+  failing top. The curve is stored up to the highest passing sweep's top and null beyond it;
+  at most MAX_SWEEPS sweeps per curve.
 - At 0 km/h the car stands still: the rack force is the μ-independent weight-jacking moment
   plus rack damping, the curves coincide and the table says so.
 - The estimator runs with a minimal bootstrap table (rackTableFile): the ESO's rackForce does
@@ -68,6 +71,14 @@ DIGITS = 3  # force rounding in the JSON [N]: 1 mN, far below rackForceResolutio
 LOOKBACK = 0.2
 ATTEMPTS = 4
 MIN_ANGLE = 0.5 * DEG
+# The shrink steps cut ≥ 10 % a sweep, so the fourth sweep's top is 0.73 of the first at most;
+# the oversteering brush car on μ 0.2/0.4 is stable only far below δ_max(v) from 30 km/h. Then
+# the lowest failing top is halved (HALVINGS take ANGLE_MAX to MIN_ANGLE: 15° / 2⁵ < 0.5°) and
+# BISECT bisections of [pass, fail] leave the stored top within 1/16 of the lowest failing top
+# after a halving (6 %, finer than the 10 % shrink step).
+HALVINGS = int(np.ceil(np.log2(ANGLE_MAX / MIN_ANGLE)))
+BISECT = 3
+MAX_SWEEPS = ATTEMPTS + HALVINGS + BISECT  # 12: the CPU of one curve is bounded
 # Stop recording this long after the first bad sample: the rest cannot be used.
 ABORT_AFTER = 0.2
 
@@ -251,20 +262,21 @@ def calibrate_curve(spec: PlantSpec, fmu_path: str, speed: float, mu: float,
     params = {**facts.estimator_parameters, **(est_params or {})}
     limit = d_max = sweep_limit(speed, facts.wheelbase) if angle_max is None else angle_max
     truncations = []
-    for _ in range(ATTEMPTS):
-        prof = profile(speed, mu, d_max, facts.wheelbase)
+
+    def attempt(top: float, step: str):
+        """A sweep to `top`; its entry is appended to `truncations`. The record and profile if
+        it passed every check, else None."""
+        prof = profile(speed, mu, top, facts.wheelbase)
         rec = record(plant, fmu_path, params, speed, mu, prof, facts.name)
         active = rec["time"] >= SWEEP_START
         bad = checks.violations(rec["inputs"], rec["delta_cmd"], rec["force"], speed, STEP,
                                 hold_end=prof.t_top + HOLD)
         hit = checks.first_violation({k: v & active for k, v in bad.items()})
         if hit is None and len(rec["time"]) >= int(round((prof.t_end + SETTLE) / STEP)):
-            live = {k: v[active] for k, v in rec["inputs"].items()}
-            close_plant(plant)
-            margins = checks.margins(live, rec["delta_cmd"][active], speed, STEP)
-            margins["hold_drift"] = checks.hold_drift(rec["inputs"], STEP, prof.t_top + HOLD)
-            return Curve(speed, mu, curve_from(rec, prof, d_max), d_max, limit, truncations, margins,
-                         time.process_time() - cpu0, facts.name)
+            truncations.append({"reason": "passed; a higher top passed too", "time": None,
+                                "delta": None, "sweep_top": float(top),
+                                "last_good_angle": float(top), "step": step})
+            return rec, prof
         k, reason = hit if hit is not None else (len(rec["time"]) - 1, "record ended early")
         t_bad = float(rec["time"][k])
         sev = checks.severity(rec["inputs"], rec["delta_cmd"], speed, STEP)
@@ -272,13 +284,52 @@ def calibrate_curve(spec: PlantSpec, fmu_path: str, speed: float, mu: float,
         good = abs(prof(t_calm)) if t_calm > SWEEP_START else 0.0
         truncations.append({"reason": reason, "time": t_bad,
                             "delta": float(rec["inputs"]["frontWheelAngle"][k]),
-                            "sweep_top": float(d_max), "last_good_angle": good})
+                            "sweep_top": float(top), "last_good_angle": good, "step": step})
+        return None
+
+    best = None  # (top, record, profile) of the highest passing sweep
+    fail = d_max  # the lowest failing top
+    for _ in range(ATTEMPTS):
+        out = attempt(d_max, "shrink")
+        if out is not None:
+            best = (d_max, *out)
+            break
+        fail = d_max
         # Strictly lower each time: a violation after the turnaround points below the top.
-        d_max = min(good / (1.0 + OVERSHOOT), 0.9 * d_max)
+        d_max = min(truncations[-1]["last_good_angle"] / (1.0 + OVERSHOOT), 0.9 * d_max)
         if d_max < MIN_ANGLE:
             break
+    if best is None:
+        # The shrink steps did not reach the stable range: halve, then bisect.
+        for _ in range(HALVINGS):
+            if fail <= MIN_ANGLE:
+                break
+            top = max(0.5 * fail, MIN_ANGLE)
+            out = attempt(top, "halve")
+            if out is not None:
+                best = (top, *out)
+                break
+            fail = top
+        for _ in range(BISECT if best is not None else 0):
+            top = 0.5 * (best[0] + fail)
+            out = attempt(top, "bisect")
+            if out is not None:
+                best = (top, *out)
+            else:
+                fail = top
     close_plant(plant)
-    return Curve(speed, mu, [None] * len(ANGLES), None, limit, truncations, {},
+    if best is None:
+        return Curve(speed, mu, [None] * len(ANGLES), None, limit, truncations, {},
+                     time.process_time() - cpu0, facts.name)
+    top, rec, prof = best
+    # Every sweep but the stored one stays listed (superseded passes too): the report counts them.
+    stored = max(i for i, t in enumerate(truncations) if t["sweep_top"] == top and t["time"] is None)
+    del truncations[stored]
+    active = rec["time"] >= SWEEP_START
+    live = {k: v[active] for k, v in rec["inputs"].items()}
+    margins = checks.margins(live, rec["delta_cmd"][active], speed, STEP)
+    margins["hold_drift"] = checks.hold_drift(rec["inputs"], STEP, prof.t_top + HOLD)
+    return Curve(speed, mu, curve_from(rec, prof, top), top, limit, truncations, margins,
                  time.process_time() - cpu0, facts.name)
 
 
