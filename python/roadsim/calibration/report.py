@@ -9,6 +9,7 @@ import time
 
 import numpy as np
 
+from ..params import estimator_defaults
 from . import checks
 from .held import held_force
 from .run import execute
@@ -45,6 +46,22 @@ def held_points(table: dict) -> list:
             for frac in HELD_FRACTIONS:
                 pts.append((i, j, round(frac * top, 6)))
     return pts
+
+
+def coincident(table: dict, i: int, error: float):
+    """The table monitor's coincident region of speed row `i` (src/estimator/table_monitor.rs):
+    (top angle, its force, first angle with force ≥ `error`) of the grid run from δ = 0 where
+    every curve has data and their spread is at most `error`; None if there is none."""
+    f = np.array([[np.nan if x is None else x for x in c] for c in table["force"][i]])
+    ok = np.all(np.isfinite(f), axis=0)
+    ok[ok] = np.ptp(f[:, ok], axis=0) <= error
+    n = int(np.argmin(ok)) if not ok.all() else ok.size  # the run from δ = 0
+    if n == 0:
+        return None
+    mid = 0.5 * (f[:, :n].max(axis=0) + f[:, :n].min(axis=0))
+    strong = np.flatnonzero(mid >= error)
+    return (table["angles"][n - 1], float(mid[-1]),
+            table["angles"][strong[0]] if strong.size else None)
 
 
 def held_check(spec, fmu_path, table, points, processes=2, scheduler=None, est_params=None):
@@ -179,6 +196,23 @@ def write(out_dir, table, curves, spec, fmu_path, wall, table_path, command="",
                      f"{r['held']:.1f} | {r['error']:+.1f} | {'yes' if r['steady'] else 'no'} |")
     if rows:
         lines += ["", f"Largest |error|: {max(abs(r['error']) for r in rows):.1f} N."]
+    error = estimator_defaults()["rackTableForceError"]
+    lines += ["", "## Coincident region", "",
+              f"Where the table monitor can check the table against the car: from δ = 0, every μ curve "
+              f"has data and their spread is at most rackTableForceError ({error:g} N); evidence also "
+              f"needs the curves' force to be at least that.", "",
+              "| v [km/h] | δ range [deg] | force at its top [N] | evidence from δ [deg] |",
+              "|---:|---|---:|---:|"]
+    for kmh in HELD_SPEEDS_KMH:
+        i = int(np.argmin(np.abs(np.array(table["speeds"]) * 3.6 - kmh)))
+        if abs(table["speeds"][i] * 3.6 - kmh) > 0.01:
+            continue
+        c = coincident(table, i, error)
+        if c is None:
+            lines.append(f"| {kmh} | none | | |")
+        else:
+            first = "none" if c[2] is None else f"{c[2] * DEG:.2f}"
+            lines.append(f"| {kmh} | 0–{c[0] * DEG:.2f} | {c[1]:.0f} | {first} |")
     lines += ["", "## Curves", "", "![F(δ) per speed](curves.png)", ""]
     if i50:
         lines += ["![50 km/h](curves_50kmh.png)", ""]
