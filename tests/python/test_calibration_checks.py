@@ -1,5 +1,6 @@
 """Self-checks of the calibration sweep: a forced spin is truncated, reported and stored as
-"no data"; each record check fires on the defect it names; old table files are refused."""
+"no data"; a curve stable far below δ_max(v) is searched; each record check fires on the defect
+it names; old table files are refused."""
 import json
 
 import numpy as np
@@ -7,7 +8,7 @@ import pytest
 
 from roadsim import calibrate as cli
 from roadsim.calibration import PlantSpec, calibrate_curve, checks, table
-from roadsim.calibration.sweep import ANGLES, STEP
+from roadsim.calibration.sweep import ANGLES, ATTEMPTS, MAX_SWEEPS, MIN_ANGLE, STEP
 from roadsim.scenario import DEG, KMH
 from roadsim.sensors import SIGNALS
 
@@ -30,6 +31,21 @@ def test_a_forced_spin_is_truncated_and_holds_no_value_past_the_stable_angle(fmu
     # The stored sweep itself stayed quasi-static: every margin inside its limit.
     assert c.margins["beta_max"] < checks.BETA_LIMIT
     assert c.margins["speed_error_max"] < checks.SPEED_DROP * 100 * KMH
+    assert c.margins["hold_drift"] < checks.HOLD_DRIFT
+
+
+def test_a_curve_stable_far_below_the_shrink_steps_is_searched(fmu_path):
+    # 80 km/h, μ 0.2: the four shrinking sweeps fail down to 0.62°; the search halves (to the
+    # 0.5° floor) and bisects, and stores the highest passing top, close under the lowest
+    # failing one, with every other sweep listed.
+    c = calibrate_curve(BRUSH, fmu_path, 80 * KMH, 0.2)
+    steps = [t["step"] for t in c.truncations]
+    assert steps[:ATTEMPTS] == ["shrink"] * ATTEMPTS and "bisect" in steps
+    assert len(c.truncations) + 1 <= MAX_SWEEPS
+    fails = [t["sweep_top"] for t in c.truncations if t["time"] is not None]
+    shrunk = min(t["sweep_top"] for t in c.truncations if t["step"] == "shrink")
+    assert c.max_angle is not None and MIN_ANGLE <= c.max_angle < min(fails)
+    assert min(fails) - c.max_angle <= shrunk / 16 + 1e-12
     assert c.margins["hold_drift"] < checks.HOLD_DRIFT
 
 
