@@ -240,7 +240,8 @@ class Curve:
     force: list  # on ANGLES; None beyond max_angle
     max_angle: float | None  # [rad] the curve holds data for |δ| ≤ max_angle; None: no data
     sweep_limit: float  # [rad] δ_max(v) asked for
-    truncations: list = field(default_factory=list)  # one dict per failed sweep
+    # One dict per sweep but the stored one: failed, or passed below a higher passing top.
+    truncations: list = field(default_factory=list)
     margins: dict = field(default_factory=dict)  # closest approach to each limit, last sweep
     cpu: float = 0.0
     plant: str = ""
