@@ -40,8 +40,16 @@ MANOEUVRES = ("steps", "ramp", "sine", "dlc")
 HOST_STEPS = (1e-3, 2e-3, 5e-3, 10e-3, 20e-3)
 # The stated detection window after a μ step [s]: samples inside it are reported, not counted.
 DETECTION_WINDOW = 0.1
+# Every run drives straight for 1 s, then LEAD_IN s of a gentle steady curve at
+# LEAD_IN_ACCELERATION: the small-angle driving a drive starts with, inside both tables'
+# coincident regions at 30-80 km/h, where the table monitor checks the table against the car
+# (docs/method.md#table-monitor). Then the manoeuvre, for MANOEUVRE_TIME s.
+LEAD_IN = 2.0
+LEAD_IN_ACCELERATION = 0.3  # m/s²
+MANOEUVRE_START = 1.0 + LEAD_IN
+MANOEUVRE_TIME = 7.0
 # The μ step's time; the manoeuvres are well under way by then.
-MU_STEP_TIME = 4.0
+MU_STEP_TIME = MANOEUVRE_START + 3.0
 TOLERANCE = 0.10
 # Steady-state error: mean |μ̂ − μ|/μ over the last STEADY seconds.
 STEADY = 1.5
@@ -95,26 +103,37 @@ def road(case: Case) -> Callable[[float], float]:
     return lambda t: mu
 
 
-def steering(manoeuvre: str, speed: float, wheelbase: float) -> tuple[Callable[[float], float], float]:
-    """δ(t) [rad] and the duration [s] for a target-a_y profile."""
-    k = wheelbase / speed ** 2  # δ per unit a_y (neutral steer)
-
-    if manoeuvre == "steps":  # 2 then 5 m/s²
-        return (lambda t: 0.0 if t < 1.0 else (2.0 * k if t < 4.5 else 5.0 * k)), 8.0
-    if manoeuvre == "gentle-steps":  # "steps" after 2 s at 0.3 m/s² (small-angle driving)
-        return (lambda t: 0.0 if t < 1.0 else k * (0.3 if t < 3.0 else 2.0 if t < 5.5 else 5.0)), 9.0
-    if manoeuvre == "ramp":  # 1 m/s² per s from 1 s, up to 7 m/s²
-        return (lambda t: k * min(max(t - 1.0, 0.0), 7.0)), 8.0
-    if manoeuvre == "sine":  # 0.5 Hz, 4 m/s²
-        return (lambda t: 0.0 if t < 1.0 else 4.0 * k * math.sin(math.pi * (t - 1.0))), 8.0
-    if manoeuvre == "dlc":  # two opposite lane changes (one sine period each), 4 m/s²
-        def dlc(t):
-            for t0, sign in ((1.0, 1.0), (4.5, -1.0)):
-                if t0 <= t < t0 + 2.5:
-                    return sign * 4.0 * k * math.sin(2.0 * math.pi * (t - t0) / 2.5)
+def _manoeuvre(name: str) -> Callable[[float], float]:
+    """Target a_y(τ) [m/s²] of a manoeuvre, τ [s] since it starts (each lasts `MANOEUVRE_TIME`)."""
+    if name == "steps":  # 2 then 5 m/s²
+        return lambda tau: 2.0 if tau < 3.5 else 5.0
+    if name == "ramp":  # 1 m/s² per s, up to 7 m/s²
+        return lambda tau: min(tau, 7.0)
+    if name == "sine":  # 0.5 Hz, 4 m/s²
+        return lambda tau: 4.0 * math.sin(math.pi * tau)
+    if name == "dlc":  # two opposite lane changes (one sine period each), 4 m/s²
+        def dlc(tau):
+            for t0, sign in ((0.0, 1.0), (3.5, -1.0)):
+                if t0 <= tau < t0 + 2.5:
+                    return sign * 4.0 * math.sin(2.0 * math.pi * (tau - t0) / 2.5)
             return 0.0
-        return dlc, 8.0
-    raise ValueError(manoeuvre)
+        return dlc
+    raise ValueError(name)
+
+
+def steering(manoeuvre: str, speed: float, wheelbase: float) -> tuple[Callable[[float], float], float]:
+    """δ(t) [rad] and the duration [s]: straight until 1 s, the lead-in, then the manoeuvre."""
+    k = wheelbase / speed ** 2  # δ per unit a_y (neutral steer)
+    a_y = _manoeuvre(manoeuvre)
+
+    def delta(t):
+        if t < MANOEUVRE_START - LEAD_IN:
+            return 0.0
+        if t < MANOEUVRE_START:
+            return k * LEAD_IN_ACCELERATION
+        return k * a_y(t - MANOEUVRE_START)
+
+    return delta, MANOEUVRE_START + MANOEUVRE_TIME
 
 
 # --- plants and their tables ----------------------------------------------------------------

@@ -11,34 +11,37 @@ from roadsim.params import PlantParams
 from roadsim.plant import VehiclePlant
 from roadsim.scenario import DEG, KMH, Scenario, Steps
 
-STEP = rb.MU_STEP_TIME
 WINDOW = rb.DETECTION_WINDOW
+# The AUKF run's μ step [s]: 3 s after its steering step, as the campaign's is after the
+# manoeuvre starts (rb.MU_STEP_TIME).
+AUKF_STEP = 4.0
 
 
-def window_and_shares(res, segment):
+def window_and_shares(res, segment, step):
     """(last valid sample > 10 % off after the step, in s after it (0: none); valid > 10 % off
     outside the window; valid share of `segment` in the second before the step and from the
     window's end to the end of the run)."""
     t, o, mu = res.time, res.outputs, res.truth["mu"]
     valid = o["valid"] > 0.5
     bad = valid & (np.abs(o["mu"] - mu) / mu > rb.TOLERANCE)
-    after = t >= STEP
-    last = float(t[bad & after][-1] - STEP) if (bad & after).any() else 0.0
-    outside = int((bad & ~(after & (t < STEP + WINDOW))).sum())
+    after = t >= step
+    last = float(t[bad & after][-1] - step) if (bad & after).any() else 0.0
+    outside = int((bad & ~(after & (t < step + WINDOW))).sum())
     on = o["segment"] == segment
-    before = (t > STEP - 1.0) & (t < STEP)
-    late = t >= STEP + WINDOW
+    before = (t > step - 1.0) & (t < step)
+    late = t >= step + WINDOW
     return last, outside, float(valid[before & on].mean()), float(valid[late & on].mean())
 
 
 @pytest.mark.parametrize("road", ["drop", "rise"])
 def test_rack_path_mu_step(fmu_path, road):
-    # Our plant, 30 km/h, 2 m/s² (4.3° of steering, the rack segment), μ 0.85 ↔ 0.2 at 4 s, hil.
+    # Our plant, 30 km/h, the campaign's steps: 2 m/s² (4.3° of steering, the rack segment),
+    # μ 0.85 ↔ 0.2 3 s into it (rb.MU_STEP_TIME), hil.
     case = rb.Case("ours", 30, road, "steps", "hil")
     plant = rb.make_plant(case.plant)
     res = run_scenario(fmu_path, plant, rb.scenario(case, plant), 1e-3,
                        rb.fmu_parameters(case, plant))
-    last, outside, _, after = window_and_shares(res, 2)
+    last, outside, _, after = window_and_shares(res, 2, rb.MU_STEP_TIME)
     # The promise: past the window, not one valid sample more than 10 % off (before the
     # μ-change tests the rise run had 40, at μ 0.2 before the step).
     assert outside == 0 and last <= WINDOW, (last, outside)
@@ -57,10 +60,10 @@ def test_aukf_path_mu_step(fmu_path, preset):
     # segment), μ 0.85 → 0.6 at 4 s: the AUKF must let go of 0.85 within the window.
     sc = Scenario(name=f"aukf_mu_step_{preset}", duration=6.0, speed=50 * KMH,
                   delta=Steps([(0.0, 0.0), (1.0, 2.22 * DEG)]),
-                  mu=lambda t: 0.85 if t < STEP else 0.6, preset=preset, seed=7)
+                  mu=lambda t: 0.85 if t < AUKF_STEP else 0.6, preset=preset, seed=7)
     plant = VehiclePlant(PlantParams.from_estimator(), mode="force")
     res = run_scenario(fmu_path, plant, sc, 1e-3, paper.setup("force"))
-    last, outside, before, _ = window_and_shares(res, 0)
+    last, outside, before, _ = window_and_shares(res, 0, AUKF_STEP)
     # Measured 6 ms (sim) and 10 ms (hil) to the last valid sample > 10 % off (before the
     # μ-change tests: 37 and 41 ms, and 7 valid samples off before the step in hil); the
     # window allows 0.1 s.

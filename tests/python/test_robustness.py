@@ -14,22 +14,21 @@ import pytest
 
 from roadsim import robustness as rb
 
-# 30 km/h, 2 then 5 m/s² (4.3° then 10.8° of steering on our plant): both levels are the rack
-# segment, held 3.5 s each; the dry road is where both plants' rack paths validate today.
+# 30 km/h: the lead-in (2 s at 0.3 m/s² from 1 s), then 2 and 5 m/s² (4.3° then 10.8° of
+# steering on our plant), 3.5 s each: both levels are the rack segment; the dry road is where
+# both plants' rack paths validate today.
 STEPS = dict(speed=30, road="0.85", manoeuvre="steps")
-# Minimum valid share of the 1 ms run. The rack path can validate only while the rack is
-# quasi-static and the ESO settled: 6.9 s of the 8 s run are steering, less the car's own
-# transient, the ESO settling and the rack mean's minimum span after each step; our plant gives
-# 38.6 % and the brush plant 35.1 % (results/robustness.md). 25 % fails a collapse of a third.
-MIN_VALID_SHARE = 0.25
+# Minimum valid share of the 1 ms run. The rack path validates only at the 5 m/s² level, once
+# the rack is quasi-static, the ESO settled and the rack mean spans its 0.1 s: our plant gives
+# 30.4 % of the 10 s run and the brush plant 22.5 % (3.0 s and 2.25 s of the level's 3.5 s;
+# moving the same steps 2 s later in the noise realisation moved the brush plant's by 0.35 s).
+# 15 % fails a collapse to half of ours or two thirds of the brush plant's.
+MIN_VALID_SHARE = 0.15
 # Criteria the FMU does not meet yet, (test, plant) -> the measured shortfall: strict xfail,
 # so a fix that meets one fails here until its entry goes.
 KNOWN = {
-    ("test_host_step_5ms_valid_share_agrees_with_1ms", "ours"): "valid share 0.0 % at 5 ms, 38.6 % at 1 ms",
-    ("test_host_step_5ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 5 ms, 35.1 % at 1 ms",
-    ("test_wrong_table_is_flagged_within_1s", "ours"): "tableMismatch rises at 2.096 s",
-    ("test_wrong_table_is_never_more_than_10_percent_off", "brush"): "2933 valid samples more than 10 % off",
-    ("test_wrong_table_is_flagged_within_1s", "brush"): "tableMismatch never rises",
+    ("test_host_step_5ms_valid_share_agrees_with_1ms", "ours"): "valid share 0.0 % at 5 ms, 30.4 % at 1 ms",
+    ("test_host_step_5ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 5 ms, 22.5 % at 1 ms",
 }
 
 
@@ -65,7 +64,7 @@ def five_ms(fmu_path, plant):
 
 @pytest.fixture(scope="module")
 def wrong_table(fmu_path, plant):
-    # 50 km/h: the 2 m/s² level is 2.3° (our plant), small-angle driving from 1 s on.
+    # 50 km/h: small-angle driving (the lead-in, 0.3 m/s², 0.35° on our plant) from 1 s on.
     return _run(fmu_path, plant, table=next(p for p in ("ours", "brush") if p != plant), speed=50)
 
 
@@ -98,7 +97,7 @@ def test_host_step_5ms_valid_share_agrees_with_1ms(five_ms, one_ms):
 
 
 def test_mu_drop_outside_the_detection_window(fmu_path, plant):
-    # μ 0.85 → 0.2 at 4 s, during the 2 m/s² level (which exceeds 0.2 g: the car slides).
+    # μ 0.85 → 0.2 at 6 s, during the 2 m/s² level (which exceeds 0.2 g: the car slides).
     row = _run(fmu_path, plant, road="drop")
     assert row["violations"] == 0, _show(row)
 
@@ -109,6 +108,6 @@ def test_wrong_table_is_never_more_than_10_percent_off(wrong_table):
 
 def test_wrong_table_is_flagged_within_1s(wrong_table):
     assert "mismatch_time" in wrong_table, "the FMU has no tableMismatch output"
-    # Within 1 s of small-angle driving: steering starts at 1 s.
+    # Within 1 s of small-angle driving: the lead-in starts at 1 s.
     t = wrong_table["mismatch_time"]
     assert not math.isnan(t) and t <= 2.0, _show(wrong_table)
