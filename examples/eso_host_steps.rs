@@ -39,7 +39,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let table = RackTable::from_json_str(&std::fs::read_to_string(table_path)?)?;
     let model = ActuatorModel::new(&params);
     let noise = NoiseModel::from_params(&params);
-    println!("host step | innovation var / design (θ_m, X_r) | T_m change in interval RMS [N·m] | learned σ_θm, σ_Xr, σ_Tm | valid %");
+    println!("host step | innovation var / design (θ_m, X_r) | T_m change in interval RMS [N·m] | learned σ_θm, σ_Xr, σ_Tm | held σ_T [N·m] | valid %");
     for n in [1usize, 2, 5, 10, 20] {
         let d = ObserverDesign::new(&model, &noise, n as f64 * 1e-3);
         let s = d.innovation_covariance();
@@ -78,13 +78,14 @@ fn main() -> Result<(), Box<dyn Error>> {
         }
         let learned = est.observer().noise();
         println!(
-            "{n:2} ms | {:.1}, {:.1} | {:.3} | {:.2e}, {:.2e}, {:.3} | {:.1}",
+            "{n:2} ms | {:.1}, {:.1} | {:.3} | {:.2e}, {:.2e}, {:.3} | {:.3} | {:.1}",
             v0 / count / s[(0, 0)],
             v1 / count / s[(1, 1)],
             (dt_sq / f64::max(dt_n, 1.0)).sqrt(),
             learned.sigma_theta,
             learned.sigma_xr,
             learned.sigma_torque,
+            est.observer().held_torque_var().sqrt(),
             100.0 * valid as f64 / rows.len() as f64
         );
     }

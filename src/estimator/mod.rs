@@ -17,6 +17,7 @@
 pub mod aukf;
 pub mod eso_noise;
 pub mod fusion;
+pub mod held_input;
 pub mod linalg;
 pub mod magic_formula;
 mod magic_shape;

@@ -27,6 +27,7 @@
 use nalgebra::{Matrix2, SMatrix, SVector};
 
 use super::eso_noise::{ForceScatter, NoiseLearner, NOISE_RANGE};
+use super::held_input::{self, HeldTorque};
 use super::linalg::expm_balanced;
 use super::params::Params;
 use super::state_io::StateVisitor;
@@ -142,6 +143,11 @@ pub struct ObserverDesign {
     /// Long-run variance of the F_e error from sensor noise [N²]
     /// (`sensor_long_run_variance`): what an average of F̂_e over n samples keeps, × n.
     pub force_long_run_variance: f64,
+    /// Variance of the held torque's error the design allows for [N²·m²], over the held
+    /// part of the interval (0 at one tick per sample; docs/method.md#held-input).
+    pub held_var: f64,
+    /// Its process noise D · Γ(h − tick) Γ(h − tick)ᵀ (part of `q`).
+    pub q_held: StateMatrix,
 }
 
 impl ObserverDesign {
@@ -150,6 +156,21 @@ impl ObserverDesign {
     /// squared closed-loop spectral radius; the cap only guards against a non-stabilizable
     /// model, which the parameter ranges exclude.
     pub fn new(model: &ActuatorModel, noise: &NoiseModel, dt: f64) -> Self {
+        Self::for_interval(model, noise, dt, 0.0, 0.0)
+    }
+
+    /// The design for an interval `dt` of which `held` [s] had no new T_m sample (the host
+    /// held it), the held torque's error variance being `held_var` [N²·m²]: the torque
+    /// error is bounded by one held over the last `held` of the interval, entering as
+    /// Γ(held) (docs/method.md#held-input). `held_var` = 0 is [`ObserverDesign::new`], bit
+    /// for bit.
+    pub fn for_interval(
+        model: &ActuatorModel,
+        noise: &NoiseModel,
+        dt: f64,
+        held: f64,
+        held_var: f64,
+    ) -> Self {
         let (phi, gamma) = model.discretize(dt);
         let c = output_matrix();
         let r = SMatrix::<f64, 2, 2>::from_diagonal(&nalgebra::Vector2::new(
@@ -165,6 +186,13 @@ impl ObserverDesign {
         q[(FORCE, FORCE_RATE)] += qf * dt.powi(2) / 2.0;
         q[(FORCE_RATE, FORCE)] += qf * dt.powi(2) / 2.0;
         q[(FORCE_RATE, FORCE_RATE)] += qf * dt;
+        let mut q_held = StateMatrix::zeros();
+        let held_var = if held > 0.0 { held_var } else { 0.0 };
+        if held_var > 0.0 {
+            let (_, g_held) = model.discretize(held);
+            q_held = g_held * g_held.transpose() * held_var;
+            q += q_held;
+        }
         let mut p = q;
         let mut gain = SMatrix::<f64, NX, 2>::zeros();
         let mut p_post = q;
@@ -201,6 +229,8 @@ impl ObserverDesign {
             r,
             spectral_radius,
             force_long_run_variance: 0.0,
+            held_var,
+            q_held,
         };
         design.force_long_run_variance = design.sensor_long_run_variance(noise);
         design
@@ -218,8 +248,12 @@ impl ObserverDesign {
         let ikc = StateMatrix::identity() - self.gain * c;
         let a = ikc * self.phi;
         let g = ikc * self.gamma;
-        let n = g * g.transpose() * noise.sigma_torque.powi(2)
+        let mut n = g * g.transpose() * noise.sigma_torque.powi(2)
             + self.gain * self.r * self.gain.transpose();
+        if self.held_var > 0.0 {
+            // The held torque's error is new at every sample, like the sensor noise.
+            n += ikc * self.q_held * ikc.transpose();
+        }
         let n = stationary_covariance(&a, &n, &[FORCE]);
         let Some(inv) = (StateMatrix::identity() - a).try_inverse() else {
             return f64::INFINITY;
@@ -316,6 +350,10 @@ pub struct RackForceObserver {
     initial: NoiseModel,
     learner: NoiseLearner,
     scatter: ForceScatter,
+    /// The held torque's error, learned on held intervals (docs/method.md#held-input).
+    held_torque: HeldTorque,
+    /// The estimator's tick (`internalStepSize`) [s]: an interval beyond it was held.
+    tick: f64,
     /// `esoNoiseLearningTime` [s]; 0 keeps the initial noise.
     learning_time: f64,
     limits: QuasiStaticLimits,
@@ -350,6 +388,8 @@ impl RackForceObserver {
             noise,
             initial: noise,
             scatter: ForceScatter::default(),
+            held_torque: HeldTorque::default(),
+            tick: p.internal_step_size,
             learning_time: p.eso_noise_learning_time,
             limits: QuasiStaticLimits::from_params(p),
             x_prior: StateVector::zeros(),
@@ -366,6 +406,7 @@ impl RackForceObserver {
     pub fn set_params(&mut self, p: &Params) {
         self.limits = QuasiStaticLimits::from_params(p);
         self.learning_time = p.eso_noise_learning_time;
+        self.tick = p.internal_step_size;
         let model = ActuatorModel::new(p);
         let noise = NoiseModel::from_params(p);
         if model != self.model || noise != self.initial {
@@ -376,6 +417,7 @@ impl RackForceObserver {
             self.spare = self.design;
             self.learner = NoiseLearner::new(&self.design.innovation_covariance());
             self.scatter = ForceScatter::default();
+            self.held_torque = HeldTorque::default();
             self.since_sync = 0.0;
         }
     }
@@ -389,7 +431,7 @@ impl RackForceObserver {
     /// design is solved again when next needed.
     fn redesign(&mut self, noise: NoiseModel) {
         self.noise = noise;
-        self.design = ObserverDesign::new(&self.model, &self.noise, self.design.dt);
+        self.design = self.solve(self.design.dt);
         self.spare.dt = f64::NAN;
         self.learner
             .restart_at(&self.design.innovation_covariance());
@@ -397,6 +439,45 @@ impl RackForceObserver {
 
     pub fn design(&self) -> &ObserverDesign {
         &self.design
+    }
+
+    /// The design for interval `dt` with the current noise and held-torque error.
+    fn solve(&self, dt: f64) -> ObserverDesign {
+        let held = dt - self.tick;
+        let held = if held > DESIGN_DT_TOLERANCE * dt {
+            held
+        } else {
+            0.0
+        };
+        ObserverDesign::for_interval(
+            &self.model,
+            &self.noise,
+            dt,
+            held,
+            self.held_torque.design_var,
+        )
+    }
+
+    /// The held torque's error variance the designs allow for [N²·m²].
+    pub fn held_torque_var(&self) -> f64 {
+        self.held_torque.design_var
+    }
+
+    /// Learns the held torque's error from the change of T_m over a held interval and
+    /// re-derives the design when the learned variance moves a grid step
+    /// ([`HeldTorque`]). A one-tick interval holds nothing and learns nothing.
+    fn learn_held_torque(&mut self, motor_torque: f64, dt: f64) {
+        if !self.synced || dt - self.tick <= DESIGN_DT_TOLERANCE * dt {
+            return;
+        }
+        let change = motor_torque - self.last_torque;
+        let noise_var = self.noise.sigma_torque.powi(2);
+        if self.held_torque.observe(change, dt, noise_var) {
+            self.design = self.solve(dt);
+            self.spare.dt = f64::NAN;
+            self.learner
+                .restart_at(&self.design.innovation_covariance());
+        }
     }
 
     /// One sample, `dt` after the previous one: predicts over `dt` with the previous T_m
@@ -411,6 +492,7 @@ impl RackForceObserver {
         motor_torque: f64,
         dt: f64,
     ) -> f64 {
+        self.learn_held_torque(motor_torque, dt);
         self.use_design(dt);
         if self.synced {
             self.x_prior = self.design.phi * self.x_post + self.design.gamma * self.last_torque;
@@ -451,13 +533,15 @@ impl RackForceObserver {
         }
         let long_run = self.design.force_long_run_variance;
         let quasi_static = self.quasi_static();
-        self.scatter.observe(
-            self.x_post[FORCE],
-            dt,
-            long_run,
-            quasi_static,
-            self.learning_time,
-        );
+        // A held-input design's variances are not the measured ones either: its force
+        // scatter is observed as a learned design's is (docs/method.md#held-input).
+        let scatter_time = if self.learning_time > 0.0 || self.design.held_var == 0.0 {
+            self.learning_time
+        } else {
+            held_input::LEARNING_TIME
+        };
+        self.scatter
+            .observe(self.x_post[FORCE], dt, long_run, quasi_static, scatter_time);
         self.x_post[FORCE]
     }
 
@@ -487,12 +571,19 @@ impl RackForceObserver {
     /// Makes `design` the one for sampling interval `dt`: kept, swapped with the spare, or
     /// solved (the spare keeps the one it replaces).
     fn use_design(&mut self, dt: f64) {
-        let same = |d: &ObserverDesign| (d.dt - dt).abs() <= DESIGN_DT_TOLERANCE * dt;
+        let held_var = if dt - self.tick > DESIGN_DT_TOLERANCE * dt {
+            self.held_torque.design_var
+        } else {
+            0.0
+        };
+        let same = |d: &ObserverDesign| {
+            (d.dt - dt).abs() <= DESIGN_DT_TOLERANCE * dt && d.held_var == held_var
+        };
         if same(&self.design) {
             return;
         }
         if !same(&self.spare) {
-            self.spare = ObserverDesign::new(&self.model, &self.noise, dt);
+            self.spare = self.solve(dt);
         }
         std::mem::swap(&mut self.design, &mut self.spare);
     }
@@ -547,7 +638,7 @@ impl RackForceObserver {
     /// noise is learned; with the parameters' own noise the design's variances stand
     /// (docs/method.md#rack-sigma measured them).
     fn scatter_factor(&self) -> f64 {
-        if self.noise == self.initial {
+        if self.noise == self.initial && self.design.held_var == 0.0 {
             1.0
         } else {
             self.scatter.ratio
@@ -608,6 +699,8 @@ impl RackForceObserver {
         v.f64(&mut self.noise.sigma_torque)?;
         self.learner.visit_state(v)?;
         self.scatter.visit_state(v)?;
+        let held_before = self.held_torque.design_var;
+        self.held_torque.visit_state(v)?;
         if V::LOADING {
             let (n, i) = (self.noise, self.initial);
             let inside = |x: f64, x0: f64| x >= x0 / NOISE_RANGE && x <= x0 * NOISE_RANGE;
@@ -620,9 +713,8 @@ impl RackForceObserver {
                     n.sigma_theta, n.sigma_xr, n.sigma_torque
                 ));
             }
-            if self.noise != before {
-                let dt = self.design.dt;
-                self.design = ObserverDesign::new(&self.model, &self.noise, dt);
+            if self.noise != before || self.held_torque.design_var != held_before {
+                self.design = self.solve(self.design.dt);
                 self.spare.dt = f64::NAN;
             }
         }

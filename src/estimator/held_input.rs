@@ -1,0 +1,145 @@
+//! The motor torque a host holds over several ticks is not the interval's input
+//! (docs/method.md#held-input).
+//!
+//! The actuator's own controller changes T_m at every one of its ticks; a host that samples
+//! at h = n ticks hands over the first tick's T_m and nothing about the n − 1 ticks it held.
+//! The ESO's prediction over the interval then carries an input error the sensor-noise
+//! design does not state. Its size is observable from the samples themselves: the torque's
+//! change between consecutive samples, less the current-sense noise of the two samples,
+//! D = E[(T_{k+1} − T_k)²] − 2σ_Tm², is the variance of the held ticks' deviation from the
+//! sample. In the worst case that deviation is the same on every held tick (a step right
+//! after the sample), and it enters the state as a torque held over the last h − tick of the
+//! interval: process noise D · Γ(h − tick) Γ(h − tick)ᵀ ([`super::rack_observer`]). Over
+//! independent held ticks it would be less; the bound errs on the side of a loose design.
+//!
+//! D is learned as a 1 s mean of ln (ΔT)² (a steering transient's torque ramp moves a log
+//! mean little, as in [`super::eso_noise`]) and handed to the design on a grid of √2 in
+//! variance, checked every [`CHECK_INTERVAL`], so a design is re-solved a few times per run,
+//! not per sample. At one tick per sample nothing is held and nothing is learned: a 1 ms
+//! host keeps the parameters' design bit for bit.
+
+use super::state_io::StateVisitor;
+
+/// E[ln z²] for z ~ N(0, 1): ψ(1/2) + ln 2 (a mean of ln ΔT² reads ln D less this).
+const LOG_CHI2_1_MEAN: f64 = -1.270_362_845_461_478;
+
+/// Largest excess of one sample's ln ΔT² over the learned mean: a tenfold change (ln 100),
+/// so one glitch moves the mean boundedly.
+const MAX_LOG_STEP: f64 = 4.605_170_185_988_091;
+
+/// Time the torque change is learned over [s] (a plain mean until then).
+pub const LEARNING_TIME: f64 = 1.0;
+
+/// The learned variance is handed to the design at most this often [s].
+pub const CHECK_INTERVAL: f64 = 0.1;
+
+/// Grid of the variance handed to the design, in halves of a binary logarithm (√2 in
+/// variance, 19 % in σ); a new grid point needs this many grid steps of change from the
+/// design's (hysteresis, so a value on a boundary does not toggle the design).
+const GRID_PER_OCTAVE: f64 = 2.0;
+const HYSTERESIS: f64 = 0.75;
+
+/// Learns the held torque's error variance D [N²·m²] from the torque samples of held
+/// intervals.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HeldTorque {
+    /// Learned mean of ln (ΔT)² between consecutive samples.
+    log_mean: f64,
+    learned_for: f64,
+    since_check: f64,
+    /// The variance the design uses (0: none, the parameters' design).
+    pub design_var: f64,
+}
+
+impl HeldTorque {
+    /// The torque changed by `change` over a held interval of `dt`. `noise_var` is the
+    /// current-sense noise variance σ_Tm² (the design's own). Returns whether the variance
+    /// handed to the design changed.
+    pub fn observe(&mut self, change: f64, dt: f64, noise_var: f64) -> bool {
+        let w = dt / (self.learned_for + dt).min(LEARNING_TIME);
+        let mut sample = (change * change).max(f64::MIN_POSITIVE).ln() - LOG_CHI2_1_MEAN;
+        if self.learned_for > 0.0 {
+            sample = sample.min(self.log_mean + MAX_LOG_STEP);
+        }
+        self.log_mean += w * (sample - self.log_mean);
+        self.learned_for += dt;
+        self.since_check += dt;
+        if self.since_check < CHECK_INTERVAL {
+            return false;
+        }
+        self.since_check = 0.0;
+        let next = grid(
+            self.log_mean.exp() - 2.0 * noise_var,
+            noise_var,
+            self.design_var,
+        );
+        let changed = next != self.design_var;
+        self.design_var = next;
+        changed
+    }
+
+    pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
+        v.f64(&mut self.log_mean)?;
+        v.f64(&mut self.learned_for)?;
+        v.f64(&mut self.since_check)?;
+        v.f64(&mut self.design_var)?;
+        if V::LOADING
+            && !(self.log_mean.is_finite()
+                && self.learned_for >= 0.0
+                && self.since_check >= 0.0
+                && self.design_var.is_finite()
+                && self.design_var >= 0.0)
+        {
+            return Err("estimator state: held-torque learning out of range".into());
+        }
+        Ok(())
+    }
+}
+
+/// The grid point of `var` relative to `unit` (σ_Tm²), kept at `current` within the
+/// hysteresis. Below one unit the held error is under the current-sense noise the design
+/// already has: 0.
+fn grid(var: f64, unit: f64, current: f64) -> f64 {
+    if !(var > unit && unit > 0.0) {
+        return if current > 0.0 && var > unit * 2f64.powf(-HYSTERESIS / GRID_PER_OCTAVE) {
+            current
+        } else {
+            0.0
+        };
+    }
+    let level = GRID_PER_OCTAVE * (var / unit).log2();
+    if current > 0.0 {
+        let now = GRID_PER_OCTAVE * (current / unit).log2();
+        if (level - now).abs() <= HYSTERESIS {
+            return current;
+        }
+    }
+    unit * 2f64.powf(level.round() / GRID_PER_OCTAVE)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_holds_within_hysteresis_and_drops_below_the_sensor_noise() {
+        let u = 4e-4;
+        let g = grid(10.0 * u, u, 0.0);
+        assert!((g / u - 2f64.powf(3.5)).abs() < 1e-9, "{}", g / u);
+        assert_eq!(grid(11.0 * u, u, g), g);
+        assert!(grid(40.0 * u, u, g) > g);
+        assert_eq!(grid(0.5 * u, u, g), 0.0);
+        assert_eq!(grid(0.5 * u, u, 0.0), 0.0);
+    }
+
+    #[test]
+    fn learns_a_white_torque_change() {
+        // ΔT ~ N(0, 0.2²) alternately ±0.2: ln mean of 0.04 → D read as 0.04·e^{1.27}; a
+        // Gaussian change reads 0.04 (the χ² correction), checked in the integration test.
+        let mut h = HeldTorque::default();
+        for k in 0..200 {
+            h.observe(if k % 2 == 0 { 0.2 } else { -0.2 }, 0.01, 4e-4);
+        }
+        assert!(h.design_var > 0.04, "{}", h.design_var);
+    }
+}
