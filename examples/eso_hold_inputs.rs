@@ -1,5 +1,19 @@
-//! Diagnosis: innovation variance of the interval's ESO design under several hypotheses
-//! for the input over a held interval.
+//! Replays a recorded 1 ms run at host steps of 1, 2, 5, 10 and 20 samples under several
+//! hypotheses for the torque over the held interval (docs/method.md#held-input), with the
+//! sensor-noise design for each σ_Tm given (the parameters' 0.02 N·m, or larger):
+//! `zoh_k` the sample's own T_m held (what the ESO does), `zoh_mid` the mean of it and the
+//! next sample's, `foh` the line between them, `zoh_next` the next sample's T_m (at 1 ms the
+//! torque the plant applied over the interval: roadsim reports T_m after the step), and from
+//! the 1 ms record `oracle_stair` the true per-tick torques, `oracle_mean` their mean held.
+//! Prints per host step, σ_Tm and hypothesis the
+//! innovation variance over the design's (θ_m, X_r), their lag-1 correlation and the RMS
+//! force error against `truth.rackForce`, over the quasi-static stretches of the steps
+//! manoeuvre (2.5–4.4 s, 6–8 s).
+//!
+//! ```text
+//! # record as in examples/eso_host_steps.rs (the brush plant: roadsim.robustness.fmu_parameters)
+//! cargo run --release --example eso_hold_inputs -- run.csv 0.02 0.1 0.17
+//! ```
 use std::error::Error;
 
 use test_kit::input_csv;
@@ -28,7 +42,14 @@ fn main() -> Result<(), Box<dyn Error>> {
             nz.sigma_torque = sig;
             let d = ObserverDesign::new(&model, &nz, n as f64 * 1e-3);
             let s = d.innovation_covariance();
-            for hyp in ["zoh_k", "zoh_mid", "foh"] {
+            for hyp in [
+                "zoh_k",
+                "zoh_next",
+                "zoh_mid",
+                "foh",
+                "oracle_stair",
+                "oracle_mean",
+            ] {
                 let mut x_post = StateVector::zeros();
                 let mut synced = false;
                 let (mut v0, mut v1, mut c01, mut c11, mut cnt) = (0.0, 0.0, 0.0, 0.0, 0.0);

@@ -23,6 +23,8 @@
 //!   expresses them in eq. 40's layout (Z_1…Z_6, plus the cross terms eq. 40 omits).
 //! - the noise those gains are for is learned online from the innovations, the `eso*`
 //!   parameters being the initial guess (`eso_noise`, #eso-noise-learning).
+//! - over an interval a host held (more than one tick), the design allows for the held
+//!   torque's error, learned from the torque samples (`held_input`, #held-input).
 
 use nalgebra::{Matrix2, SMatrix, SVector};
 

@@ -1,0 +1,103 @@
+//! The ESO on samples a host holds over several ticks (docs/method.md#held-input), against
+//! the synthetic actuator of `test_kit::actuator`: the actuator's controller runs at the 1 ms
+//! tick and its torque carries a fast, white dither (the SbW loop's response to its sensor
+//! noise: 0.095 and 0.17 N·m RMS per tick on the two roadsim plants); the host hands the ESO
+//! every n-th tick's sample and holds it in between.
+
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use test_kit::actuator::{Actuator, SUB_STEP};
+use RoadAdhesionEstimator::estimator::rack_observer::{
+    ActuatorModel, NoiseModel, ObserverDesign, RackForceObserver,
+};
+use RoadAdhesionEstimator::estimator::Params;
+
+const TICK: f64 = 1.0e-3;
+/// The torque dither per tick [N·m], between the two plants' measured 0.095 and 0.17.
+const DITHER: f64 = 0.15;
+const FORCE: f64 = 1000.0;
+
+struct Outcome {
+    /// Share of the samples in the last second the ESO counted as quasi-static.
+    quasi_static_share: f64,
+    /// Mean |F̂ − F| over the last second [N].
+    force_error: f64,
+    held_var: f64,
+    design: ObserverDesign,
+}
+
+/// 4 s with the rack held, samples every `n` ticks.
+fn run(p: &Params, n: usize) -> Outcome {
+    let mut plant = Actuator::new(p);
+    let mut eso = RackForceObserver::new(p, TICK);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+    let n01 = Normal::new(0.0, 1.0).unwrap();
+    let subs = (TICK / SUB_STEP).round() as usize;
+    let ticks = 4000;
+    let (mut still, mut last, mut err) = (0usize, 0usize, 0.0);
+    for k in 0..ticks {
+        let t = k as f64 * TICK;
+        let (theta_m, x_r) =
+            plant.sense(p.eso_motor_angle_noise, p.eso_rack_position_noise, &mut rng);
+        let t_m =
+            plant.command(0.01, theta_m) + FORCE / plant.ratio + DITHER * n01.sample(&mut rng);
+        if k % n == 0 {
+            let sensed = t_m + p.eso_motor_torque_noise * n01.sample(&mut rng);
+            let interval = if k == 0 { TICK } else { n as f64 * TICK };
+            let f = eso.step(theta_m, x_r, sensed, interval);
+            if t >= 3.0 {
+                last += 1;
+                still += eso.quasi_static() as usize;
+                err += (f - FORCE).abs();
+            }
+        }
+        plant.advance(t_m, subs, |_, _| FORCE);
+    }
+    Outcome {
+        quasi_static_share: still as f64 / last as f64,
+        force_error: err / last as f64,
+        held_var: eso.held_torque_var(),
+        design: *eso.design(),
+    }
+}
+
+#[test]
+fn held_samples_count_as_quasi_static_at_every_host_step() {
+    let p = Params::default();
+    for n in [2, 5, 10, 20] {
+        let out = run(&p, n);
+        // The design allows for the held torque: the innovation test passes on a held rack
+        // most of the time (on consistent data its noise allowance lets ≥ 90 % through;
+        // with the sensor-noise design alone the 20 ms innovations are ~30× its variance
+        // and the share is 0).
+        assert!(
+            out.quasi_static_share > 0.9,
+            "{n} ticks: quasi-static {}",
+            out.quasi_static_share
+        );
+        // The learned variance is the dither's change between samples, 2·DITHER² (the
+        // position loop adds a little), within the √2 grid and the log mean's scatter.
+        let d = 2.0 * DITHER * DITHER;
+        assert!(
+            (0.5 * d..=2.0 * d).contains(&out.held_var),
+            "{n} ticks: held variance {} vs {d}",
+            out.held_var
+        );
+        // The force stays near the truth: the dither's held error is ≈ G·0.15·√2 ≈ 450 N
+        // per sample, the filter averages it (bound: a quarter of that).
+        assert!(
+            out.force_error < 120.0,
+            "{n} ticks: mean |F error| {} N",
+            out.force_error
+        );
+    }
+}
+
+#[test]
+fn one_tick_per_sample_keeps_the_parameters_design_bit_for_bit() {
+    let p = Params::default();
+    let out = run(&p, 1);
+    assert_eq!(out.held_var, 0.0);
+    let own = ObserverDesign::new(&ActuatorModel::new(&p), &NoiseModel::from_params(&p), TICK);
+    assert_eq!(out.design, own);
+}
