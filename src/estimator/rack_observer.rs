@@ -354,7 +354,8 @@ pub struct RackForceObserver {
     scatter: ForceScatter,
     /// The held torque's error, learned on held intervals (docs/method.md#held-input).
     held_torque: HeldTorque,
-    /// The estimator's tick (`internalStepSize`) [s]: an interval beyond it was held.
+    /// The observer's own rate, the estimator's tick (`internalStepSize`) [s]: an interval
+    /// beyond it was held by the host.
     tick: f64,
     /// `esoNoiseLearningTime` [s]; 0 keeps the initial noise.
     learning_time: f64,
@@ -391,7 +392,7 @@ impl RackForceObserver {
             initial: noise,
             scatter: ForceScatter::default(),
             held_torque: HeldTorque::default(),
-            tick: p.internal_step_size,
+            tick: dt,
             learning_time: p.eso_noise_learning_time,
             limits: QuasiStaticLimits::from_params(p),
             x_prior: StateVector::zeros(),
@@ -408,7 +409,6 @@ impl RackForceObserver {
     pub fn set_params(&mut self, p: &Params) {
         self.limits = QuasiStaticLimits::from_params(p);
         self.learning_time = p.eso_noise_learning_time;
-        self.tick = p.internal_step_size;
         let model = ActuatorModel::new(p);
         let noise = NoiseModel::from_params(p);
         if model != self.model || noise != self.initial {
