@@ -66,7 +66,7 @@ fn held_samples_count_as_quasi_static_at_every_host_step() {
     let p = Params::default();
     // Mean |F error| of the sensor-noise design alone on this run (the held term switched
     // off by hand), at 2, 5, 10 and 20 ticks: 84, 168, 231, 305 N; its quasi-static share
-    // 0.10, 0, 0, 0. With the held term: 60, 96, 108, 209 N and 1.0 everywhere.
+    // 0.10, 0, 0, 0. With the held term: 57, 88, 92, 192 N and 1.0 everywhere.
     let sensor_noise_design_error = [84.0, 168.0, 231.0, 305.0];
     for (n, before) in [2, 5, 10, 20].into_iter().zip(sensor_noise_design_error) {
         let out = run(&p, n);
@@ -81,12 +81,13 @@ fn held_samples_count_as_quasi_static_at_every_host_step() {
             "{n} ticks: quasi-static {}",
             out.quasi_static_share
         );
-        // The learned variance is the dither's change between samples, 2·DITHER² (the
-        // position loop adds a little), within a factor 2: the √2 grid, its hysteresis and
-        // a 1 s log mean of 50 samples at 20 ticks (±0.3 in ln).
+        // The design's variance bounds the dither's change between samples, 2·DITHER² (the
+        // position loop adds a little), from above: rounded up to a power of two and kept
+        // down to 1.5 octaves below (≤ 2.8×), the learned value a 1 s log mean of 50
+        // samples at 20 ticks (±0.3 in ln): within [0.5, 4] × the truth.
         let d = 2.0 * DITHER * DITHER;
         assert!(
-            (0.5 * d..=2.0 * d).contains(&out.held_var),
+            (0.5 * d..=4.0 * d).contains(&out.held_var),
             "{n} ticks: held variance {} vs {d}",
             out.held_var
         );

@@ -13,12 +13,14 @@
 //! independent held ticks it would be less; the bound errs on the side of a loose design.
 //!
 //! D is learned as a 1 s mean of ln (ΔT)² (a steering transient's torque ramp moves a log
-//! mean little, as in [`super::eso_noise`]) and handed to the design on a grid of √2 in
-//! variance, checked every [`CHECK_INTERVAL`], so a design is re-solved a few times per run,
-//! not per sample. At one tick per sample nothing is held and nothing is learned: a 1 ms
-//! host keeps the parameters' design bit for bit.
+//! mean little, as in [`super::eso_noise`]) and handed to the design rounded up to a power
+//! of two times σ_Tm², checked every [`CHECK_INTERVAL`], so a design is re-solved a few
+//! times per run, not per sample. At one tick per sample nothing is held and nothing is
+//! learned: a 1 ms host keeps the parameters' design bit for bit.
 
+use super::eso_noise::NOISE_RANGE;
 use super::state_io::StateVisitor;
+use super::validity::MOTOR_TORQUE_LIMIT;
 
 /// E[ln z²] for z ~ N(0, 1): ψ(1/2) + ln 2 (a mean of ln ΔT² reads ln D less this).
 const LOG_CHI2_1_MEAN: f64 = -1.270_362_845_461_478;
@@ -33,11 +35,17 @@ pub const LEARNING_TIME: f64 = 1.0;
 /// The learned variance is handed to the design at most this often [s].
 pub const CHECK_INTERVAL: f64 = 0.1;
 
-/// Grid of the variance handed to the design, in halves of a binary logarithm (√2 in
-/// variance, 19 % in σ); a new grid point needs this many grid steps of change from the
-/// design's (hysteresis, so a value on a boundary does not toggle the design).
-const GRID_PER_OCTAVE: f64 = 2.0;
-const HYSTERESIS: f64 = 0.75;
+/// Largest variance handed to the design, over σ_Tm²: NOISE_RANGE² as for the learned
+/// noise (σ 2 N·m at the default 0.02), beyond which the discrete Riccati iteration of a
+/// 0.1 s interval no longer converges (a 100 N·m held error stalls it at 10⁶ iterations).
+pub const MAX_RATIO: f64 = NOISE_RANGE * NOISE_RANGE;
+
+/// The variance handed to the design is a power of two times σ_Tm², rounded up, so the
+/// design's bound is never below the learned D: it moves up as soon as D exceeds it, and down
+/// only once D is below it by more than this many octaves (a 1 s log mean of 50 samples at a
+/// 20 ms host scatters ±0.3 in ln, 0.45 octaves; without the margin the design toggled
+/// between grid points every few checks).
+const DOWN_MARGIN: f64 = 1.5;
 
 /// Learns the held torque's error variance D [N²·m²] from the torque samples of held
 /// intervals.
@@ -78,17 +86,22 @@ impl HeldTorque {
         changed
     }
 
-    pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
+    /// The dynamic state. A loaded state the learning cannot reach is refused: the log mean
+    /// outside the range of ln ΔT² for sane torques (|T_m| ≤ the input check's limit), a
+    /// design variance negative or beyond [`MAX_RATIO`] × `unit` (σ_Tm²), negative or
+    /// non-finite times.
+    pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V, unit: f64) -> Result<(), String> {
         v.f64(&mut self.log_mean)?;
         v.f64(&mut self.learned_for)?;
         v.f64(&mut self.since_check)?;
         v.f64(&mut self.design_var)?;
+        let low = f64::MIN_POSITIVE.ln() - LOG_CHI2_1_MEAN;
+        let high = (2.0 * MOTOR_TORQUE_LIMIT).powi(2).ln() - LOG_CHI2_1_MEAN;
         if V::LOADING
-            && !(self.log_mean.is_finite()
-                && self.learned_for >= 0.0
-                && self.since_check >= 0.0
-                && self.design_var.is_finite()
-                && self.design_var >= 0.0)
+            && !((low..=high).contains(&self.log_mean)
+                && (0.0..=f64::MAX).contains(&self.learned_for)
+                && (0.0..=f64::MAX).contains(&self.since_check)
+                && (0.0..=MAX_RATIO * unit).contains(&self.design_var))
         {
             return Err("estimator state: held-torque learning out of range".into());
         }
@@ -96,25 +109,25 @@ impl HeldTorque {
     }
 }
 
-/// The grid point of `var` relative to `unit` (σ_Tm²), kept at `current` within the
-/// hysteresis. Below one unit the held error is under the current-sense noise the design
-/// already has: 0.
+/// The grid point for the learned `var` relative to `unit` (σ_Tm²), given the design's
+/// `current` one: 0 while the held error is under the current-sense noise the design already
+/// has, else unit·2^⌈log₂(var/unit)⌉, kept at `current` while var is at most `current` and
+/// not [`DOWN_MARGIN`] octaves below it.
 fn grid(var: f64, unit: f64, current: f64) -> f64 {
-    if !(var > unit && unit > 0.0) {
-        return if current > 0.0 && var > unit * 2f64.powf(-HYSTERESIS / GRID_PER_OCTAVE) {
-            current
-        } else {
-            0.0
-        };
+    if !(unit > 0.0) {
+        return 0.0;
     }
-    let level = GRID_PER_OCTAVE * (var / unit).log2();
+    let level = (var.max(0.0) / unit).log2();
     if current > 0.0 {
-        let now = GRID_PER_OCTAVE * (current / unit).log2();
-        if (level - now).abs() <= HYSTERESIS {
+        let now = (current / unit).log2();
+        if level <= now && level >= now - DOWN_MARGIN {
             return current;
         }
     }
-    unit * 2f64.powf(level.round() / GRID_PER_OCTAVE)
+    if !(level > 0.0) {
+        return 0.0;
+    }
+    unit * 2f64.powf(level.ceil()).min(MAX_RATIO)
 }
 
 #[cfg(test)]
@@ -122,14 +135,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn grid_holds_within_hysteresis_and_drops_below_the_sensor_noise() {
+    fn grid_bounds_from_above_and_holds_within_the_margin() {
         let u = 4e-4;
         let g = grid(10.0 * u, u, 0.0);
-        assert!((g / u - 2f64.powf(3.5)).abs() < 1e-9, "{}", g / u);
+        assert_eq!(g, 16.0 * u);
         assert_eq!(grid(11.0 * u, u, g), g);
-        assert!(grid(40.0 * u, u, g) > g);
-        assert_eq!(grid(0.5 * u, u, g), 0.0);
+        assert_eq!(grid(6.0 * u, u, g), g, "1.4 octaves below: kept");
+        assert_eq!(grid(5.0 * u, u, g), 8.0 * u, "1.7 octaves below: down");
+        assert_eq!(
+            grid(17.0 * u, u, g),
+            32.0 * u,
+            "above the bound: up at once"
+        );
         assert_eq!(grid(0.5 * u, u, 0.0), 0.0);
+        assert_eq!(grid(0.3 * u, u, 2.0 * u), 0.0);
+        assert_eq!(grid(1e9 * u, u, 0.0), MAX_RATIO * u, "capped");
     }
 
     #[test]

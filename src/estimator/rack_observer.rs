@@ -473,7 +473,9 @@ impl RackForceObserver {
             return;
         }
         let change = motor_torque - self.last_torque;
-        let noise_var = self.noise.sigma_torque.powi(2);
+        // The current-sense noise is the sensor's: the parameter, not a learned σ_Tm (which
+        // may hold some of the held error itself).
+        let noise_var = self.initial.sigma_torque.powi(2);
         if self.held_torque.observe(change, dt, noise_var) {
             self.design = self.solve(dt);
             self.spare.dt = f64::NAN;
@@ -702,7 +704,8 @@ impl RackForceObserver {
         self.learner.visit_state(v)?;
         self.scatter.visit_state(v)?;
         let held_before = self.held_torque.design_var;
-        self.held_torque.visit_state(v)?;
+        self.held_torque
+            .visit_state(v, self.initial.sigma_torque.powi(2))?;
         if V::LOADING {
             let (n, i) = (self.noise, self.initial);
             let inside = |x: f64, x0: f64| x >= x0 / NOISE_RANGE && x <= x0 * NOISE_RANGE;

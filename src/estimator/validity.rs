@@ -18,7 +18,7 @@ const YAW_RATE_LIMIT: f64 = 10.0;
 const WHEEL_SPEED_LIMIT: f64 = 1000.0;
 const MOTOR_ANGLE_LIMIT: f64 = 1.0e4;
 const RACK_POSITION_LIMIT: f64 = 1.0;
-const MOTOR_TORQUE_LIMIT: f64 = 1.0e3;
+pub const MOTOR_TORQUE_LIMIT: f64 = 1.0e3;
 
 fn within(x: f64, limit: f64) -> bool {
     x.abs() <= limit // false for NaN
