@@ -114,7 +114,7 @@ impl HeldTorque {
 /// has, else unit·2^⌈log₂(var/unit)⌉, kept at `current` while var is at most `current` and
 /// not [`DOWN_MARGIN`] octaves below it.
 fn grid(var: f64, unit: f64, current: f64) -> f64 {
-    if !(unit > 0.0) {
+    if unit.is_nan() || unit <= 0.0 {
         return 0.0;
     }
     let level = (var.max(0.0) / unit).log2();
@@ -124,7 +124,7 @@ fn grid(var: f64, unit: f64, current: f64) -> f64 {
             return current;
         }
     }
-    if !(level > 0.0) {
+    if level.is_nan() || level <= 0.0 {
         return 0.0;
     }
     unit * 2f64.powf(level.ceil()).min(MAX_RATIO)
