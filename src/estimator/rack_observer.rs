@@ -465,6 +465,11 @@ impl RackForceObserver {
         self.held_torque.design_var
     }
 
+    /// The current design allows for a held torque (the interval was held by the host).
+    pub fn held_design(&self) -> bool {
+        self.design.held_var > 0.0
+    }
+
     /// Learns the held torque's error from the change of T_m over a held interval and
     /// re-derives the design when the learned variance moves a grid step
     /// ([`HeldTorque`]). A one-tick interval holds nothing and learns nothing.

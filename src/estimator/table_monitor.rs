@@ -110,6 +110,20 @@ pub const SIDESLIP_LIMIT: f64 = 0.05;
 /// the force leads δ, put it at 10 on the brush plant's own.
 pub const STEADY_HOLD: f64 = SLOW_MEAN;
 
+/// Two σ of the rate test's noise [N/s] for a held-input ESO design, 0 for any other (the
+/// limit's own allowance, ≈ 40 N/s at 1 ms, is for that). The difference of the
+/// [`PRE_MEAN`] and [`SLOW_MEAN`] means of white error with long-run density L·dt has the
+/// variance L·dt·(1/(2T_f) + 1/(2T_s) − 2/(T_f + T_s)) (as in `ForceScatter`); a held host's
+/// force noise put the rate test out of reach and the monitor got no evidence
+/// (docs/method.md#held-input).
+fn rate_noise(observer: &RackForceObserver, dt: f64) -> f64 {
+    if !observer.held_design() {
+        return 0.0;
+    }
+    let shape = 0.5 / PRE_MEAN + 0.5 / SLOW_MEAN - 2.0 / (PRE_MEAN + SLOW_MEAN);
+    2.0 * (observer.force_long_run_variance() * dt * shape).sqrt() / (SLOW_MEAN - PRE_MEAN)
+}
+
 /// δ and F̂_e averaged since the ESO last settled at speed: plain means while that is shorter
 /// than their time constants (so nothing from before the stretch is mixed in), exponential
 /// after.
@@ -129,7 +143,9 @@ pub struct PreMean {
 impl PreMean {
     /// Adds a sample; returns the pre-means (δ̄, F̄_e) once the slow mean spans
     /// [`SLOW_MEAN`] and the force is steady ([`RATE_LIMIT`]).
-    pub fn add(&mut self, u: &Inputs, force: f64, dt: f64) -> Option<(f64, f64)> {
+    /// `rate_noise` [N/s] widens the rate test by the rate's own noise where the ESO's
+    /// design says it is larger than the limit allows for (a held-input design, 0 otherwise).
+    pub fn add(&mut self, u: &Inputs, force: f64, dt: f64, rate_noise: f64) -> Option<(f64, f64)> {
         self.since += dt;
         let w = dt / self.since.min(PRE_MEAN);
         self.delta += w * (u.front_wheel_angle - self.delta);
@@ -140,7 +156,7 @@ impl PreMean {
         let rate = (self.force - self.force_slow) / (SLOW_MEAN - PRE_MEAN);
         let cornering = self.sideslip_acceleration.abs() <= SIDESLIP_ACCELERATION_LIMIT
             && u.sideslip_angle.abs() <= SIDESLIP_LIMIT;
-        self.steady_for = if rate.abs() <= RATE_LIMIT {
+        self.steady_for = if rate.abs() <= RATE_LIMIT + rate_noise {
             self.steady_for + dt
         } else {
             0.0
@@ -216,7 +232,7 @@ impl TableMonitor {
             self.pre_mean.since = 0.0;
             return self.raised;
         }
-        let steady = self.pre_mean.add(u, force, dt);
+        let steady = self.pre_mean.add(u, force, dt, rate_noise(observer, dt));
         let Some((delta, force)) =
             steady.filter(|_| validity::rack_usable(v, observer.quasi_static()))
         else {
