@@ -66,9 +66,8 @@ def test_another_cars_table_is_flagged_within_1_s(fmu_path, plant, table):
 
 @pytest.mark.parametrize("host_step", [5e-3, 20e-3])
 def test_another_cars_table_is_never_valid_off_at_slow_host_steps(fmu_path, host_step):
-    # At these host steps the rack μ's σ in this drive stays above the validity limit (the held
-    # samples' force noise, docs/method.md#held-input), and before the ESO allowed for the held
-    # torque it was not quasi-static at all; either way the wrong table must give no valid
-    # sample > 10 % off.
+    # Before the ESO allowed for the held torque (docs/method.md#held-input) it was not
+    # quasi-static at these host steps in this drive, so the rack μ had no support; now it can
+    # be, and the wrong table must still give no valid sample > 10 % off (0 at 5 and 20 ms).
     _, _, bad = drive(fmu_path, "brush", host_step)
     assert bad.sum() == 0, f"{bad.sum()} valid samples > 10 % off at host step {host_step}"
