@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{f5168135-bbe3-a14a-2454-d46c507f9035}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{9b0d2113-5eb7-6900-d9e4-b43ea101363b}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -429,10 +429,14 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 90 -->
+    <ScalarVariable name="esoHeldInput" valueReference="1063" description="True: at a host step longer than internalStepSize the ESO design allows for the motor torque the host did not hand over (learned from the held samples), so the rack path validates at 2-10 ms host steps (ours: 2 % -&gt; 30 %, 0 -&gt; 14 %, 0 -&gt; 6 % valid at 2, 5, 10 ms). Default false (off): with it a rack table from another car is not reliably flagged at held host steps (docs/method.md#held-input). No effect at a 1 ms host step." causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 91 -->
     <ScalarVariable name="rackTableFile" valueReference="2000" description="Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>
-    <!-- index 91 -->
+    <!-- index 92 -->
     <ScalarVariable name="tireFile" valueReference="2001" description="Magic Formula .tir file read when tireModel = 1: empty for resources/paper_car.tir (the paper&apos;s car), else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>

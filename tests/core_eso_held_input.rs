@@ -63,9 +63,12 @@ fn run(p: &Params, n: usize) -> Outcome {
 
 #[test]
 fn held_samples_count_as_quasi_static_at_every_host_step() {
-    let p = Params::default();
-    // Mean |F error| of the sensor-noise design alone on this run (the held term switched
-    // off by hand), at 2, 5, 10 and 20 ticks: 84, 168, 231, 305 N; its quasi-static share
+    let p = Params {
+        eso_held_input: true,
+        ..Params::default()
+    };
+    // Mean |F error| of the sensor-noise design alone on this run (`esoHeldInput` off, the
+    // default), at 2, 5, 10 and 20 ticks: 84, 168, 231, 305 N; its quasi-static share
     // 0.10, 0, 0, 0. With the held term: 57, 88, 92, 192 N and 1.0 everywhere.
     let sensor_noise_design_error = [84.0, 168.0, 231.0, 305.0];
     for (n, before) in [2, 5, 10, 20].into_iter().zip(sensor_noise_design_error) {
@@ -103,7 +106,10 @@ fn held_samples_count_as_quasi_static_at_every_host_step() {
 
 #[test]
 fn one_tick_per_sample_keeps_the_parameters_design_bit_for_bit() {
-    let p = Params::default();
+    let p = Params {
+        eso_held_input: true,
+        ..Params::default()
+    };
     let out = run(&p, 1);
     assert_eq!(out.held_var, 0.0);
     let own = ObserverDesign::new(&ActuatorModel::new(&p), &NoiseModel::from_params(&p), TICK);

@@ -168,6 +168,9 @@ params! {
 
     // --- Table check (appended: earlier value references stay stable) ---
     rack_table_check: bool = false; "rackTableCheck", Boolean, "", true, [0.0, 1.0], "True: the rack mu is valid only once the table monitor has checked the table against the car (0.2 s of steady driving where the table's curves coincide, fitting); until then a table from another car cannot give a valid rack mu. False: the table is trusted until the monitor finds a mismatch (tableMismatch).";
+
+    // --- Held host samples (appended: earlier value references stay stable) ---
+    eso_held_input: bool = false; "esoHeldInput", Boolean, "", false, [0.0, 1.0], "True: at a host step longer than internalStepSize the ESO design allows for the motor torque the host did not hand over (learned from the held samples), so the rack path validates at 2-10 ms host steps (ours: 2 % -> 30 %, 0 -> 14 %, 0 -> 6 % valid at 2, 5, 10 ms). Default false (off): with it a rack table from another car is not reliably flagged at held host steps (docs/method.md#held-input). No effect at a 1 ms host step.";
 }
 
 impl Params {

@@ -359,6 +359,8 @@ pub struct RackForceObserver {
     tick: f64,
     /// `esoNoiseLearningTime` [s]; 0 keeps the initial noise.
     learning_time: f64,
+    /// `esoHeldInput`: whether held intervals learn the held torque's error.
+    held_input: bool,
     limits: QuasiStaticLimits,
     design: ObserverDesign,
     /// The design of the interval used before `design`'s: a host whose samples alternate
@@ -394,6 +396,7 @@ impl RackForceObserver {
             held_torque: HeldTorque::default(),
             tick: dt,
             learning_time: p.eso_noise_learning_time,
+            held_input: p.eso_held_input,
             limits: QuasiStaticLimits::from_params(p),
             x_prior: StateVector::zeros(),
             last_torque: 0.0,
@@ -472,9 +475,10 @@ impl RackForceObserver {
 
     /// Learns the held torque's error from the change of T_m over a held interval and
     /// re-derives the design when the learned variance moves a grid step
-    /// ([`HeldTorque`]). A one-tick interval holds nothing and learns nothing.
+    /// ([`HeldTorque`]), with `esoHeldInput`. A one-tick interval holds nothing and learns
+    /// nothing.
     fn learn_held_torque(&mut self, motor_torque: f64, dt: f64) {
-        if !self.synced || dt - self.tick <= DESIGN_DT_TOLERANCE * dt {
+        if !self.held_input || !self.synced || dt - self.tick <= DESIGN_DT_TOLERANCE * dt {
             return;
         }
         let change = motor_torque - self.last_torque;
