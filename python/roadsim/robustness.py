@@ -40,13 +40,14 @@ MANOEUVRES = ("steps", "ramp", "sine", "dlc")
 HOST_STEPS = (1e-3, 2e-3, 5e-3, 10e-3, 20e-3)
 # The stated detection window after a μ step [s]: samples inside it are reported, not counted.
 DETECTION_WINDOW = 0.1
-# Every run drives straight for 1 s, then LEAD_IN s of a gentle steady curve at
+# Every run drives straight for STRAIGHT s, then LEAD_IN s of a gentle steady curve at
 # LEAD_IN_ACCELERATION: the small-angle driving a drive starts with, inside both tables'
 # coincident regions at 30-80 km/h, where the table monitor checks the table against the car
 # (docs/method.md#table-monitor). Then the manoeuvre, for MANOEUVRE_TIME s.
+STRAIGHT = 1.0
 LEAD_IN = 2.0
 LEAD_IN_ACCELERATION = 0.3  # m/s²
-MANOEUVRE_START = 1.0 + LEAD_IN
+MANOEUVRE_START = STRAIGHT + LEAD_IN
 MANOEUVRE_TIME = 7.0
 # The μ step's time; the manoeuvres are well under way by then.
 MU_STEP_TIME = MANOEUVRE_START + 3.0
@@ -122,12 +123,12 @@ def _manoeuvre(name: str) -> Callable[[float], float]:
 
 
 def steering(manoeuvre: str, speed: float, wheelbase: float) -> tuple[Callable[[float], float], float]:
-    """δ(t) [rad] and the duration [s]: straight until 1 s, the lead-in, then the manoeuvre."""
+    """δ(t) [rad] and the duration [s]: straight, the lead-in, then the manoeuvre."""
     k = wheelbase / speed ** 2  # δ per unit a_y (neutral steer)
     a_y = _manoeuvre(manoeuvre)
 
     def delta(t):
-        if t < MANOEUVRE_START - LEAD_IN:
+        if t < STRAIGHT:
             return 0.0
         if t < MANOEUVRE_START:
             return k * LEAD_IN_ACCELERATION

@@ -258,12 +258,20 @@ const SLOW: f64 = 1.0;
 /// Largest learned scatter ratio (a loaded state beyond it is refused).
 const MAX_SCATTER_RATIO: f64 = 1.0e4;
 
+/// Variance of the difference of two exponential means, with time constants `fast` and `slow`
+/// [s], of white error with long-run variance `long_run` per sample `dt` apart (density
+/// `long_run`·dt): L·dt·(1/(2T_f) + 1/(2T_s) − 2/(T_f + T_s)).
+pub fn mean_difference_variance(long_run: f64, dt: f64, fast: f64, slow: f64) -> f64 {
+    let shape = 0.5 / fast + 0.5 / slow - 2.0 / (fast + slow);
+    long_run * dt * shape
+}
+
 /// The observed scatter of a 0.1 s force mean against what the design predicts for it
 /// (docs/method.md#eso-noise-learning). The design's long-run variance assumes white noise of
 /// the fitted size; a torque the host holds over 2–20 ms errs in a random walk, not white,
 /// and the mean scatters more. In each quasi-static stretch, the difference of a 0.1 s and a
-/// 1 s exponential mean of F̂ has, for white error of long-run density L·dt, the variance
-/// L·dt·(1/(2T_f) + 1/(2T_s) − 2/(T_f + T_s)); the mean ratio of the observed squared
+/// 1 s exponential mean of F̂ has, for white error, the variance
+/// [`mean_difference_variance`]; the mean ratio of the observed squared
 /// difference to it is learned over the learning time. A real force change in the stretch
 /// only raises it (the rack σ errs large).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -312,8 +320,7 @@ impl ForceScatter {
         if self.since < SLOW || learning_time <= 0.0 {
             return;
         }
-        let shape = 0.5 / FAST + 0.5 / SLOW - 2.0 / (FAST + SLOW);
-        let predicted = long_run * dt * shape;
+        let predicted = mean_difference_variance(long_run, dt, FAST, SLOW);
         let observed = (self.fast - self.slow).powi(2) / predicted;
         // An envelope: it rises within an averaging time and decays over the learning
         // time, so the rare long excursions of a random-walk error are not averaged away.

@@ -189,7 +189,7 @@ impl SteadyCornering {
     /// ([`steady_cornering_limit`]) for [`REARM_TIME`] (the turn-in's last, small force
     /// error decays meanwhile).
     pub fn update(&mut self, u: &Inputs, dt: f64, limit: f64) -> bool {
-        let a = u.lateral_acceleration - u.vehicle_speed * u.yaw_rate;
+        let a = u.sideslip_acceleration();
         self.sideslip_acceleration = if self.primed {
             let w = dt / (SIDESLIP_FILTER_TIME + dt);
             self.sideslip_acceleration + w * (a - self.sideslip_acceleration)

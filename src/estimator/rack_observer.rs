@@ -436,31 +436,42 @@ impl RackForceObserver {
     /// design is solved again when next needed.
     fn redesign(&mut self, noise: NoiseModel) {
         self.noise = noise;
-        self.design = self.solve(self.design.dt);
-        self.spare.dt = f64::NAN;
-        self.learner
-            .restart_at(&self.design.innovation_covariance());
+        self.replace_design(self.design.dt);
     }
 
     pub fn design(&self) -> &ObserverDesign {
         &self.design
     }
 
-    /// The design for interval `dt` with the current noise and held-torque error.
-    fn solve(&self, dt: f64) -> ObserverDesign {
+    /// The part of interval `dt` the host held [s]: all beyond one tick (0 at one tick per
+    /// sample).
+    fn held_time(&self, dt: f64) -> f64 {
         let held = dt - self.tick;
-        let held = if held > DESIGN_DT_TOLERANCE * dt {
+        if held > DESIGN_DT_TOLERANCE * dt {
             held
         } else {
             0.0
-        };
+        }
+    }
+
+    /// The design for interval `dt` with the current noise and held-torque error.
+    fn solve(&self, dt: f64) -> ObserverDesign {
         ObserverDesign::for_interval(
             &self.model,
             &self.noise,
             dt,
-            held,
+            self.held_time(dt),
             self.held_torque.design_var,
         )
+    }
+
+    /// Replaces the design by the one for interval `dt`; the spare is solved again when next
+    /// needed, and the noise learning restarts at the new design's innovations.
+    fn replace_design(&mut self, dt: f64) {
+        self.design = self.solve(dt);
+        self.spare.dt = f64::NAN;
+        self.learner
+            .restart_at(&self.design.innovation_covariance());
     }
 
     /// The held torque's error variance the designs allow for [N²·m²].
@@ -478,7 +489,7 @@ impl RackForceObserver {
     /// ([`HeldTorque`]), with `esoHeldInput`. A one-tick interval holds nothing and learns
     /// nothing.
     fn learn_held_torque(&mut self, motor_torque: f64, dt: f64) {
-        if !self.held_input || !self.synced || dt - self.tick <= DESIGN_DT_TOLERANCE * dt {
+        if !self.held_input || !self.synced || self.held_time(dt) == 0.0 {
             return;
         }
         let change = motor_torque - self.last_torque;
@@ -486,10 +497,7 @@ impl RackForceObserver {
         // may hold some of the held error itself).
         let noise_var = self.initial.sigma_torque.powi(2);
         if self.held_torque.observe(change, dt, noise_var) {
-            self.design = self.solve(dt);
-            self.spare.dt = f64::NAN;
-            self.learner
-                .restart_at(&self.design.innovation_covariance());
+            self.replace_design(dt);
         }
     }
 
@@ -584,7 +592,7 @@ impl RackForceObserver {
     /// Makes `design` the one for sampling interval `dt`: kept, swapped with the spare, or
     /// solved (the spare keeps the one it replaces).
     fn use_design(&mut self, dt: f64) {
-        let held_var = if dt - self.tick > DESIGN_DT_TOLERANCE * dt {
+        let held_var = if self.held_time(dt) > 0.0 {
             self.held_torque.design_var
         } else {
             0.0

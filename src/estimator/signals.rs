@@ -21,6 +21,13 @@ pub struct Inputs {
     pub motor_torque: f64,
 }
 
+impl Inputs {
+    /// a_y − v_x·r [m/s²]: v_x·β̇, zero while the car corners steadily.
+    pub fn sideslip_acceleration(&self) -> f64 {
+        self.lateral_acceleration - self.vehicle_speed * self.yaw_rate
+    }
+}
+
 /// Which method produced `mu`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[repr(i32)]

@@ -17,6 +17,7 @@
 //! [`RAISE_AT`] and clears after |z| ≤ [`CLEAR_AT`], each held for [`PERSISTENCE`] of
 //! evidence. Without evidence everything is held: straight driving neither raises nor clears.
 
+use super::eso_noise::mean_difference_variance;
 use super::params::Params;
 use super::rack_observer::RackForceObserver;
 use super::rack_table::{RackTable, MAX_CURVES};
@@ -111,17 +112,16 @@ pub const SIDESLIP_LIMIT: f64 = 0.05;
 pub const STEADY_HOLD: f64 = SLOW_MEAN;
 
 /// Two σ of the rate test's noise [N/s] for a held-input ESO design, 0 for any other (the
-/// limit's own allowance, ≈ 40 N/s at 1 ms, is for that). The difference of the
-/// [`PRE_MEAN`] and [`SLOW_MEAN`] means of white error with long-run density L·dt has the
-/// variance L·dt·(1/(2T_f) + 1/(2T_s) − 2/(T_f + T_s)) (as in `ForceScatter`); a held host's
-/// force noise put the rate test out of reach and the monitor got no evidence
+/// limit's own allowance, ≈ 40 N/s at 1 ms, is for that): the rate is the difference of the
+/// [`PRE_MEAN`] and [`SLOW_MEAN`] means of the force over their lag. A held host's force
+/// noise put the rate test out of reach and the monitor got no evidence
 /// (docs/method.md#held-input).
 fn rate_noise(observer: &RackForceObserver, dt: f64) -> f64 {
     if !observer.held_design() {
         return 0.0;
     }
-    let shape = 0.5 / PRE_MEAN + 0.5 / SLOW_MEAN - 2.0 / (PRE_MEAN + SLOW_MEAN);
-    2.0 * (observer.force_long_run_variance() * dt * shape).sqrt() / (SLOW_MEAN - PRE_MEAN)
+    let var = mean_difference_variance(observer.force_long_run_variance(), dt, PRE_MEAN, SLOW_MEAN);
+    2.0 * var.sqrt() / (SLOW_MEAN - PRE_MEAN)
 }
 
 /// δ and F̂_e averaged since the ESO last settled at speed: plain means while that is shorter
@@ -150,7 +150,7 @@ impl PreMean {
         let w = dt / self.since.min(PRE_MEAN);
         self.delta += w * (u.front_wheel_angle - self.delta);
         self.force += w * (force - self.force);
-        let a = u.lateral_acceleration - u.vehicle_speed * u.yaw_rate;
+        let a = u.sideslip_acceleration();
         self.sideslip_acceleration += w * (a - self.sideslip_acceleration);
         self.force_slow += dt / self.since.min(SLOW_MEAN) * (force - self.force_slow);
         let rate = (self.force - self.force_slow) / (SLOW_MEAN - PRE_MEAN);
@@ -341,25 +341,25 @@ mod tests {
     const SIGMA_T: f64 = 15.0;
     const DT: f64 = 1.0e-3;
 
-    fn feed(m: &mut TableMonitor, residual: f64, weight: f64, seconds: f64) -> Option<f64> {
+    /// Feeds `e` for `seconds`; returns when the flag first stood raised [s].
+    fn feed_evidence(m: &mut TableMonitor, e: Evidence, seconds: f64) -> Option<f64> {
         let mut first = None;
         for k in 0..(seconds / DT).round() as usize {
-            m.update(
-                Evidence {
-                    residual,
-                    weight,
-                    coincident: true,
-                },
-                P_POST,
-                LONG_RUN,
-                SIGMA_T,
-                DT,
-            );
+            m.update(e, P_POST, LONG_RUN, SIGMA_T, DT);
             if m.raised && first.is_none() {
                 first = Some((k + 1) as f64 * DT);
             }
         }
         first
+    }
+
+    fn feed(m: &mut TableMonitor, residual: f64, weight: f64, seconds: f64) -> Option<f64> {
+        let e = Evidence {
+            residual,
+            weight,
+            coincident: true,
+        };
+        feed_evidence(m, e, seconds)
     }
 
     #[test]
@@ -492,14 +492,12 @@ mod tests {
     }
 
     fn take(m: &mut TableMonitor, residual: f64, coincident: bool, seconds: f64) {
-        for _ in 0..(seconds / DT).round() as usize {
-            let e = Evidence {
-                residual,
-                weight: 150.0,
-                coincident,
-            };
-            m.update(e, P_POST, LONG_RUN, SIGMA_T, DT);
-        }
+        let e = Evidence {
+            residual,
+            weight: 150.0,
+            coincident,
+        };
+        feed_evidence(m, e, seconds);
     }
 
     #[test]
