@@ -61,7 +61,10 @@ def sets(rows: list) -> list:
                 sub = [r for r in mine if r["sensors"] == sensors and r["host_step"] == h]
                 out.append((f"{p}, own table, {sensors}, {h * 1e3:g} ms", sub))
         for t in dict.fromkeys(r["table"] for r in rows if r["plant"] == p and r["table"] != p):
-            out.append((f"{p}, table of {t} (wrong)", [r for r in rows if r["plant"] == p and r["table"] == t]))
+            theirs = [r for r in rows if r["plant"] == p and r["table"] == t]
+            for h in sorted({r["host_step"] for r in theirs}):
+                out.append((f"{p}, table of {t} (wrong), {h * 1e3:g} ms",
+                            [r for r in theirs if r["host_step"] == h]))
     return out
 
 
@@ -105,14 +108,20 @@ def criteria_lines(rows: list, base_rows: dict) -> list:
     lines = [f"- Valid samples more than 10 % off (outside the detection window): {sum(r['violations'] for r in done)} "
              f"in {len(bad)} of {len(done)} runs ({sum(r['violations'] for r in own)} with the plant's own table, "
              f"{sum(r['violations'] for r in wrong)} with the other's)."]
-    if wrong and "mismatch_time" in wrong[0]:
-        # Steering, and so small-angle driving, starts at 1 s in every manoeuvre.
-        soon = sum(r["mismatch_time"] <= 2.0 for r in wrong)
-        times = sorted(r["mismatch_time"] for r in wrong if r["mismatch_time"] == r["mismatch_time"])
-        when = (f" (first rise at {times[0]:.2f}–{times[-1]:.2f} s, median {times[len(times) // 2]:.2f} s)"
+    for h in sorted({r["host_step"] for r in wrong if "mismatch_time" in r}):
+        at = [r for r in wrong if r["host_step"] == h]
+        # The lead-in, and so small-angle driving, starts at rb.STRAIGHT in every run.
+        soon = sum(r["mismatch_time"] <= rb.STRAIGHT + 1.0 for r in at)
+        times = sorted(r["mismatch_time"] - rb.STRAIGHT for r in at if r["mismatch_time"] == r["mismatch_time"])
+        when = (f" ({times[0]:.2f}–{times[-1]:.2f} s after the lead-in starts, median {times[len(times) // 2]:.2f} s)"
                 if times else "")
-        lines.append(f"- Wrong table: `tableMismatch` raised within 1 s of steering in {soon} of {len(wrong)} "
-                     f"runs, at all in {len(times)}{when}.")
+        lines.append(f"- Wrong table, {h * 1e3:g} ms: `tableMismatch` raised within 1 s of small-angle driving "
+                     f"in {soon} of {len(at)} runs, at all in {len(times)}{when}.")
+    if own and "mismatch_time" in own[0]:
+        raised = sum(r["mismatch_time"] == r["mismatch_time"] for r in own)
+        z = max(r.get("mismatch_stat_max", 0.0) for r in own)
+        lines.append(f"- Own table: `tableMismatch` raised in {raised} of {len(own)} runs; largest |tableMismatchStat| "
+                     f"{z:.2f} (the flag rises at 2, `table_monitor::RAISE_AT`).")
     agree = rb.agreement_table(rows)
     if agree:
         lines.append("- Host-step agreement: runs beyond the limits per host step "

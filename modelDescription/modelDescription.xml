@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{9b0d2113-5eb7-6900-d9e4-b43ea101363b}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{0bca9b57-9d7a-dd01-d269-894932ecdf6a}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -425,12 +425,12 @@
       <Real unit="1" start="0.05" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 89 -->
-    <ScalarVariable name="rackTableCheck" valueReference="1062" description="True: the rack mu is valid only once the table monitor has checked the table against the car (0.2 s of steady driving where the table&apos;s curves coincide, fitting); until then a table from another car cannot give a valid rack mu. False: the table is trusted until the monitor finds a mismatch (tableMismatch)." causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="rackTableCheck" valueReference="1062" description="True: the rack mu is valid only once the table monitor has checked the table against the car (0.2 s of steady driving where the table&apos;s curves coincide, fitting, once the ESO noise left in the monitor&apos;s mean is at most rackTableForceError); until then a table from another car cannot give a valid rack mu. False: the table is trusted until the monitor finds a mismatch (tableMismatch)." causality="parameter" variability="tunable" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 90 -->
-    <ScalarVariable name="esoHeldInput" valueReference="1063" description="True: at a host step longer than internalStepSize the ESO design allows for the motor torque the host did not hand over (learned from the held samples), so the rack path validates at 2-10 ms host steps (ours: 2 % -&gt; 30 %, 0 -&gt; 14 %, 0 -&gt; 6 % valid at 2, 5, 10 ms). Default false (off): with it a rack table from another car is not reliably flagged at held host steps (docs/method.md#held-input). No effect at a 1 ms host step." causality="parameter" variability="fixed" initial="exact">
-      <Boolean start="false"/>
+    <ScalarVariable name="esoHeldInput" valueReference="1063" description="True (default): at a host step longer than internalStepSize the ESO design allows for the motor torque the host did not hand over (learned from the held samples), so the rack path can validate at held host steps; there the rack mu also waits until the table monitor has checked the table against the car, as with rackTableCheck, because the held torque leaves the monitor too weak to flag another car&apos;s table in time (docs/method.md#held-input). False: the sensor-noise design at every host step, under which the rack path rarely validates beyond 1 ms. No effect at a 1 ms host step." causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 91 -->
     <ScalarVariable name="rackTableFile" valueReference="2000" description="Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">

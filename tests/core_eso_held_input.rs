@@ -67,8 +67,8 @@ fn held_samples_count_as_quasi_static_at_every_host_step() {
         eso_held_input: true,
         ..Params::default()
     };
-    // Mean |F error| of the sensor-noise design alone on this run (`esoHeldInput` off, the
-    // default), at 2, 5, 10 and 20 ticks: 84, 168, 231, 305 N; its quasi-static share
+    // Mean |F error| of the sensor-noise design alone on this run (`esoHeldInput` off),
+    // at 2, 5, 10 and 20 ticks: 84, 168, 231, 305 N; its quasi-static share
     // 0.10, 0, 0, 0. With the held term: 57, 88, 92, 192 N and 1.0 everywhere.
     let sensor_noise_design_error = [84.0, 168.0, 231.0, 305.0];
     for (n, before) in [2, 5, 10, 20].into_iter().zip(sensor_noise_design_error) {

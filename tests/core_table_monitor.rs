@@ -209,3 +209,69 @@ fn a_saved_state_continues_the_monitor_exactly() {
         "the run crossed the rising edge"
     );
 }
+
+/// The SbW loop's white torque dither per tick [N·m], as on our roadsim plant (the brush
+/// plant's 0.17 leaves the rack μ's σ beyond the validity limit at 2 ms).
+const DITHER: f64 = 0.095;
+
+/// Drives `seconds` of `s` with the host handing over every `n`-th tick's sample and holding
+/// it in between; returns the valid samples and the rack-segment ones. A held sample's torque
+/// is one tick's, not the interval's mean the actuator moved on: beyond 1 tick it carries
+/// the dither the mean averages away.
+fn held_drive(d: &mut Drive, s: &Scenario, n: usize, seconds: f64) -> (usize, usize) {
+    let p = Params::default();
+    let (mut valid, mut rack) = (0usize, 0usize);
+    for k in 0..(seconds / DT).round() as usize {
+        let o = if k % n == 0 {
+            let mut u = d.noisy(s.inputs(&p, 0.0));
+            if n > 1 {
+                u.motor_torque += DITHER * d.noise.sample(&mut d.rng);
+            }
+            d.e.step(&u, DT)
+        } else {
+            d.e.hold(DT)
+        };
+        valid += o.valid as usize;
+        rack += (o.segment == Segment::Rack) as usize;
+    }
+    (valid, rack)
+}
+
+#[test]
+fn at_a_held_host_step_the_rack_mu_waits_for_a_checked_table() {
+    // A 2 ms host: the held-input design's force noise leaves the monitor too weak to flag
+    // another car's table in time, so the rack μ needs a check first even with
+    // rackTableCheck off. After 3 s straight (no evidence: the table's force there is below
+    // its error) the rack turn is never valid; after 3 s of small-angle driving (the check) it
+    // is, for as long as its σ passes the validity limit (274 of 2000 samples at 2 ms on this
+    // seed). At 1 ms the turn needs no check.
+    let large = Scenario::rack_turn(0.85);
+    let mut counts = Vec::new();
+    for (lead_in, seed) in [(turn(0.0), 10), (turn(SMALL), 11)] {
+        let mut d = Drive::new(1.0, seed);
+        held_drive(&mut d, &lead_in, 2, 3.0);
+        assert!(
+            d.e.observer().held_design(),
+            "the held-input design is in use"
+        );
+        let (valid, rack) = held_drive(&mut d, &large, 2, 2.0);
+        assert_eq!(rack, 2000);
+        counts.push(valid);
+    }
+    assert_eq!(
+        counts[0], 0,
+        "unchecked table at 2 ms: {} valid samples",
+        counts[0]
+    );
+    assert!(
+        counts[1] > 100,
+        "checked table at 2 ms: {} valid samples of 2000",
+        counts[1]
+    );
+    let mut d = Drive::new(1.0, 12);
+    let (valid, _) = held_drive(&mut d, &large, 1, 2.0);
+    assert!(
+        valid > 1000,
+        "1 ms, unchecked: {valid} valid samples of 2000"
+    );
+}

@@ -231,6 +231,8 @@ def evaluate(case: Case, res: Results) -> dict:
         flag = res.outputs["tableMismatch"] > 0.5
         row["mismatch_share"] = float(flag.mean())
         row["mismatch_time"] = float(t[flag][0]) if flag.any() else math.nan
+        if "tableMismatchStat" in res.outputs:
+            row["mismatch_stat_max"] = float(np.abs(res.outputs["tableMismatchStat"]).max())
     return row
 
 
@@ -273,7 +275,8 @@ def cases(plants: tuple[str, ...] | None = None, full: bool = False) -> list[Cas
     """The campaign. Per plant, with its own table: the whole grid (speed × road × manoeuvre)
     with `hil` sensors at 1 ms; `sim` and 3× `hil` actuator noise at 1 ms and the host steps
     2, 5, 10 and 20 ms on the grid at `SUB_SPEEDS` (all speeds with `full`). With the other
-    plant's table: every speed, constant road and manoeuvre (μ steps too with `full`).
+    plant's table: every speed, constant road and manoeuvre (μ steps too with `full`) at 1 ms,
+    and the `SUB_SPEEDS` grid's constant roads at each held host step.
     Each case runs once: no set repeats another's (plant, table, sensors, host step)."""
     plants = plants or available_plants()
     out = []
@@ -289,6 +292,9 @@ def cases(plants: tuple[str, ...] | None = None, full: bool = False) -> list[Cas
         for other in (p for p in plants if p != plant):
             out += [Case(plant, v, r, m, "hil", 1e-3, other)
                     for v in SPEEDS for r in roads for m in MANOEUVRES]
+            # A held host step weakens the table monitor's test: the wrong table at each one.
+            out += [Case(plant, v, r, m, "hil", h, other)
+                    for h in HOST_STEPS[1:] for v, r, m in sub if r in roads]
     for plant in table_less_plants():
         out += [Case(plant, v, r, "steps", "hil", 1e-3, "ours")
                 for v in SPEEDS for r in ROADS if r not in MU_STEPS]
@@ -325,11 +331,13 @@ def _twin_key(r: dict) -> tuple:
 
 
 def host_step_agreement(rows: list) -> list:
-    """Each host-step run against its 1 ms twin: Δ steady-state error [points], Δ valid share
-    [points], and the twin's valid share."""
-    base = {_twin_key(r): r for r in ok(rows) if r["host_step"] == 1e-3}
+    """Each host-step run with the plant's own table against its 1 ms twin: Δ steady-state
+    error [points], Δ valid share [points], and the twin's valid share. (With another car's
+    table the promise is the flag and no wrong valid sample, not agreement.)"""
+    own = [r for r in ok(rows) if r["table"] == r["plant"]]
+    base = {_twin_key(r): r for r in own if r["host_step"] == 1e-3}
     out = []
-    for r in ok(rows):
+    for r in own:
         b = base.get(_twin_key(r))
         if r["host_step"] == 1e-3 or b is None:
             continue

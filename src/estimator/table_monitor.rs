@@ -250,6 +250,14 @@ impl TableMonitor {
         self.raised
     }
 
+    /// The table is suspect: the flag is raised, or |z| is past [`RAISE_AT`] and has not yet
+    /// held for [`PERSISTENCE`]. Without evidence z is held, so a mismatch whose evidence ends
+    /// (the car steers out of the coincident region) before the persistence stays suspect:
+    /// the persistence keeps noise from toggling the flag, and the rack μ need not wait for it.
+    pub fn suspect(&self) -> bool {
+        self.raised || self.stat.abs() >= RAISE_AT
+    }
+
     /// Adds one sample of evidence over `dt`. `force_var` is the ESO's one-sample error
     /// variance P⁺ [N²], `force_long_run_var` its long-run variance [N²], `table_error` the
     /// table's 1-σ [N].
@@ -266,6 +274,7 @@ impl TableMonitor {
         self.weighted_residual = (1.0 - w) * self.weighted_residual + wg * e.residual;
         self.weight = (1.0 - w) * self.weight + wg;
         self.weight_sq = (1.0 - w).powi(2) * self.weight_sq + wg * wg;
+        let mut powerful = false;
         if self.weight > 0.0 {
             let mean = self.weighted_residual / self.weight;
             // Correlated noise, as in the rack μ's σ: the long-run variance times the mean's
@@ -273,6 +282,7 @@ impl TableMonitor {
             let share = self.weight_sq / (self.weight * self.weight);
             let noise_var = force_var.min(force_long_run_var * share);
             let sd = (table_error * table_error + noise_var).sqrt();
+            powerful = noise_var <= table_error * table_error;
             self.stat = if sd > 0.0 { mean / sd } else { 0.0 };
         }
         let crossing = if self.raised {
@@ -289,7 +299,9 @@ impl TableMonitor {
             self.raised = !self.raised;
             self.crossing_for = 0.0;
         }
-        let fits = e.coincident && !self.raised && self.stat.abs() < RAISE_AT;
+        // Only a test that could see a mismatch confirms the table: with the ESO's noise in
+        // the mean at most the table's own error, a 3 σ_T mismatch reads |z| ≥ 2.1.
+        let fits = e.coincident && powerful && !self.raised && self.stat.abs() < RAISE_AT;
         self.fitting_for = if fits { self.fitting_for + dt } else { 0.0 };
         self.checked = !self.raised && (self.checked || self.fitting_for >= PERSISTENCE);
     }
@@ -513,5 +525,38 @@ mod tests {
         // A mismatch raises the flag and the check is gone.
         take(&mut m, 60.0, false, 1.0);
         assert!(m.raised && !m.checked);
+    }
+
+    #[test]
+    fn a_mismatch_whose_evidence_ends_before_the_persistence_is_suspect() {
+        let mut m = TableMonitor::default();
+        // 45 N (3 σ_T): |z| ≥ 2 within a few samples, the flag only after PERSISTENCE.
+        take(&mut m, 45.0, true, 0.5 * PERSISTENCE);
+        assert!(!m.raised && m.suspect(), "z = {}", m.stat);
+        let mut fits = TableMonitor::default();
+        take(&mut fits, 5.0, true, 0.5 * PERSISTENCE);
+        assert!(!fits.suspect(), "z = {}", fits.stat);
+    }
+
+    #[test]
+    fn evidence_too_noisy_to_show_a_mismatch_checks_nothing() {
+        // A held host's ESO: 100× the hil noise. Fitting evidence confirms the table only once
+        // the mean has cut that noise to σ_T², share ≤ σ_T² / (100 × LONG_RUN) = 1.4e-3: a
+        // plain mean's 1/n after 0.71 s, later with the forgetting; then PERSISTENCE.
+        let e = Evidence {
+            residual: 5.0,
+            weight: 150.0,
+            coincident: true,
+        };
+        let mut m = TableMonitor::default();
+        let mut checked_at = None;
+        for k in 0..3000 {
+            m.update(e, 100.0 * P_POST, 100.0 * LONG_RUN, SIGMA_T, DT);
+            if m.checked && checked_at.is_none() {
+                checked_at = Some((k + 1) as f64 * DT);
+            }
+        }
+        let t = checked_at.expect("checked within 3 s");
+        assert!(t > 0.71 + PERSISTENCE && t < 3.0, "checked after {t} s");
     }
 }

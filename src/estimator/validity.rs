@@ -150,15 +150,16 @@ pub fn rack_usable(vehicle_speed: f64, quasi_static: bool) -> bool {
     vehicle_speed >= 0.0 && quasi_static
 }
 
-/// The rack μ counts only while the table fits the car, and, with `rackTableCheck`, only
-/// once the table has been checked against it (docs/method.md#table-monitor).
+/// The rack μ counts only while the table monitor does not suspect the table, and, where
+/// `check_required`, only once the monitor has checked the table against the car
+/// (docs/method.md#table-monitor).
 pub fn rack_trusted(
     supported: bool,
-    table_mismatch: bool,
+    table_suspect: bool,
     table_checked: bool,
-    p: &Params,
+    check_required: bool,
 ) -> bool {
-    supported && !table_mismatch && (table_checked || !p.rack_table_check)
+    supported && !table_suspect && (table_checked || !check_required)
 }
 
 /// Two valid sources that differ by more than this many σ of their difference contradict

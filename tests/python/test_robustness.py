@@ -3,9 +3,9 @@ each of the campaign's criteria on a few runs of both plants, about 1 s of CPU p
 
 - `valid` keeps its promise: no valid sample more than 10 % off (outside the 0.1 s detection
   window after a μ step), on both plants, at host steps of 1 and 5 ms, after a μ drop, and with
-  the other plant's table;
+  the other plant's table at 1 and 2 ms;
 - it does not buy that by never validating: a minimum valid share where the 1 ms run validates,
-  and the 5 ms run's valid share within 10 points of it (host-step agreement);
+  and the 2 and 5 ms runs' valid shares within 10 points of it (host-step agreement);
 - a wrong table raises `tableMismatch` within 1 s of small-angle driving.
 """
 import math
@@ -29,6 +29,7 @@ MIN_VALID_SHARE = 0.15
 KNOWN = {
     ("test_host_step_5ms_valid_share_agrees_with_1ms", "ours"): "valid share 0.0 % at 5 ms, 30.4 % at 1 ms",
     ("test_host_step_5ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 5 ms, 22.5 % at 1 ms",
+    ("test_host_step_2ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 2 ms, 22.5 % at 1 ms",
 }
 
 
@@ -63,9 +64,26 @@ def five_ms(fmu_path, plant):
 
 
 @pytest.fixture(scope="module")
+def two_ms(fmu_path, plant):
+    return _run(fmu_path, plant, host_step=2e-3)
+
+
+def _other(plant: str) -> str:
+    return next(p for p in ("ours", "brush") if p != plant)
+
+
+@pytest.fixture(scope="module")
+def wrong_table_2ms(fmu_path, plant):
+    # At 2 ms the held torque's noise leaves the monitor too weak to flag our table on the
+    # brush plant within this lead-in; trusted unchecked, it gave 2,992 valid samples more
+    # than 10 % off here.
+    return _run(fmu_path, plant, host_step=2e-3, table=_other(plant), speed=50)
+
+
+@pytest.fixture(scope="module")
 def wrong_table(fmu_path, plant):
     # 50 km/h: small-angle driving (the lead-in, 0.3 m/s², 0.35° on our plant) from 1 s on.
-    return _run(fmu_path, plant, table=next(p for p in ("ours", "brush") if p != plant), speed=50)
+    return _run(fmu_path, plant, table=_other(plant), speed=50)
 
 
 @pytest.fixture(autouse=True)
@@ -96,6 +114,10 @@ def test_host_step_5ms_valid_share_agrees_with_1ms(five_ms, one_ms):
     assert abs(five_ms["valid_share"] - one_ms["valid_share"]) * 100 <= rb.AGREE_VALID, (_show(five_ms), _show(one_ms))
 
 
+def test_host_step_2ms_valid_share_agrees_with_1ms(two_ms, one_ms):
+    assert abs(two_ms["valid_share"] - one_ms["valid_share"]) * 100 <= rb.AGREE_VALID, (_show(two_ms), _show(one_ms))
+
+
 def test_mu_drop_outside_the_detection_window(fmu_path, plant):
     # μ 0.85 → 0.2 at 6 s, during the 2 m/s² level (which exceeds 0.2 g: the car slides).
     row = _run(fmu_path, plant, road="drop")
@@ -104,6 +126,10 @@ def test_mu_drop_outside_the_detection_window(fmu_path, plant):
 
 def test_wrong_table_is_never_more_than_10_percent_off(wrong_table):
     assert wrong_table["violations"] == 0, _show(wrong_table)
+
+
+def test_wrong_table_at_2ms_is_never_more_than_10_percent_off(wrong_table_2ms):
+    assert wrong_table_2ms["violations"] == 0, _show(wrong_table_2ms)
 
 
 def test_wrong_table_is_flagged_within_1s(wrong_table):
