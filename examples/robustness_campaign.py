@@ -2,13 +2,16 @@
 
     nice -n 10 python examples/robustness_campaign.py --fmu dist/RoadAdhesionEstimator.fmu \
         [--baseline OTHER.fmu] [--full] [--workers 2 | --scheduler ADDRESS] [--only ours] \
-        [--match TEXT] [--table brush=PATH] [--baseline-table brush=PATH]
+        [--match TEXT] [--table brush=PATH] [--baseline-table brush=PATH] \
+        [--set NAME=VALUE] [--baseline-set NAME=VALUE]
 
 `--baseline`: runs the same cases with another FMU (e.g. the last release) and lists both side
 by side; a case that FMU refuses (e.g. a table it cannot read) is listed as refused.
 `--match`: only the cases whose name contains TEXT (a partial campaign, e.g. `_h20ms`).
 `--table PLANT=PATH`: use PATH as PLANT's table instead of the shipped one; `--baseline-table`
 the same for the baseline FMU only (e.g. a table in a form an older build reads).
+`--set NAME=VALUE`: an FMU parameter over every case's (e.g. `esoHeldInput=false`);
+`--baseline-set` the same for the baseline FMU.
 The report is written after the campaign's own runs and again after the baseline's.
 """
 from __future__ import annotations
@@ -201,6 +204,15 @@ def progress(label: str, total: int):
     return show
 
 
+def parameters(items: list) -> dict:
+    """`NAME=VALUE` items as FMU parameters: true/false as Booleans, anything else a number."""
+    out = {}
+    for item in items:
+        name, value = item.split("=", 1)
+        out[name] = value == "true" if value in ("true", "false") else float(value)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--fmu", default="dist/RoadAdhesionEstimator.fmu")
@@ -213,10 +225,14 @@ def main(argv=None) -> int:
     ap.add_argument("--match", default=None, help="only cases whose name contains this")
     ap.add_argument("--table", action="append", default=[], metavar="PLANT=PATH")
     ap.add_argument("--baseline-table", action="append", default=[], metavar="PLANT=PATH")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="FMU parameter for the campaign's FMU (true/false or a number)")
+    ap.add_argument("--baseline-set", action="append", default=[], metavar="NAME=VALUE")
     args = ap.parse_args(argv)
 
     tables = dict(t.split("=", 1) for t in args.table) or None
     base_tables = dict(t.split("=", 1) for t in args.baseline_table) or tables
+    overrides, base_overrides = parameters(args.set), parameters(args.baseline_set)
     case_list = rb.cases(full=args.full)
     if args.only:
         case_list = [c for c in case_list if c.plant == args.only]
@@ -225,20 +241,20 @@ def main(argv=None) -> int:
     where = f"Dask {args.scheduler}" if args.scheduler else f"{args.workers} local processes"
     timing = dict(workers=where, load=[os.getloadavg()[0], 0.0])
 
-    def campaign(fmu, label, tables):
+    def campaign(fmu, label, tables, overrides):
         t0, c0 = time.time(), time.process_time()
         rows = rb.run_all(case_list, fmu, args.workers, args.scheduler, tables,
-                          progress(label, len(case_list)))
+                          progress(label, len(case_list)), overrides)
         # Worker CPU is each row's own; the parent's is the report's share.
         cpu = sum(r["cpu"] for r in rows) + time.process_time() - c0
         return rows, time.time() - t0, cpu
 
-    rows, timing["wall"], timing["cpu"] = campaign(args.fmu, "campaign", tables)
+    rows, timing["wall"], timing["cpu"] = campaign(args.fmu, "campaign", tables, overrides)
     timing["load"][1] = os.getloadavg()[0]
     write(args, rows, {}, timing)
     base_rows = {}
     if args.baseline:
-        base, timing["base_wall"], timing["base_cpu"] = campaign(args.baseline, "baseline", base_tables)
+        base, timing["base_wall"], timing["base_cpu"] = campaign(args.baseline, "baseline", base_tables, base_overrides)
         base_rows = {r["name"]: r for r in base}
         timing["load"][1] = os.getloadavg()[0]
     lines = write(args, rows, base_rows, timing)

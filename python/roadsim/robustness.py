@@ -242,10 +242,11 @@ def _case_row(case: Case) -> dict:
                 table=case.table or case.plant)
 
 
-def run(case: Case, fmu_path: str, tables: dict | None = None) -> dict:
+def run(case: Case, fmu_path: str, tables: dict | None = None, overrides: dict | None = None) -> dict:
     """Run one case through the FMU and return its metrics row, with the run's CPU time [s]
-    (`cpu`, this process: plant, driver and FMU). An FMU that refuses to initialise gives a
-    row with `error` (its message) instead of metrics."""
+    (`cpu`, this process: plant, driver and FMU). `overrides` sets FMU parameters over the
+    case's. An FMU that refuses to initialise gives a row with `error` (its message) instead
+    of metrics."""
     from fmpy.fmi1 import FMICallException
 
     from .driver import run_scenario
@@ -253,7 +254,7 @@ def run(case: Case, fmu_path: str, tables: dict | None = None) -> dict:
     c0 = time.process_time()
     plant = make_plant(case.plant)
     sc = scenario(case, plant)
-    params = fmu_parameters(case, plant, tables)
+    params = {**fmu_parameters(case, plant, tables), **(overrides or {})}
     try:
         res = run_scenario(fmu_path, plant, sc, 1e-3, params, host_step=case.host_step)
     except FMICallException as e:
@@ -306,13 +307,13 @@ def _task(args) -> dict:
 
 
 def run_all(case_list: list[Case], fmu_path: str, workers: int = 2, scheduler: str | None = None,
-            tables: dict | None = None, progress=None) -> list[dict]:
+            tables: dict | None = None, progress=None, overrides: dict | None = None) -> list[dict]:
     """Metrics rows of every case, in order: on `workers` local processes, or on the Dask
     scheduler at `scheduler` (roadsim.calibration's executor). `progress(i, row)` is called
     as each row arrives."""
     from .calibration.run import execute
 
-    tasks = [(c, os.path.abspath(fmu_path), tables) for c in case_list]
+    tasks = [(c, os.path.abspath(fmu_path), tables, overrides) for c in case_list]
     rows = []
     for row in execute(_task, tasks, workers, scheduler, ordered=True):
         rows.append(row)
