@@ -88,11 +88,25 @@ pub const PRE_MEAN: f64 = 0.05;
 /// interval (an exponential mean lags a ramp by its time constant less one interval).
 pub const SLOW_MEAN: f64 = 0.15;
 
+/// Length [s] of the window of the second rate test, a least-squares slope
+/// ([`RateWindow`]). The exponential pair never forgets: after a slow settling its tail holds
+/// the settling's own rise (the slow mean's time constant is the yaw's), so at 80 km/h a
+/// true 10–20 N/s read 60–130 N/s for 0.4 s after the yaw had settled and the evidence came
+/// 0.85 s after turn-in; the window forgets all before it. The slope's noise falls as the
+/// length^1.5: 0.3 s gives 18 N/s at hil, 1 ms (the pair: 25 N/s), 0.2 s would give 51.
+pub const RATE_WINDOW: f64 = 0.3;
+
+/// Blocks the rate window is kept in: the window is this many whole blocks and the one
+/// being filled (0.30–0.35 s), a few sums each, so the state has a fixed size whatever the
+/// host step.
+pub const RATE_BLOCKS: usize = 6;
+
 /// Largest |dF̂_e/dt| [N/s] at which the car counts as in steady state. The table holds the
 /// steady force; while the force moves the vehicle's yaw and sideslip and the tire's
 /// relaxation lag or lead it: on our plant a 420 N/s ramp read 30 N above the table at
 /// 50 km/h and 20 N below at 80 km/h (≈ 70 ms of lead or lag). At this limit that is at most
-/// 7 N, half the table's error. The rate's own noise is ≈ 40 N/s (hil, 1 ms).
+/// 7 N, half the table's error. The rate's own noise is ≈ 25 N/s for the exponential pair,
+/// 18 N/s for the window (hil, 1 ms).
 pub const RATE_LIMIT: f64 = 100.0;
 
 /// Largest |a_y − v_x r| [m/s²] of the pre-mean, and largest |β| [rad], at which the car
@@ -111,22 +125,104 @@ pub const SIDESLIP_LIMIT: f64 = 0.05;
 /// the force leads δ, put it at 10 on the brush plant's own.
 pub const STEADY_HOLD: f64 = SLOW_MEAN;
 
-/// Two σ of the rate test's noise [N/s] for a held-input ESO design, 0 for any other (the
-/// limit's own allowance, ≈ 40 N/s at 1 ms, is for that): the rate is the difference of the
-/// [`PRE_MEAN`] and [`SLOW_MEAN`] means of the force over their lag. A held host's force
+/// Time [s] the window's rate test must hold, its window full: a third of the window. The
+/// windows it covers then span 0.4 s, and a slope passes at a turning point only while the
+/// window's middle is within limit / |F̈| of it, so the hold shuts out any oscillation with
+/// |F̈| above 2 · [`RATE_LIMIT`] / 0.1 s = 2000 N/s² (a double lane change's at 110 km/h is
+/// ≈ 6000); a ringing transient gets no weight only at the window's middle, and moves off it
+/// within a few samples.
+pub const WINDOW_HOLD: f64 = RATE_WINDOW / 3.0;
+
+/// The force's error for the rate tests, for a held-input ESO design: its long-run variance
+/// and the sample interval (None for any other design: the limit's own allowance, ≈ 25 N/s
+/// at 1 ms, is for that). Each test widens by two σ of its rate's noise; a held host's force
 /// noise put the rate test out of reach and the monitor got no evidence
 /// (docs/method.md#held-input).
-fn rate_noise(observer: &RackForceObserver, dt: f64) -> f64 {
-    if !observer.held_design() {
-        return 0.0;
+fn rate_noise(observer: &RackForceObserver, dt: f64) -> Option<(f64, f64)> {
+    observer
+        .held_design()
+        .then(|| (observer.force_long_run_variance(), dt))
+}
+
+/// Two σ [N/s] of the exponential pair's rate, the difference of the [`PRE_MEAN`] and
+/// [`SLOW_MEAN`] means of the force over their lag.
+fn pair_rate_noise(noise: Option<(f64, f64)>) -> f64 {
+    noise.map_or(0.0, |(long_run, dt)| {
+        2.0 * mean_difference_variance(long_run, dt, PRE_MEAN, SLOW_MEAN).sqrt()
+            / (SLOW_MEAN - PRE_MEAN)
+    })
+}
+
+/// Two σ [N/s] of the window's slope: L·dt / Σ dt·(a − ā)² for white error.
+fn window_rate_noise(noise: Option<(f64, f64)>, spread: f64) -> f64 {
+    noise.map_or(0.0, |(long_run, dt)| 2.0 * (long_run * dt / spread).sqrt())
+}
+
+/// Sums of one block of the rate window, each sample weighted by its interval, ages a from
+/// now [s]: Σ dt, Σ dt·a, Σ dt·a², Σ dt·F, Σ dt·a·F.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RateBlock {
+    pub span: f64,
+    pub age: f64,
+    pub age_sq: f64,
+    pub force: f64,
+    pub age_force: f64,
+}
+
+impl RateBlock {
+    /// Every sample in the block grows `dt` older.
+    fn age_by(&mut self, dt: f64) {
+        self.age_sq += 2.0 * dt * self.age + dt * dt * self.span;
+        self.age += dt * self.span;
+        self.age_force += dt * self.force;
     }
-    let var = mean_difference_variance(observer.force_long_run_variance(), dt, PRE_MEAN, SLOW_MEAN);
-    2.0 * var.sqrt() / (SLOW_MEAN - PRE_MEAN)
+
+    fn add(&mut self, other: &RateBlock) {
+        self.span += other.span;
+        self.age += other.age;
+        self.age_sq += other.age_sq;
+        self.force += other.force;
+        self.age_force += other.age_force;
+    }
+}
+
+/// The least-squares slope of F̂_e over the last [`RATE_WINDOW`], kept as [`RATE_BLOCKS`]
+/// whole blocks and the one being filled (`blocks[0]`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RateWindow {
+    pub blocks: [RateBlock; RATE_BLOCKS + 1],
+}
+
+impl RateWindow {
+    /// Adds a sample held over `dt`.
+    pub fn add(&mut self, force: f64, dt: f64) {
+        if self.blocks[0].span >= RATE_WINDOW / RATE_BLOCKS as f64 * (1.0 - 1e-9) {
+            self.blocks.copy_within(0..RATE_BLOCKS, 1);
+            self.blocks[0] = RateBlock::default();
+        }
+        self.blocks.iter_mut().for_each(|b| b.age_by(dt));
+        let b = &mut self.blocks[0];
+        b.span += dt;
+        b.force += dt * force;
+    }
+
+    /// The slope dF/dt [N/s] over the window and the spread of its samples' times,
+    /// Σ dt·(a − ā)² [s³]; None below two samples.
+    pub fn slope(&self) -> Option<(f64, f64)> {
+        let mut s = RateBlock::default();
+        self.blocks.iter().for_each(|b| s.add(b));
+        if s.span <= 0.0 {
+            return None;
+        }
+        let spread = s.age_sq - s.age * s.age / s.span;
+        // Regressed on age, the slope is −dF/dt.
+        (spread > 0.0).then(|| (-(s.age_force - s.age * s.force / s.span) / spread, spread))
+    }
 }
 
 /// δ and F̂_e averaged since the ESO last settled at speed: plain means while that is shorter
 /// than their time constants (so nothing from before the stretch is mixed in), exponential
-/// after.
+/// after; and the rate window over the same stretch.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PreMean {
     pub delta: f64,
@@ -136,16 +232,30 @@ pub struct PreMean {
     pub sideslip_acceleration: f64,
     /// How long the means have run without a break [s].
     pub since: f64,
-    /// How long the rate test has held without a break [s].
+    /// How long the exponential pair's rate test has held without a break [s].
     pub steady_for: f64,
+    /// How long the window's rate test has held without a break, its window full [s].
+    pub window_steady_for: f64,
+    pub window: RateWindow,
 }
 
 impl PreMean {
-    /// Adds a sample; returns the pre-means (δ̄, F̄_e) once the slow mean spans
-    /// [`SLOW_MEAN`] and the force is steady ([`RATE_LIMIT`]).
-    /// `rate_noise` [N/s] widens the rate test by the rate's own noise where the ESO's
-    /// design says it is larger than the limit allows for (a held-input design, 0 otherwise).
-    pub fn add(&mut self, u: &Inputs, force: f64, dt: f64, rate_noise: f64) -> Option<(f64, f64)> {
+    /// Adds a sample; returns the pre-means (δ̄, F̄_e) once the force is steady
+    /// ([`RATE_LIMIT`]) by either rate test: the exponential pair's for [`STEADY_HOLD`], the
+    /// slow mean spanning [`SLOW_MEAN`], or the window's for [`WINDOW_HOLD`]. The pair
+    /// forgets a short transient (a turn-in at low speed) sooner, the window a slow settling
+    /// (the yaw at 80–110 km/h). `noise` ([`rate_noise`]) widens both tests by their rate's
+    /// own noise where the ESO's design says it is larger than the limit allows for.
+    pub fn add(
+        &mut self,
+        u: &Inputs,
+        force: f64,
+        dt: f64,
+        noise: Option<(f64, f64)>,
+    ) -> Option<(f64, f64)> {
+        if self.since == 0.0 {
+            self.window = RateWindow::default();
+        }
         self.since += dt;
         let w = dt / self.since.min(PRE_MEAN);
         self.delta += w * (u.front_wheel_angle - self.delta);
@@ -154,15 +264,26 @@ impl PreMean {
         self.sideslip_acceleration += w * (a - self.sideslip_acceleration);
         self.force_slow += dt / self.since.min(SLOW_MEAN) * (force - self.force_slow);
         let rate = (self.force - self.force_slow) / (SLOW_MEAN - PRE_MEAN);
+        self.window.add(force, dt);
         let cornering = self.sideslip_acceleration.abs() <= SIDESLIP_ACCELERATION_LIMIT
             && u.sideslip_angle.abs() <= SIDESLIP_LIMIT;
-        self.steady_for = if rate.abs() <= RATE_LIMIT + rate_noise {
+        self.steady_for = if rate.abs() <= RATE_LIMIT + pair_rate_noise(noise) {
             self.steady_for + dt
         } else {
             0.0
         };
-        (self.since >= SLOW_MEAN && self.steady_for >= STEADY_HOLD && cornering)
-            .then_some((self.delta, self.force))
+        let window_steady = self.since >= RATE_WINDOW
+            && self.window.slope().is_some_and(|(rate, spread)| {
+                rate.abs() <= RATE_LIMIT + window_rate_noise(noise, spread)
+            });
+        self.window_steady_for = if window_steady {
+            self.window_steady_for + dt
+        } else {
+            0.0
+        };
+        let steady = (self.since >= SLOW_MEAN && self.steady_for >= STEADY_HOLD)
+            || self.window_steady_for >= WINDOW_HOLD;
+        (steady && cornering).then_some((self.delta, self.force))
     }
 }
 
@@ -311,6 +432,14 @@ impl TableMonitor {
         v.f64(&mut self.pre_mean.sideslip_acceleration)?;
         v.f64(&mut self.pre_mean.since)?;
         v.f64(&mut self.pre_mean.steady_for)?;
+        v.f64(&mut self.pre_mean.window_steady_for)?;
+        for b in &mut self.pre_mean.window.blocks {
+            v.f64(&mut b.span)?;
+            v.f64(&mut b.age)?;
+            v.f64(&mut b.age_sq)?;
+            v.f64(&mut b.force)?;
+            v.f64(&mut b.age_force)?;
+        }
         if V::LOADING
             && !(self.weight >= 0.0
                 && self.weight_sq >= 0.0
@@ -320,7 +449,14 @@ impl TableMonitor {
                 && self.fitting_for >= 0.0
                 && !(self.checked && self.raised)
                 && self.pre_mean.since >= 0.0
-                && self.pre_mean.steady_for >= 0.0)
+                && self.pre_mean.steady_for >= 0.0
+                && self.pre_mean.window_steady_for >= 0.0
+                && self
+                    .pre_mean
+                    .window
+                    .blocks
+                    .iter()
+                    .all(|b| b.span >= 0.0 && b.age >= 0.0 && b.age_sq >= 0.0))
         {
             return Err(format!(
                 "estimator state: table monitor (weight {}, Σ squared weights {}, crossing for {} s) is unreachable",
