@@ -5,10 +5,9 @@
 //! (docs/method.md#table-monitor).
 //!
 //! Evidence is a sample where the car is at `minSpeed` or faster, the ESO force is
-//! quasi-static and steady ([`RATE_LIMIT`]), the car corners steadily
-//! ([`SIDESLIP_ACCELERATION_LIMIT`]: the table holds steady cornering), and at the
-//! pre-mean δ̄ ([`PRE_MEAN`]) every curve has data, their spread is
-//! at most `rackTableForceError` and the table's force is at least that error. Its residual
+//! quasi-static and steady ([`RATE_LIMIT`], by either of two rate tests), the car corners
+//! steadily ([`SIDESLIP_ACCELERATION_LIMIT`]: the table holds steady cornering), and at the
+//! pre-mean δ̄ ([`PRE_MEAN`]) every curve has data, their spread is at most `rackTableForceError` and the table's force is at least that error. Its residual
 //! r = sign(δ̄)·F̄_e − F̄ (F̄_e the pre-mean ESO force, F̄ the midpoint of the curves at
 //! (|δ̄|, v)) enters a mean weighted by F̄ and by an exponential
 //! forgetting over [`MEMORY`] of evidence time. The statistic is that mean over its 1-σ for
@@ -97,7 +96,7 @@ pub const SLOW_MEAN: f64 = 0.15;
 pub const RATE_WINDOW: f64 = 0.3;
 
 /// Blocks the rate window is kept in: the window is this many whole blocks and the one
-/// being filled (0.30–0.35 s), a few sums each, so the state has a fixed size whatever the
+/// being filled (0.30–0.35 s at 1 ms), a few sums each, so the state has a fixed size whatever the
 /// host step.
 pub const RATE_BLOCKS: usize = 6;
 
@@ -128,9 +127,9 @@ pub const STEADY_HOLD: f64 = SLOW_MEAN;
 /// Time [s] the window's rate test must hold, its window full: a third of the window. The
 /// windows it covers then span 0.4 s, and a slope passes at a turning point only while the
 /// window's middle is within limit / |F̈| of it, so the hold shuts out any oscillation with
-/// |F̈| above 2 · [`RATE_LIMIT`] / 0.1 s = 2000 N/s² (a double lane change's at 110 km/h is
-/// ≈ 6000); a ringing transient gets no weight only at the window's middle, and moves off it
-/// within a few samples.
+/// |F̈| above 2 · [`RATE_LIMIT`] / 0.1 s = 2000 N/s² (a double lane change at 110 km/h
+/// reaches 6000 on our plant, μ 0.2). A ringing transient has no weight in the slope only
+/// at the window's middle, and moves off it within a few samples.
 pub const WINDOW_HOLD: f64 = RATE_WINDOW / 3.0;
 
 /// The force's error for the rate tests, for a held-input ESO design: its long-run variance
@@ -649,5 +648,70 @@ mod tests {
         // A mismatch raises the flag and the check is gone.
         take(&mut m, 60.0, false, 1.0);
         assert!(m.raised && !m.checked);
+    }
+
+    /// The window's rate is the least-squares slope at any host step, and it forgets what
+    /// lies before the window.
+    #[test]
+    fn the_window_rate_is_the_slope_of_the_window_alone() {
+        for dt in [1.0e-3_f64, 5.0e-3, 20.0e-3] {
+            let mut w = RateWindow::default();
+            let n = (1.0 / dt).round() as usize;
+            for k in 0..n {
+                let t = k as f64 * dt;
+                // A 10 kN spike at 0.2 s, then a ramp of 200 N/s.
+                let spike = if (0.2..0.2 + 2.0 * dt).contains(&t) {
+                    1.0e4
+                } else {
+                    0.0
+                };
+                w.add(50.0 + 200.0 * t + spike, dt);
+            }
+            let (rate, spread) = w.slope().expect("a slope");
+            assert!((rate - 200.0).abs() < 1e-6, "dt {dt}: {rate} N/s");
+            // Σ dt·(a − ā)² of a window of 0.30–0.35 s: about its length³ / 12.
+            let len: f64 = w.blocks.iter().map(|b| b.span).sum();
+            let most = (RATE_BLOCKS + 1) as f64 * (RATE_WINDOW / RATE_BLOCKS as f64 + dt);
+            assert!(len >= RATE_WINDOW && len <= most, "{len} s");
+            assert!(
+                (spread / (len.powi(3) / 12.0) - 1.0).abs() < 0.1,
+                "{spread}"
+            );
+        }
+    }
+
+    /// The evidence gate after a turn-in at 110 km/h: the ESO force rings for 40 ms, then
+    /// settles on the yaw's time (0.15 s) from 60 N below the steady force, noise-free. The
+    /// true rate is below the limit 0.21 s after the turn-in (0.15 s · ln 4). The exponential
+    /// pair alone, its tail holding the settling's rise, gives evidence at 0.62 s; the window
+    /// passes once it lies past the steep part and holds: 0.5 s.
+    #[test]
+    fn a_settling_turn_in_is_evidence_soon_after_its_rate_falls_below_the_limit() {
+        let u = Inputs {
+            front_wheel_angle: 0.002,
+            vehicle_speed: 110.0 / 3.6,
+            ..Inputs::default()
+        };
+        let force = |s: f64| {
+            if s < 0.0 {
+                0.0
+            } else if s < 0.04 {
+                1000.0 * (2.0 * std::f64::consts::PI * s / 0.02).sin()
+            } else {
+                114.0 - 60.0 * (-s / 0.15).exp()
+            }
+        };
+        let mut m = PreMean::default();
+        let (mut broken, mut first) = (false, None);
+        for k in 0..3000 {
+            let s = (k + 1) as f64 * DT - 1.0;
+            let steady = m.add(&u, force(s), DT, None).is_some();
+            broken |= s >= 0.0 && !steady;
+            if broken && steady && first.is_none() {
+                first = Some(s);
+            }
+        }
+        let s = first.expect("evidence after the turn-in");
+        assert!(s <= 0.55, "evidence {s} s after the turn-in");
     }
 }
