@@ -7,7 +7,8 @@
 //! Evidence is a sample where the car is at `minSpeed` or faster, the ESO force is
 //! quasi-static and steady ([`RATE_LIMIT`], by either of two rate tests), the car corners
 //! steadily ([`SIDESLIP_ACCELERATION_LIMIT`]: the table holds steady cornering), and at the
-//! pre-mean δ̄ ([`PRE_MEAN`]) every curve has data, their spread is at most `rackTableForceError` and the table's force is at least that error. Its residual
+//! pre-mean δ̄ ([`PRE_MEAN`]) every curve has data, their spread is at most
+//! `rackTableForceError` and the table's force is at least that error. Its residual
 //! r = sign(δ̄)·F̄_e − F̄ (F̄_e the pre-mean ESO force, F̄ the midpoint of the curves at
 //! (|δ̄|, v)) enters a mean weighted by F̄ and by an exponential
 //! forgetting over [`MEMORY`] of evidence time. The statistic is that mean over its 1-σ for
@@ -96,8 +97,8 @@ pub const SLOW_MEAN: f64 = 0.15;
 pub const RATE_WINDOW: f64 = 0.3;
 
 /// Blocks the rate window is kept in: the window is this many whole blocks and the one
-/// being filled (0.30–0.35 s at 1 ms), a few sums each, so the state has a fixed size whatever the
-/// host step.
+/// being filled (0.30–0.35 s at 1 ms), a few sums each, so the state has a fixed size
+/// whatever the host step.
 pub const RATE_BLOCKS: usize = 6;
 
 /// Largest |dF̂_e/dt| [N/s] at which the car counts as in steady state. The table holds the
