@@ -125,13 +125,16 @@ pub const SIDESLIP_LIMIT: f64 = 0.05;
 /// the force leads δ, put it at 10 on the brush plant's own.
 pub const STEADY_HOLD: f64 = SLOW_MEAN;
 
-/// Time [s] the window's rate test must hold, its window full: a third of the window. The
-/// windows it covers then span 0.4 s, and a slope passes at a turning point only while the
-/// window's middle is within limit / |F̈| of it, so the hold shuts out any oscillation with
-/// |F̈| above 2 · [`RATE_LIMIT`] / 0.1 s = 2000 N/s² (a double lane change at 110 km/h
-/// reaches 6000 on our plant, μ 0.2). A ringing transient has no weight in the slope only
-/// at the window's middle, and moves off it within a few samples.
-pub const WINDOW_HOLD: f64 = RATE_WINDOW / 3.0;
+/// Time [s] the window's rate test must hold, its window full: half the window, as the
+/// pair's [`STEADY_HOLD`]. The windows it covers then span 0.45 s, and a slope passes at a
+/// turning point only while the window's middle is within limit / |F̈| of it, so the hold
+/// shuts out any oscillation with |F̈| above 2 · [`RATE_LIMIT`] / 0.15 s ≈ 1300 N/s² (a
+/// double lane change at 110 km/h reaches 6000 on our plant, μ 0.2). A third of the window
+/// let in 9 samples at the friction limit of the brush plant's double lane change (μ 0.5,
+/// 110 km/h), where the force flattens while δ moves on: z 2.64 on its own table (9 ms of
+/// evidence, the flag needs 0.2 s). A ringing transient has no weight in the slope only at
+/// the window's middle, and moves off it within a few samples.
+pub const WINDOW_HOLD: f64 = 0.5 * RATE_WINDOW;
 
 /// The force's error for the rate tests, for a held-input ESO design: its long-run variance
 /// and the sample interval (None for any other design: the limit's own allowance, ≈ 25 N/s
@@ -685,7 +688,7 @@ mod tests {
     /// settles on the yaw's time (0.15 s) from 60 N below the steady force, noise-free. The
     /// true rate is below the limit 0.21 s after the turn-in (0.15 s · ln 4). The exponential
     /// pair alone, its tail holding the settling's rise, gives evidence at 0.62 s; the window
-    /// passes once it lies past the steep part and holds: 0.5 s.
+    /// passes once it lies past the steep part and holds: 0.55 s.
     #[test]
     fn a_settling_turn_in_is_evidence_soon_after_its_rate_falls_below_the_limit() {
         let u = Inputs {
@@ -713,6 +716,6 @@ mod tests {
             }
         }
         let s = first.expect("evidence after the turn-in");
-        assert!(s <= 0.55, "evidence {s} s after the turn-in");
+        assert!(s <= 0.58, "evidence {s} s after the turn-in");
     }
 }
