@@ -210,16 +210,8 @@ impl Estimator {
         };
         self.monitor
             .observe(p, &self.table, &self.observer, u, force, dt);
-        // A held-input design's force noise leaves the monitor too weak to find another car's
-        // table before the rack μ is used: there the table must be checked first
-        // (docs/method.md#held-input).
-        let check_required = p.rack_table_check || self.observer.held_design();
-        let rack_valid = validity::rack_trusted(
-            rack_valid,
-            self.monitor.suspect(),
-            self.monitor.checked,
-            check_required,
-        );
+        let rack_valid =
+            validity::rack_trusted(rack_valid, &self.monitor, self.observer.held_design(), p);
         let weighting = self.selector.weigh(u.front_wheel_angle.abs(), p);
         self.outputs = self.publish(weighting, aukf_valid, rack_valid);
         self.outputs

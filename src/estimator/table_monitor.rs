@@ -337,8 +337,8 @@ pub fn evidence(
 }
 
 impl TableMonitor {
-    /// Takes this sample's evidence, if any, and returns whether the flag is raised. The
-    /// pre-means run while the car is at `minSpeed` or faster (below it the tire's
+    /// Takes this sample's evidence, if any ([`TableMonitor::raised`] and
+    /// [`TableMonitor::suspect`] read the outcome). The pre-means run while the car is at `minSpeed` or faster (below it the tire's
     /// relaxation time makes the force lag the table) and the ESO is settled; evidence also
     /// needs the ESO force to be quasi-static. A brief lapse of the quasi-static test (an
     /// innovation burst) does not restart the means: their rate test covers a moving force.
@@ -350,17 +350,17 @@ impl TableMonitor {
         u: &Inputs,
         force: f64,
         dt: f64,
-    ) -> bool {
+    ) {
         let v = u.vehicle_speed;
         if !(v >= p.min_speed && observer.settled()) {
             self.pre_mean.since = 0.0;
-            return self.raised;
+            return;
         }
         let steady = self.pre_mean.add(u, force, dt, rate_noise(observer, dt));
         let Some((delta, force)) =
             steady.filter(|_| validity::rack_usable(v, observer.quasi_static()))
         else {
-            return self.raised;
+            return;
         };
         if let Some(e) = evidence(p, table, v, delta, force) {
             self.update(
@@ -371,7 +371,6 @@ impl TableMonitor {
                 dt,
             );
         }
-        self.raised
     }
 
     /// The table is suspect: the flag is raised, or |z| is past [`RAISE_AT`] and has not yet

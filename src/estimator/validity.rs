@@ -6,6 +6,7 @@
 use super::fusion::Source;
 use super::params::Params;
 use super::signals::Inputs;
+use super::table_monitor::TableMonitor;
 
 /// Limits beyond which an input is treated as garbage, not as a driving state: |δ| > 1 rad,
 /// |v| > 100 m/s, |a| > 50 m/s², |r| > 10 rad/s, |β| > 1 rad, |ω| > 1000 rad/s,
@@ -150,16 +151,19 @@ pub fn rack_usable(vehicle_speed: f64, quasi_static: bool) -> bool {
     vehicle_speed >= 0.0 && quasi_static
 }
 
-/// The rack μ counts only while the table monitor does not suspect the table, and, where
-/// `check_required`, only once the monitor has checked the table against the car
-/// (docs/method.md#table-monitor).
+/// The rack μ counts only while the table monitor does not suspect the table, and, with
+/// `rackTableCheck` or under a held-input ESO design, only once the monitor has checked the
+/// table against the car (docs/method.md#table-monitor): a held-input design's force noise
+/// leaves the monitor too weak to find another car's table before the rack μ is used
+/// (docs/method.md#held-input).
 pub fn rack_trusted(
     supported: bool,
-    table_suspect: bool,
-    table_checked: bool,
-    check_required: bool,
+    monitor: &TableMonitor,
+    held_design: bool,
+    p: &Params,
 ) -> bool {
-    supported && !table_suspect && (table_checked || !check_required)
+    let check_required = p.rack_table_check || held_design;
+    supported && !monitor.suspect() && (monitor.checked || !check_required)
 }
 
 /// Two valid sources that differ by more than this many σ of their difference contradict
