@@ -53,6 +53,11 @@ def fmt_row(r: dict, base: dict | None) -> str:
     return "| " + " | ".join([r["name"]] + cells + b) + " |"
 
 
+def step_label(h: float, torque: str) -> str:
+    """A host step, and the torque input where it is the interval mean."""
+    return f"{h * 1e3:g} ms" + (", mean torque" if torque == "mean" else "")
+
+
 def sets(rows: list) -> list:
     """(label, rows) of the report's totals: per plant, its own table per sensor set and host
     step, then the other plant's table."""
@@ -60,14 +65,14 @@ def sets(rows: list) -> list:
     for p in dict.fromkeys(r["plant"] for r in rows):
         mine = [r for r in rows if r["plant"] == p and r["table"] == p]
         for sensors in dict.fromkeys(r["sensors"] for r in mine):
-            for h in sorted({r["host_step"] for r in mine if r["sensors"] == sensors}):
-                sub = [r for r in mine if r["sensors"] == sensors and r["host_step"] == h]
-                out.append((f"{p}, own table, {sensors}, {h * 1e3:g} ms", sub))
+            for h, tq in sorted({(r["host_step"], rb.torque(r)) for r in mine if r["sensors"] == sensors}):
+                sub = [r for r in mine if r["sensors"] == sensors and r["host_step"] == h and rb.torque(r) == tq]
+                out.append((f"{p}, own table, {sensors}, {step_label(h, tq)}", sub))
         for t in dict.fromkeys(r["table"] for r in rows if r["plant"] == p and r["table"] != p):
             theirs = [r for r in rows if r["plant"] == p and r["table"] == t]
-            for h in sorted({r["host_step"] for r in theirs}):
-                out.append((f"{p}, table of {t} (wrong), {h * 1e3:g} ms",
-                            [r for r in theirs if r["host_step"] == h]))
+            for h, tq in sorted({(r["host_step"], rb.torque(r)) for r in theirs}):
+                out.append((f"{p}, table of {t} (wrong), {step_label(h, tq)}",
+                            [r for r in theirs if r["host_step"] == h and rb.torque(r) == tq]))
     return out
 
 
@@ -94,10 +99,10 @@ def agreement_lines(rows: list, base_rows: dict) -> list:
              f"runs beyond {rb.AGREE_STEADY:g} pt / {rb.AGREE_VALID:g} pt | of which the 1 ms twin validates "
              "(≥ 10 %): runs / beyond | baseline: runs beyond |",
              "|---|---|---|---|---|---|---|"]
-    base = {a["host_step"]: a for a in rb.agreement_table(list(base_rows.values()))}
+    base = {(a["host_step"], a["torque"]): a for a in rb.agreement_table(list(base_rows.values()))}
     for a in rb.agreement_table(rows):
-        b = base.get(a["host_step"])
-        lines.append(f"| {a['host_step'] * 1e3:g} ms | {a['runs']} | {a['max_d_steady']:.2f} | "
+        b = base.get((a["host_step"], a["torque"]))
+        lines.append(f"| {step_label(a['host_step'], a['torque'])} | {a['runs']} | {a['max_d_steady']:.2f} | "
                      f"{a['max_d_valid']:.1f} | {a['beyond']} | {a['validating']} / {a['validating_beyond']} | "
                      f"{'' if b is None else b['beyond']} |")
     return lines
@@ -111,14 +116,14 @@ def criteria_lines(rows: list, base_rows: dict) -> list:
     lines = [f"- Valid samples more than 10 % off (outside the detection window): {sum(r['violations'] for r in done)} "
              f"in {len(bad)} of {len(done)} runs ({sum(r['violations'] for r in own)} with the plant's own table, "
              f"{sum(r['violations'] for r in wrong)} with the other's)."]
-    for h in sorted({r["host_step"] for r in wrong if "mismatch_time" in r}):
-        at = [r for r in wrong if r["host_step"] == h]
+    for h, tq in sorted({(r["host_step"], rb.torque(r)) for r in wrong if "mismatch_time" in r}):
+        at = [r for r in wrong if r["host_step"] == h and rb.torque(r) == tq]
         # The lead-in, and so small-angle driving, starts at rb.STRAIGHT in every run.
         soon = sum(r["mismatch_time"] <= rb.STRAIGHT + 1.0 for r in at)
         times = sorted(r["mismatch_time"] - rb.STRAIGHT for r in at if r["mismatch_time"] == r["mismatch_time"])
         when = (f" ({times[0]:.2f}–{times[-1]:.2f} s after the lead-in starts, median {times[len(times) // 2]:.2f} s)"
                 if times else "")
-        lines.append(f"- Wrong table, {h * 1e3:g} ms: `tableMismatch` raised within 1 s of small-angle driving "
+        lines.append(f"- Wrong table, {step_label(h, tq)}: `tableMismatch` raised within 1 s of small-angle driving "
                      f"in {soon} of {len(at)} runs, at all in {len(times)}{when}.")
     if own and "mismatch_time" in own[0]:
         raised = sum(r["mismatch_time"] == r["mismatch_time"] for r in own)
@@ -128,7 +133,8 @@ def criteria_lines(rows: list, base_rows: dict) -> list:
     agree = rb.agreement_table(rows)
     if agree:
         lines.append("- Host-step agreement: runs beyond the limits per host step "
-                     + ", ".join(f"{a['host_step'] * 1e3:g} ms {a['beyond']} of {a['runs']}" for a in agree) + ".")
+                     + ", ".join(f"{step_label(a['host_step'], a['torque'])} {a['beyond']} of {a['runs']}"
+                                 for a in agree) + ".")
     ours = [r for r in own if r["plant"] == "ours" and r["sensors"] == "hil" and r["host_step"] == 1e-3]
     base = [base_rows[r["name"]] for r in ours if r["name"] in base_rows and "error" not in base_rows[r["name"]]]
     if base:

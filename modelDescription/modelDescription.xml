@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{0bca9b57-9d7a-dd01-d269-894932ecdf6a}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{5ef5c9ea-9316-1cb3-b829-273ae0a78f7d}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -433,10 +433,14 @@
       <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 91 -->
+    <ScalarVariable name="motorTorqueIntervalMean" valueReference="1064" description="True: motorTorque is the mean motor torque over the interval since the previous sample (an average over the communication step before the FMU, or an ECU&apos;s filtered current signal), and the ESO predicts each interval with it. False (default): motorTorque is an instantaneous sample, held over the next interval. The actuator&apos;s controller moves T_m at every one of its ticks; a held instantaneous sample misses the rest of the interval, which at host steps of 5-20 ms leaves the rack force too noisy to validate, while the interval mean keeps it close to the 1 ms result (docs/method.md#held-input, Interval-mean torque)." causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 92 -->
     <ScalarVariable name="rackTableFile" valueReference="2000" description="Rack-force table: empty for resources/rack_table.json, else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>
-    <!-- index 92 -->
+    <!-- index 93 -->
     <ScalarVariable name="tireFile" valueReference="2001" description="Magic Formula .tir file read when tireModel = 1: empty for resources/paper_car.tir (the paper&apos;s car), else a path (relative to the FMU&apos;s resources folder) or file: URI." causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>

@@ -22,7 +22,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use test_kit::rack::CurveFamily;
 use RoadAdhesionEstimator::estimator::mu_change::REARM_TIME;
-use RoadAdhesionEstimator::estimator::rack_mu::MIN_SPAN;
+use RoadAdhesionEstimator::estimator::rack_mu::averaging_time;
 
 const TS: f64 = 0.001;
 const MU_MIN: f64 = 0.05;
@@ -192,7 +192,7 @@ fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
             .observer()
             .design()
             .time_constant();
-    let recovery = s.f.real("recoveryTime").max(eso_settle) + REARM_TIME + MIN_SPAN + TS;
+    let recovery = s.f.real("recoveryTime").max(eso_settle) + REARM_TIME + averaging_time(TS) + TS;
     let recovery_ticks = (recovery / TS).ceil() as usize;
 
     let mut garbage_ticks = 0;

@@ -19,6 +19,7 @@ import csv
 import os
 import shutil
 import tempfile
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -149,15 +150,20 @@ class Estimator:
 
 def run_scenario(fmu_path: str, plant: PlantProtocol, scenario: Scenario, step: float = 1e-3,
                  parameters: dict | None = None, csv_path: str | None = None,
-                 host_step: float | None = None) -> Results:
+                 host_step: float | None = None, torque: str = "sample") -> Results:
     """Run `scenario` on `plant` with the estimator FMU in the loop; optionally write CSV.
 
     Returns a `Results` whose truth/inputs/outputs are dicts of numpy arrays, one sample per
     plant step (outputs logged after the doStep that consumed the sample's inputs).
     `host_step` (a multiple of `step`, default `step`): the FMU's communication step. The plant
     still runs at `step`; the FMU sees every `host_step / step`-th measurement, held by the host
-    in between, like a slower host (Simulink block rate) on the same car.
+    in between, like a slower host (Simulink block rate) on the same car. `torque="mean"`: the
+    host hands `motorTorque` as the mean of the plant's samples over the interval the sample
+    ends (an average before the FMU, for `motorTorqueIntervalMean`); the other signals stay
+    instantaneous samples.
     """
+    if torque not in ("sample", "mean"):
+        raise ValueError(f"torque: {torque!r} (sample | mean)")
     import time as _time
 
     t0 = _time.perf_counter()
@@ -169,11 +175,14 @@ def run_scenario(fmu_path: str, plant: PlantProtocol, scenario: Scenario, step: 
     try:
         plant.reset(scenario, step)
         truth_rows, in_rows, out_rows = [], [], []
+        torques = deque(maxlen=every)
         for k in range(n):
             t = k * step
             meas = plant.sensors()
+            torques.append(meas["motorTorque"])
             if k % every == 0:
-                reals, ints, bools = est.step(t, every * step, meas)
+                sample = meas if torque == "sample" else {**meas, "motorTorque": sum(torques) / len(torques)}
+                reals, ints, bools = est.step(t, every * step, sample)
             truth_rows.append(plant.truth())
             in_rows.append(meas)
             out_rows.append(list(reals) + [float(i) for i in ints] + [1.0 if b else 0.0 for b in bools])

@@ -81,13 +81,17 @@ class Case:
     sensors: str = "hil"
     host_step: float = 1e-3
     table: str | None = None  # plant whose table is used; None: the plant's own
+    # How the host hands the motor torque: "sample" (instantaneous, held) or "mean" (its mean
+    # over the host interval, with `motorTorqueIntervalMean`).
+    torque: str = "sample"
 
     @property
     def name(self) -> str:
         """File-name-safe identifier of the case."""
         t = "" if self.table in (None, self.plant) else f"_table-{self.table}"
+        m = "" if self.torque == "sample" else f"_t{self.torque}"
         return (f"{self.plant}_{self.speed:g}kmh_mu-{self.road}_{self.manoeuvre}_{self.sensors}"
-                f"_h{self.host_step * 1e3:g}ms{t}")
+                f"_h{self.host_step * 1e3:g}ms{m}{t}")
 
     @property
     def wrong_table(self) -> bool:
@@ -189,6 +193,8 @@ def fmu_parameters(case: Case, plant: PlantProtocol, tables: dict | None = None)
         params["rackTableFile"] = str(tables[name])
     elif name != "ours":
         params["rackTableFile"] = str(TABLES[name])
+    if case.torque == "mean":
+        params["motorTorqueIntervalMean"] = True
     return params
 
 
@@ -239,7 +245,7 @@ def evaluate(case: Case, res: Results) -> dict:
 def _case_row(case: Case) -> dict:
     return dict(name=case.name, plant=case.plant, speed=case.speed, road=case.road,
                 manoeuvre=case.manoeuvre, sensors=case.sensors, host_step=case.host_step,
-                table=case.table or case.plant)
+                table=case.table or case.plant, torque=case.torque)
 
 
 def run(case: Case, fmu_path: str, tables: dict | None = None, overrides: dict | None = None) -> dict:
@@ -256,7 +262,8 @@ def run(case: Case, fmu_path: str, tables: dict | None = None, overrides: dict |
     sc = scenario(case, plant)
     params = {**fmu_parameters(case, plant, tables), **(overrides or {})}
     try:
-        res = run_scenario(fmu_path, plant, sc, 1e-3, params, host_step=case.host_step)
+        res = run_scenario(fmu_path, plant, sc, 1e-3, params, host_step=case.host_step,
+                           torque=case.torque)
     except FMICallException as e:
         table = params.get("rackTableFile", "the shipped table")
         return dict(_case_row(case), error=f"{e} (table: {table})", cpu=time.process_time() - c0)
@@ -268,6 +275,8 @@ def run(case: Case, fmu_path: str, tables: dict | None = None, overrides: dict |
 # --- the campaign ----------------------------------------------------------------------------
 
 ROADS = tuple(f"{m:g}" for m in MUS) + tuple(MU_STEPS)
+# The motor torque as the host hands it at a held host step (`Case.torque`).
+TORQUES = ("sample", "mean")
 # Speeds of the sensor-set and host-step runs (all four with `full`).
 SUB_SPEEDS = (30, 80)
 
@@ -275,10 +284,11 @@ SUB_SPEEDS = (30, 80)
 def cases(plants: tuple[str, ...] | None = None, full: bool = False) -> list[Case]:
     """The campaign. Per plant, with its own table: the whole grid (speed × road × manoeuvre)
     with `hil` sensors at 1 ms; `sim` and 3× `hil` actuator noise at 1 ms and the host steps
-    2, 5, 10 and 20 ms on the grid at `SUB_SPEEDS` (all speeds with `full`). With the other
-    plant's table: every speed, constant road and manoeuvre (μ steps too with `full`) at 1 ms,
-    and the `SUB_SPEEDS` grid's constant roads at each held host step.
-    Each case runs once: no set repeats another's (plant, table, sensors, host step)."""
+    2, 5, 10 and 20 ms on the grid at `SUB_SPEEDS` (all speeds with `full`), each with the
+    torque sampled and as its interval mean. With the other plant's table: every speed,
+    constant road and manoeuvre (μ steps too with `full`) at 1 ms, and the `SUB_SPEEDS` grid's
+    constant roads at each held host step, both torque inputs.
+    Each case runs once: no set repeats another's (plant, table, sensors, host step, torque)."""
     plants = plants or available_plants()
     out = []
     for plant in plants:
@@ -287,15 +297,15 @@ def cases(plants: tuple[str, ...] | None = None, full: bool = False) -> list[Cas
         sub = grid if full else [g for g in grid if g[0] in SUB_SPEEDS]
         for sensors in ("sim", "hil3x"):
             out += [Case(plant, v, r, m, sensors) for v, r, m in sub]
-        for h in HOST_STEPS[1:]:
-            out += [Case(plant, v, r, m, "hil", h) for v, r, m in sub]
+        for tq, h in ((tq, h) for tq in TORQUES for h in HOST_STEPS[1:]):
+            out += [Case(plant, v, r, m, "hil", h, torque=tq) for v, r, m in sub]
         roads = ROADS if full else tuple(r for r in ROADS if r not in MU_STEPS)
         for other in (p for p in plants if p != plant):
             out += [Case(plant, v, r, m, "hil", 1e-3, other)
                     for v in SPEEDS for r in roads for m in MANOEUVRES]
             # A held host step weakens the table monitor's test: the wrong table at each one.
-            out += [Case(plant, v, r, m, "hil", h, other)
-                    for h in HOST_STEPS[1:] for v, r, m in sub if r in roads]
+            out += [Case(plant, v, r, m, "hil", h, other, tq)
+                    for tq in TORQUES for h in HOST_STEPS[1:] for v, r, m in sub if r in roads]
     for plant in table_less_plants():
         out += [Case(plant, v, r, "steps", "hil", 1e-3, "ours")
                 for v in SPEEDS for r in ROADS if r not in MU_STEPS]
@@ -331,8 +341,14 @@ def _twin_key(r: dict) -> tuple:
     return (r["plant"], r["speed"], r["road"], r["manoeuvre"], r["sensors"], r["table"])
 
 
+def torque(row: dict) -> str:
+    """How the run's host handed the motor torque (rows before the option: "sample")."""
+    return row.get("torque", "sample")
+
+
 def host_step_agreement(rows: list) -> list:
-    """Each host-step run with the plant's own table against its 1 ms twin: Δ steady-state
+    """Each host-step run with the plant's own table against its 1 ms twin (an instantaneous
+    torque: at 1 ms the interval mean is the sample): Δ steady-state
     error [points], Δ valid share [points], and the twin's valid share. (With another car's
     table the promise is the flag and no wrong valid sample, not agreement.)"""
     own = [r for r in ok(rows) if r["table"] == r["plant"]]
@@ -342,25 +358,27 @@ def host_step_agreement(rows: list) -> list:
         b = base.get(_twin_key(r))
         if r["host_step"] == 1e-3 or b is None:
             continue
-        out.append(dict(name=r["name"], host_step=r["host_step"], twin_valid=b["valid_share"],
+        out.append(dict(name=r["name"], host_step=r["host_step"], torque=torque(r),
+                        twin_valid=b["valid_share"],
                         d_steady=100.0 * (r["steady_err"] - b["steady_err"]),
                         d_valid=100.0 * (r["valid_share"] - b["valid_share"])))
     return out
 
 
 def agreement_table(rows: list) -> list:
-    """Per host step: runs, max |Δ| of steady error and valid share, runs beyond the stated
-    limits, and the same over the runs whose 1 ms twin validates (valid share ≥ 10 %)."""
+    """Per torque input and host step: runs, max |Δ| of steady error and valid share, runs
+    beyond the stated limits, and the same over the runs whose 1 ms twin validates (valid
+    share ≥ 10 %)."""
     agree = host_step_agreement(rows)
     out = []
-    for h in HOST_STEPS[1:]:
-        a = [x for x in agree if x["host_step"] == h]
+    for tq, h in ((tq, h) for tq in TORQUES for h in HOST_STEPS[1:]):
+        a = [x for x in agree if x["host_step"] == h and x["torque"] == tq]
         if not a:
             continue
         beyond = [x for x in a if abs(x["d_steady"]) > AGREE_STEADY or abs(x["d_valid"]) > AGREE_VALID]
         validating = [x for x in a if x["twin_valid"] >= 0.1]
         out.append(dict(
-            host_step=h, runs=len(a),
+            host_step=h, torque=tq, runs=len(a),
             max_d_steady=max(abs(x["d_steady"]) for x in a),
             max_d_valid=max(abs(x["d_valid"]) for x in a),
             beyond=len(beyond), validating=len(validating),

@@ -248,12 +248,10 @@ pub fn fit(
     }
 }
 
-/// The rack μ's averaging time [s] ([`super::rack_mu::AVERAGING_TIME`]): the scatter is
-/// that of a force mean like the rack μ's.
-const FAST: f64 = super::rack_mu::AVERAGING_TIME;
-
-/// The reference mean's time [s]: ten averaging times, so its own scatter is small.
-const SLOW: f64 = 1.0;
+/// The reference mean's time, in averaging times of the rack μ
+/// ([`super::rack_mu::averaging_time`], the fast mean's: the scatter is that of a force mean
+/// like the rack μ's): ten, so its own scatter is small.
+const SLOW_OVER_FAST: f64 = 10.0;
 
 /// Largest learned scatter ratio (a loaded state beyond it is refused).
 const MAX_SCATTER_RATIO: f64 = 1.0e4;
@@ -314,18 +312,20 @@ impl ForceScatter {
         if self.since == 0.0 {
             (self.fast, self.slow) = (force, force);
         }
-        self.fast += dt / (FAST + dt) * (force - self.fast);
-        self.slow += dt / (SLOW + dt) * (force - self.slow);
+        let fast = super::rack_mu::averaging_time(dt);
+        let slow = SLOW_OVER_FAST * fast;
+        self.fast += dt / (fast + dt) * (force - self.fast);
+        self.slow += dt / (slow + dt) * (force - self.slow);
         self.since += dt;
-        if self.since < SLOW || learning_time <= 0.0 {
+        if self.since < slow || learning_time <= 0.0 {
             return;
         }
-        let predicted = mean_difference_variance(long_run, dt, FAST, SLOW);
+        let predicted = mean_difference_variance(long_run, dt, fast, slow);
         let observed = (self.fast - self.slow).powi(2) / predicted;
         // An envelope: it rises within an averaging time and decays over the learning
         // time, so the rare long excursions of a random-walk error are not averaged away.
         let t = if observed > self.ratio {
-            FAST
+            fast
         } else {
             learning_time
         };

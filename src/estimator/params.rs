@@ -171,6 +171,9 @@ params! {
 
     // --- Held host samples (appended: earlier value references stay stable) ---
     eso_held_input: bool = true; "esoHeldInput", Boolean, "", false, [0.0, 1.0], "True (default): at a host step longer than internalStepSize the ESO design allows for the motor torque the host did not hand over (learned from the held samples), so the rack path can validate at held host steps; there the rack mu also waits until the table monitor has checked the table against the car, as with rackTableCheck, because the held torque leaves the monitor too weak to flag another car's table in time (docs/method.md#held-input). False: the sensor-noise design at every host step, under which the rack path rarely validates beyond 1 ms. No effect at a 1 ms host step.";
+
+    // --- Motor torque timing (appended: earlier value references stay stable) ---
+    motor_torque_interval_mean: bool = false; "motorTorqueIntervalMean", Boolean, "", false, [0.0, 1.0], "True: motorTorque is the mean motor torque over the interval since the previous sample (an average over the communication step before the FMU, or an ECU's filtered current signal), and the ESO predicts each interval with it. False (default): motorTorque is an instantaneous sample, held over the next interval. The actuator's controller moves T_m at every one of its ticks; a held instantaneous sample misses the rest of the interval, which at host steps of 5-20 ms leaves the rack force too noisy to validate, while the interval mean keeps it close to the 1 ms result (docs/method.md#held-input, Interval-mean torque).";
 }
 
 impl Params {

@@ -20,10 +20,23 @@ use super::validity;
 /// change of road, and the ESO itself needs 46 ms to count as settled after a transient.
 pub const AVERAGING_TIME: f64 = 0.1;
 
-/// A restarted mean counts only once it spans this long [s], the whole averaging time:
-/// before, a few correlated ESO samples are most of it, and its σ rests on the ESO design's
-/// one-sample noise alone (docs/method.md#mu-change).
-pub const MIN_SPAN: f64 = AVERAGING_TIME;
+/// Fewest samples the averaging time spans: at a 20 ms host 0.1 s is 5 samples, and the σ
+/// of so short a mean, resting on the design's variances, read half the error seen
+/// (docs/method.md#rack-averaging).
+pub const MIN_SAMPLES: f64 = 20.0;
+
+/// The averaging time [s] at sample interval `dt`: [`AVERAGING_TIME`], or [`MIN_SAMPLES`]
+/// intervals at a host step beyond 5 ms. A restarted mean counts only once it spans the
+/// whole of it: before, a few correlated ESO samples are most of it, and its σ rests on the
+/// ESO design's one-sample noise alone (docs/method.md#mu-change).
+pub fn averaging_time(dt: f64) -> f64 {
+    let samples = MIN_SAMPLES * dt;
+    if samples > AVERAGING_TIME * (1.0 + 1.0e-6) {
+        samples
+    } else {
+        AVERAGING_TIME
+    }
+}
 
 /// Largest σ a loaded state may carry (see `visit_state`).
 const MAX_STD: f64 = 1.0e3;
@@ -88,7 +101,7 @@ impl RackMuAverage {
         table_error: f64,
         dt: f64,
     ) {
-        let w = dt / (self.since + dt).min(AVERAGING_TIME);
+        let w = dt / (self.since + dt).min(averaging_time(dt));
         (self.mu, self.weight_sq) = mu_change::mean_update(self.mu, self.weight_sq, mu, w);
         self.since += dt;
         // Correlated noise: a mean keeps long-run variance × Σw², but never more than one
@@ -144,7 +157,7 @@ impl RackMuAverage {
                     self.since = 0.0;
                 }
                 self.update(mu, dmu_dforce, var, long_run, p.rack_table_force_error, dt);
-                !self.jump.rearming() && self.since >= MIN_SPAN
+                !self.jump.rearming() && self.since >= averaging_time(dt)
             }
             TableInversion::NotIdentifiable => {
                 self.interrupt();

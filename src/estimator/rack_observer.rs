@@ -361,6 +361,8 @@ pub struct RackForceObserver {
     learning_time: f64,
     /// `esoHeldInput`: whether held intervals learn the held torque's error.
     held_input: bool,
+    /// `motorTorqueIntervalMean`: a sample's T_m is the mean over the interval it ends.
+    torque_is_mean: bool,
     limits: QuasiStaticLimits,
     design: ObserverDesign,
     /// The design of the interval used before `design`'s: a host whose samples alternate
@@ -368,7 +370,8 @@ pub struct RackForceObserver {
     spare: ObserverDesign,
     /// Predicted state x̂⁻ at the last sample.
     x_prior: StateVector,
-    /// T_m of the last sample, held until the next one (zero-order hold).
+    /// T_m of the last sample, held until the next one (zero-order hold) unless the samples
+    /// are interval means.
     last_torque: f64,
     /// Filtered state x̂⁺ of the last sample.
     x_post: StateVector,
@@ -397,6 +400,7 @@ impl RackForceObserver {
             tick: dt,
             learning_time: p.eso_noise_learning_time,
             held_input: p.eso_held_input,
+            torque_is_mean: p.motor_torque_interval_mean,
             limits: QuasiStaticLimits::from_params(p),
             x_prior: StateVector::zeros(),
             last_torque: 0.0,
@@ -502,7 +506,8 @@ impl RackForceObserver {
     }
 
     /// One sample, `dt` after the previous one: predicts over `dt` with the previous T_m
-    /// held, then corrects with (θ_m, X_r). Returns the filtered rack force F̂_e [N].
+    /// held (or, with `motorTorqueIntervalMean`, with this sample's T_m, the interval's mean
+    /// torque), then corrects with (θ_m, X_r). Returns the filtered rack force F̂_e [N].
     ///
     /// The prediction runs at the sample, not after it, because the time to the next sample
     /// is only known when it arrives (a host's held samples, docs/method.md).
@@ -516,7 +521,12 @@ impl RackForceObserver {
         self.learn_held_torque(motor_torque, dt);
         self.use_design(dt);
         if self.synced {
-            self.x_prior = self.design.phi * self.x_post + self.design.gamma * self.last_torque;
+            let input = if self.torque_is_mean {
+                motor_torque
+            } else {
+                self.last_torque
+            };
+            self.x_prior = self.design.phi * self.x_post + self.design.gamma * input;
         } else {
             // Start (or restart after held input) from the measured positions, at rest,
             // keeping the last force so the output does not jump.
