@@ -2,7 +2,8 @@
 //! the synthetic actuator of `test_kit::actuator`: the actuator's controller runs at the 1 ms
 //! tick and its torque carries a fast, white dither (the SbW loop's response to its sensor
 //! noise: 0.095 and 0.17 N·m RMS per tick on the two roadsim plants); the host hands the ESO
-//! every n-th tick's sample and holds it in between.
+//! every n-th tick's sample and holds it in between, or (`motorTorqueIntervalMean`) the mean
+//! torque of the n ticks the sample ends.
 
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -26,7 +27,8 @@ struct Outcome {
     design: ObserverDesign,
 }
 
-/// 4 s with the rack held, samples every `n` ticks.
+/// 4 s with the rack held, samples every `n` ticks; the torque sampled, or its interval mean
+/// with `p.motor_torque_interval_mean`.
 fn run(p: &Params, n: usize) -> Outcome {
     let mut plant = Actuator::new(p);
     let mut eso = RackForceObserver::new(p, TICK);
@@ -35,14 +37,22 @@ fn run(p: &Params, n: usize) -> Outcome {
     let subs = (TICK / SUB_STEP).round() as usize;
     let ticks = 4000;
     let (mut still, mut last, mut err) = (0usize, 0usize, 0.0);
+    let mut torque_sum = 0.0;
     for k in 0..ticks {
         let t = k as f64 * TICK;
         let (theta_m, x_r) =
             plant.sense(p.eso_motor_angle_noise, p.eso_rack_position_noise, &mut rng);
         let t_m =
             plant.command(0.01, theta_m) + FORCE / plant.ratio + DITHER * n01.sample(&mut rng);
+        torque_sum += t_m;
         if k % n == 0 {
-            let sensed = t_m + p.eso_motor_torque_noise * n01.sample(&mut rng);
+            let handed = if p.motor_torque_interval_mean && k > 0 {
+                torque_sum / n as f64
+            } else {
+                t_m
+            };
+            torque_sum = 0.0;
+            let sensed = handed + p.eso_motor_torque_noise * n01.sample(&mut rng);
             let interval = if k == 0 { TICK } else { n as f64 * TICK };
             let f = eso.step(theta_m, x_r, sensed, interval);
             if t >= 3.0 {
@@ -114,4 +124,44 @@ fn one_tick_per_sample_keeps_the_parameters_design_bit_for_bit() {
     assert_eq!(out.held_var, 0.0);
     let own = ObserverDesign::new(&ActuatorModel::new(&p), &NoiseModel::from_params(&p), TICK);
     assert_eq!(out.design, own);
+}
+
+#[test]
+fn the_interval_mean_torque_keeps_the_force_close_to_the_one_tick_result() {
+    // The interval's mean torque is the input the zero-order hold needs: what the held sample
+    // misses of the dither averages out, so the force error stays near the one-tick error
+    // however long the host step. Measured mean |F error|: 19 N at one tick; sampled / mean
+    // 88 / 27, 92 / 48, 192 / 56 N at 5, 10, 20 ticks. Bound: the mean at most 0.6× the
+    // sample's at every host step (0.30–0.52 measured). Handed the mean but predicting with
+    // the previous sample's torque, as for a sampled torque, fails it at 10 ticks (56 N).
+    let sampled = Params {
+        eso_held_input: true,
+        ..Params::default()
+    };
+    let mean = Params {
+        motor_torque_interval_mean: true,
+        ..sampled
+    };
+    println!(
+        "1 tick: mean |F error| {:.1} N",
+        run(&sampled, 1).force_error
+    );
+    for n in [5, 10, 20] {
+        let (s, m) = (run(&sampled, n), run(&mean, n));
+        println!(
+            "{n} ticks: mean |F error| sampled {:.1} N, interval mean {:.1} N (quasi-static {:.3})",
+            s.force_error, m.force_error, m.quasi_static_share
+        );
+        assert!(
+            m.force_error < 0.6 * s.force_error,
+            "{n} ticks: {} N with the interval mean, {} N sampled",
+            m.force_error,
+            s.force_error
+        );
+        assert!(
+            m.quasi_static_share > 0.9,
+            "{n} ticks: {}",
+            m.quasi_static_share
+        );
+    }
 }

@@ -479,12 +479,13 @@ fn validity_needs_sigma_inside_a_share_of_mu() {
 fn held_ticks_make_one_sample_over_their_interval() {
     // A host holding each sample over 10 ticks of 1 ms (step + 9 holds) must give what the
     // core gives for one sample every 10 ms: the observers run once per sample, over its
-    // interval. 1e-9 relative: the two intervals differ only by float summation.
+    // interval. 1e-9 relative: the two intervals differ only by float summation, once the
+    // first sample (one tick against 10 ms) has left the rack mean (0.2 s at 10 ms; 2 s run).
     let s = Scenario::rack_turn(0.6);
     let p = Params::default();
     let (mut held, mut direct) = (estimator(p), estimator(p));
     let (mut a, mut b) = (Outputs::default(), Outputs::default());
-    for k in 0..100 {
+    for k in 0..200 {
         let u = s.inputs(&p, k as f64 * 0.01);
         a = held.step(&u, DT);
         for _ in 0..9 {

@@ -264,11 +264,12 @@ pub fn mean_difference_variance(long_run: f64, dt: f64, fast: f64, slow: f64) ->
     long_run * dt * shape
 }
 
-/// The observed scatter of a 0.1 s force mean against what the design predicts for it
-/// (docs/method.md#eso-noise-learning). The design's long-run variance assumes white noise of
-/// the fitted size; a torque the host holds over 2–20 ms errs in a random walk, not white,
-/// and the mean scatters more. In each quasi-static stretch, the difference of a 0.1 s and a
-/// 1 s exponential mean of F̂ has, for white error, the variance
+/// The observed scatter of a force mean like the rack μ's (0.1 s, 20 samples beyond a 5 ms
+/// host) against what the design predicts for it (docs/method.md#eso-noise-learning). The
+/// design's long-run variance assumes white noise of the fitted size; a torque the host holds
+/// over 2–20 ms errs in a random walk, not white, and the mean scatters more. In each
+/// quasi-static stretch, the difference of that mean and one ten times longer, both
+/// exponential means of F̂, has, for white error, the variance
 /// [`mean_difference_variance`]; the mean ratio of the observed squared
 /// difference to it is learned over the learning time. A real force change in the stretch
 /// only raises it (the rack σ errs large).

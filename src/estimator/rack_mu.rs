@@ -207,3 +207,25 @@ impl RackMuAverage {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_averaging_time_spans_twenty_samples_beyond_a_5_ms_host() {
+        // Up to 5 ms (tick sums a few ulps over the step included) the 0.1 s mean; beyond,
+        // MIN_SAMPLES intervals.
+        for dt in [
+            1e-3,
+            2e-3,
+            0.005,
+            5.0 * 1e-3 + 1e-18,
+            0.001 + 0.001 + 0.001 + 0.001 + 0.001,
+        ] {
+            assert_eq!(averaging_time(dt), AVERAGING_TIME, "{dt}");
+        }
+        assert!((averaging_time(0.01) - 0.2).abs() < 1e-15);
+        assert!((averaging_time(0.02) - 0.4).abs() < 1e-15);
+    }
+}

@@ -6,7 +6,10 @@ each of the campaign's criteria on a few runs of both plants, about 1 s of CPU p
   the other plant's table at 1 and 2 ms;
 - it does not buy that by never validating: a minimum valid share where the 1 ms run validates,
   and the 2 and 5 ms runs' valid shares within 10 points of it (host-step agreement);
-- a wrong table raises `tableMismatch` within 1 s of small-angle driving.
+- a wrong table raises `tableMismatch` within 1 s of small-angle driving;
+- with the motor torque handed as its interval mean (`motorTorqueIntervalMean`), the 5 and
+  10 ms runs agree with 1 ms, the 20 ms run on a 0.2 road and the other plant's table at 5 ms
+  are never more than 10 % off.
 """
 import math
 
@@ -30,13 +33,15 @@ KNOWN = {
     ("test_host_step_5ms_valid_share_agrees_with_1ms", "ours"): "valid share 0.0 % at 5 ms, 30.4 % at 1 ms",
     ("test_host_step_5ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 5 ms, 22.5 % at 1 ms",
     ("test_host_step_2ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 2 ms, 22.5 % at 1 ms",
+    ("test_mean_torque_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 5 and 10 ms "
+    "(rack σ 0.075 > 5 % of μ), 22.5 % at 1 ms",
 }
 
 
-def _run(fmu_path, plant, host_step=1e-3, table=None, **case):
+def _run(fmu_path, plant, host_step=1e-3, table=None, torque="sample", **case):
     case = {**STEPS, **case}
-    row = rb.run(rb.Case(plant, case["speed"], case["road"], case["manoeuvre"], "hil", host_step, table),
-                 fmu_path)
+    row = rb.run(rb.Case(plant, case["speed"], case["road"], case["manoeuvre"], "hil", host_step, table,
+                         torque), fmu_path)
     assert "error" not in row, f"{row['name']}: {row.get('error')}"
     return row
 
@@ -66,6 +71,12 @@ def five_ms(fmu_path, plant):
 @pytest.fixture(scope="module")
 def two_ms(fmu_path, plant):
     return _run(fmu_path, plant, host_step=2e-3)
+
+
+@pytest.fixture(scope="module")
+def mean_torque(fmu_path, plant):
+    """The 5 and 10 ms runs with the torque handed as its interval mean."""
+    return [_run(fmu_path, plant, host_step=h, torque="mean") for h in (5e-3, 10e-3)]
 
 
 def _other(plant: str) -> str:
@@ -137,3 +148,30 @@ def test_wrong_table_is_flagged_within_1s(wrong_table):
     # Within 1 s of small-angle driving: the lead-in starts at 1 s.
     t = wrong_table["mismatch_time"]
     assert not math.isnan(t) and t <= 2.0, _show(wrong_table)
+
+
+def test_mean_torque_valid_share_agrees_with_1ms(mean_torque, one_ms):
+    for row in mean_torque:
+        assert row["violations"] == 0, _show(row)
+        assert abs(row["valid_share"] - one_ms["valid_share"]) * 100 <= rb.AGREE_VALID, (_show(row), _show(one_ms))
+
+
+def test_mean_torque_steady_error_agrees_with_1ms(mean_torque, one_ms):
+    # The published μ over the last 1.5 s, valid or not: within 1 point of the 1 ms run's
+    # (measured: ours 0.21 / 0.18 % at 5 / 10 ms against 0.19 %; brush 0.44 / 1.01 % against 0.66 %;
+    # with the torque sampled 2.47 / 2.09 % and 7.34 / 6.12 %).
+    for row in mean_torque:
+        assert abs(row["steady_err"] - one_ms["steady_err"]) * 100 <= rb.AGREE_STEADY, (row["name"], row["steady_err"],
+                                                                                     one_ms["steady_err"])
+
+
+def test_mean_torque_at_20ms_on_a_low_road_is_never_more_than_10_percent_off(fmu_path, plant):
+    # A 0.1 s rack mean is 5 samples at 20 ms: its σ read half the error, and our plant gave 60
+    # valid samples 11 % off here before the mean spanned 20 samples.
+    row = _run(fmu_path, plant, host_step=20e-3, torque="mean", road="0.2")
+    assert row["violations"] == 0, _show(row)
+
+
+def test_wrong_table_with_mean_torque_at_5ms_is_never_more_than_10_percent_off(fmu_path, plant):
+    row = _run(fmu_path, plant, host_step=5e-3, table=_other(plant), torque="mean", speed=50)
+    assert row["violations"] == 0, _show(row)
