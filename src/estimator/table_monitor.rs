@@ -422,9 +422,12 @@ impl TableMonitor {
             self.raised = !self.raised;
             self.crossing_for = 0.0;
         }
-        // Only a test that could see a mismatch confirms the table: with the ESO's noise in
-        // the mean at most the table's own error, a 3 σ_T mismatch reads |z| ≥ 2.1.
-        let fits = e.coincident && powerful && !self.raised && self.stat.abs() < RAISE_AT;
+        // Only a test that could see a mismatch confirms the table, and only a table that
+        // reads within its own 1-σ: with the ESO's noise in the mean at most the table's own
+        // error, a mismatch of 1.5 σ_T reads |z| ≥ 1.06. Between CLEAR_AT and RAISE_AT the
+        // table is neither flagged nor confirmed (our table on the brush plant read 1.93 at a
+        // 2 ms host and, confirmed, its rack μ was valid 64 % off).
+        let fits = e.coincident && powerful && !self.raised && self.stat.abs() <= CLEAR_AT;
         self.fitting_for = if fits { self.fitting_for + dt } else { 0.0 };
         self.checked = !self.raised && (self.checked || self.fitting_for >= PERSISTENCE);
     }
