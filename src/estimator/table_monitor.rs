@@ -701,6 +701,30 @@ mod tests {
         assert!(t > 0.71 + PERSISTENCE && t < 3.0, "checked after {t} s");
     }
 
+    #[test]
+    fn a_table_between_its_own_sigma_and_the_flag_is_neither_flagged_nor_confirmed() {
+        // A constant residual of 1.5 σ_T with little ESO noise: z settles at ≈ 1.5, between
+        // CLEAR_AT and RAISE_AT, where the flag stays down and the table is not confirmed
+        // either; 0.9 σ_T confirms it.
+        let run = |residual: f64| {
+            let e = Evidence {
+                residual,
+                weight: 150.0,
+                coincident: true,
+            };
+            let mut m = TableMonitor::default();
+            for _ in 0..3000 {
+                m.update(e, P_POST, LONG_RUN, SIGMA_T, DT);
+            }
+            m
+        };
+        let m = run(1.5 * SIGMA_T);
+        assert!(m.stat > CLEAR_AT && m.stat < RAISE_AT, "z {}", m.stat);
+        assert!(!m.raised && !m.checked, "{m:?}");
+        let m = run(0.9 * SIGMA_T);
+        assert!(m.checked && !m.raised, "{m:?}");
+    }
+
     /// The window's rate is the least-squares slope at any host step, and it forgets what
     /// lies before the window.
     #[test]
