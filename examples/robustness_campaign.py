@@ -58,6 +58,12 @@ def step_label(h: float, torque: str) -> str:
     return f"{h * 1e3:g} ms" + (", mean torque" if torque == "mean" else "")
 
 
+def by_step(rows: list):
+    """(host step, torque input, rows) for each host step and torque input among `rows`."""
+    for h, tq in sorted({(r["host_step"], rb.torque(r)) for r in rows}):
+        yield h, tq, [r for r in rows if r["host_step"] == h and rb.torque(r) == tq]
+
+
 def sets(rows: list) -> list:
     """(label, rows) of the report's totals: per plant, its own table per sensor set and host
     step, then the other plant's table."""
@@ -65,14 +71,12 @@ def sets(rows: list) -> list:
     for p in dict.fromkeys(r["plant"] for r in rows):
         mine = [r for r in rows if r["plant"] == p and r["table"] == p]
         for sensors in dict.fromkeys(r["sensors"] for r in mine):
-            for h, tq in sorted({(r["host_step"], rb.torque(r)) for r in mine if r["sensors"] == sensors}):
-                sub = [r for r in mine if r["sensors"] == sensors and r["host_step"] == h and rb.torque(r) == tq]
+            for h, tq, sub in by_step([r for r in mine if r["sensors"] == sensors]):
                 out.append((f"{p}, own table, {sensors}, {step_label(h, tq)}", sub))
         for t in dict.fromkeys(r["table"] for r in rows if r["plant"] == p and r["table"] != p):
             theirs = [r for r in rows if r["plant"] == p and r["table"] == t]
-            for h, tq in sorted({(r["host_step"], rb.torque(r)) for r in theirs}):
-                out.append((f"{p}, table of {t} (wrong), {step_label(h, tq)}",
-                            [r for r in theirs if r["host_step"] == h and rb.torque(r) == tq]))
+            for h, tq, sub in by_step(theirs):
+                out.append((f"{p}, table of {t} (wrong), {step_label(h, tq)}", sub))
     return out
 
 
@@ -116,8 +120,7 @@ def criteria_lines(rows: list, base_rows: dict) -> list:
     lines = [f"- Valid samples more than 10 % off (outside the detection window): {sum(r['violations'] for r in done)} "
              f"in {len(bad)} of {len(done)} runs ({sum(r['violations'] for r in own)} with the plant's own table, "
              f"{sum(r['violations'] for r in wrong)} with the other's)."]
-    for h, tq in sorted({(r["host_step"], rb.torque(r)) for r in wrong if "mismatch_time" in r}):
-        at = [r for r in wrong if r["host_step"] == h and rb.torque(r) == tq]
+    for h, tq, at in by_step([r for r in wrong if "mismatch_time" in r]):
         # The lead-in, and so small-angle driving, starts at rb.STRAIGHT in every run.
         soon = sum(r["mismatch_time"] <= rb.STRAIGHT + 1.0 for r in at)
         times = sorted(r["mismatch_time"] - rb.STRAIGHT for r in at if r["mismatch_time"] == r["mismatch_time"])

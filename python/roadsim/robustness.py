@@ -15,6 +15,7 @@ current one accepts.
 """
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import time
@@ -297,7 +298,7 @@ def cases(plants: tuple[str, ...] | None = None, full: bool = False) -> list[Cas
         sub = grid if full else [g for g in grid if g[0] in SUB_SPEEDS]
         for sensors in ("sim", "hil3x"):
             out += [Case(plant, v, r, m, sensors) for v, r, m in sub]
-        for tq, h in ((tq, h) for tq in TORQUES for h in HOST_STEPS[1:]):
+        for tq, h in itertools.product(TORQUES, HOST_STEPS[1:]):
             out += [Case(plant, v, r, m, "hil", h, torque=tq) for v, r, m in sub]
         roads = ROADS if full else tuple(r for r in ROADS if r not in MU_STEPS)
         for other in (p for p in plants if p != plant):
@@ -371,7 +372,7 @@ def agreement_table(rows: list) -> list:
     share ≥ 10 %)."""
     agree = host_step_agreement(rows)
     out = []
-    for tq, h in ((tq, h) for tq in TORQUES for h in HOST_STEPS[1:]):
+    for tq, h in itertools.product(TORQUES, HOST_STEPS[1:]):
         a = [x for x in agree if x["host_step"] == h and x["torque"] == tq]
         if not a:
             continue
