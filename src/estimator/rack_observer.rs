@@ -145,11 +145,45 @@ pub struct ObserverDesign {
     /// Long-run variance of the F_e error from sensor noise [N²]
     /// (`sensor_long_run_variance`): what an average of F̂_e over n samples keeps, × n.
     pub force_long_run_variance: f64,
-    /// Variance of the held torque's error the design allows for [N²·m²], over the held
-    /// part of the interval (0 at one tick per sample; docs/method.md#held-input).
+    /// Variance of the held torque's error the design allows for [N²·m²]: D, the variance
+    /// of the change between consecutive samples less their noise (0 at one tick per
+    /// sample; docs/method.md#held-input).
     pub held_var: f64,
-    /// Its process noise D · Γ(h − tick) Γ(h − tick)ᵀ (part of `q`).
+    /// Its process noise (part of `q`), by what the sample stands for ([`TorqueSample`]).
     pub q_held: StateMatrix,
+}
+
+/// What the T_m sample of a held interval stands for (docs/method.md#held-input).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TorqueSample {
+    /// One tick's torque, held over the interval: its error is bounded by a deviation
+    /// held over the part of the interval after the sample, D · Γ(h − tick) Γ(h − tick)ᵀ.
+    Instant,
+    /// The mean torque over the interval's ticks (`motorTorqueIntervalMean`): what is left
+    /// is each tick's deviation from the mean, [`interval_mean_noise`].
+    IntervalMean,
+}
+
+/// Process noise of an interval of `ticks` ticks predicted with its mean torque. The true
+/// input moves the state by Σ_k G_k T_k, G_k = Φ_tick^{n−k} Γ_tick; the mean moves it by
+/// Σ_k G_k T̄, leaving Σ_k (G_k − Ḡ)(T_k − T̄). For ticks white with variance v (the SbW
+/// loop's torque, docs/method.md#held-input) that is v Σ_k (G_k − Ḡ)(G_k − Ḡ)ᵀ, and the
+/// means of consecutive intervals differ by D = 2v/n in variance, so v = n D / 2. A smooth
+/// torque makes the means differ by more than white ticks of the same spread would, so read
+/// this way the variance errs high (a ramp: 6× the Cauchy–Schwarz bound of its effect).
+fn interval_mean_noise(
+    model: &ActuatorModel,
+    tick: f64,
+    ticks: usize,
+    change_var: f64,
+) -> StateMatrix {
+    let (phi, gamma) = model.discretize(tick);
+    let effects = || std::iter::successors(Some(gamma), move |g| Some(phi * g)).take(ticks);
+    let mean = effects().sum::<StateVector>() / ticks as f64;
+    let spread = effects()
+        .map(|g| (g - mean) * (g - mean).transpose())
+        .sum::<StateMatrix>();
+    spread * (ticks as f64 * change_var / 2.0)
 }
 
 impl ObserverDesign {
@@ -158,20 +192,20 @@ impl ObserverDesign {
     /// squared closed-loop spectral radius; the cap only guards against a non-stabilizable
     /// model, which the parameter ranges exclude.
     pub fn new(model: &ActuatorModel, noise: &NoiseModel, dt: f64) -> Self {
-        Self::for_interval(model, noise, dt, 0.0, 0.0)
+        Self::for_interval(model, noise, dt, 0.0, 0.0, TorqueSample::Instant)
     }
 
     /// The design for an interval `dt` of which `held` [s] had no new T_m sample (the host
-    /// held it), the held torque's error variance being `held_var` [N²·m²]: the torque
-    /// error is bounded by one held over the last `held` of the interval, entering as
-    /// Γ(held) (docs/method.md#held-input). `held_var` = 0 is [`ObserverDesign::new`], bit
-    /// for bit.
+    /// held it), the held torque's error variance being `held_var` [N²·m²], entering as
+    /// `sample` says (docs/method.md#held-input). `held_var` = 0 is
+    /// [`ObserverDesign::new`], bit for bit.
     pub fn for_interval(
         model: &ActuatorModel,
         noise: &NoiseModel,
         dt: f64,
         held: f64,
         held_var: f64,
+        sample: TorqueSample,
     ) -> Self {
         let (phi, gamma) = model.discretize(dt);
         let c = output_matrix();
@@ -191,8 +225,16 @@ impl ObserverDesign {
         let mut q_held = StateMatrix::zeros();
         let held_var = if held > 0.0 { held_var } else { 0.0 };
         if held_var > 0.0 {
-            let (_, g_held) = model.discretize(held);
-            q_held = g_held * g_held.transpose() * held_var;
+            q_held = match sample {
+                TorqueSample::Instant => {
+                    let (_, g_held) = model.discretize(held);
+                    g_held * g_held.transpose() * held_var
+                }
+                TorqueSample::IntervalMean => {
+                    let tick = dt - held;
+                    interval_mean_noise(model, tick, (dt / tick).round() as usize, held_var)
+                }
+            };
             q += q_held;
         }
         let mut p = q;
@@ -466,6 +508,11 @@ impl RackForceObserver {
             dt,
             self.held_time(dt),
             self.held_torque.design_var,
+            if self.torque_is_mean {
+                TorqueSample::IntervalMean
+            } else {
+                TorqueSample::Instant
+            },
         )
     }
 
