@@ -248,11 +248,6 @@ pub fn fit(
     }
 }
 
-/// The reference mean's time, in averaging times of the rack μ
-/// ([`super::rack_mu::averaging_time`], the fast mean's: the scatter is that of a force mean
-/// like the rack μ's): ten, so its own scatter is small.
-const SLOW_OVER_FAST: f64 = 10.0;
-
 /// Largest learned scatter ratio (a loaded state beyond it is refused).
 const MAX_SCATTER_RATIO: f64 = 1.0e4;
 
@@ -268,17 +263,20 @@ pub fn mean_difference_variance(long_run: f64, dt: f64, fast: f64, slow: f64) ->
 /// host) against what the design predicts for it (docs/method.md#eso-noise-learning). The
 /// design's long-run variance assumes white noise of the fitted size; a torque the host holds
 /// over 2–20 ms errs in a random walk, not white, and the mean scatters more. In each
-/// quasi-static stretch, the difference of that mean and one ten times longer, both
-/// exponential means of F̂, has, for white error, the variance
-/// [`mean_difference_variance`]; the mean ratio of the observed squared
-/// difference to it is learned over the learning time. A real force change in the stretch
-/// only raises it (the rack σ errs large).
+/// quasi-static stretch F̂ is averaged over consecutive blocks of one averaging time, and the
+/// second difference of three block means, m₂ − 2m₁ + m₀, has for white error the variance
+/// 6 L / n (n samples per block); the ratio of its square to that is learned as an envelope.
+/// A force that drifts steadily through the stretch (the yaw settling after a steering step)
+/// cancels in the second difference; an excursion within one block does not.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ForceScatter {
-    fast: f64,
-    slow: f64,
-    /// Time in the current quasi-static stretch [s].
-    since: f64,
+    /// Sum of F̂ over the current block, its samples and time [s].
+    sum: f64,
+    count: f64,
+    span: f64,
+    /// The last two block means of the stretch (newest first) and how many it has had (≤ 2).
+    means: [f64; 2],
+    blocks: f64,
     /// Learned observed / predicted variance of the mean (1: the design is right).
     pub ratio: f64,
 }
@@ -286,9 +284,11 @@ pub struct ForceScatter {
 impl Default for ForceScatter {
     fn default() -> Self {
         Self {
-            fast: 0.0,
-            slow: 0.0,
-            since: 0.0,
+            sum: 0.0,
+            count: 0.0,
+            span: 0.0,
+            means: [0.0; 2],
+            blocks: 0.0,
             ratio: 1.0,
         }
     }
@@ -296,8 +296,7 @@ impl Default for ForceScatter {
 
 impl ForceScatter {
     /// One sample of F̂ `force`, `dt` after the last; `long_run` is the design's long-run
-    /// variance per sample [N²] (× dt: its density), `quasi_static` whether the force
-    /// counts.
+    /// variance per sample [N²], `quasi_static` whether the force counts.
     pub fn observe(
         &mut self,
         force: f64,
@@ -307,43 +306,54 @@ impl ForceScatter {
         learning_time: f64,
     ) {
         if !quasi_static {
-            self.since = 0.0;
+            *self = Self {
+                ratio: self.ratio,
+                ..Self::default()
+            };
             return;
         }
-        if self.since == 0.0 {
-            (self.fast, self.slow) = (force, force);
-        }
-        let fast = super::rack_mu::averaging_time(dt);
-        let slow = SLOW_OVER_FAST * fast;
-        self.fast += dt / (fast + dt) * (force - self.fast);
-        self.slow += dt / (slow + dt) * (force - self.slow);
-        self.since += dt;
-        if self.since < slow || learning_time <= 0.0 {
+        let block = super::rack_mu::averaging_time(dt);
+        self.sum += force;
+        self.count += 1.0;
+        self.span += dt;
+        if self.span < block * (1.0 - 1e-9) {
             return;
         }
-        let predicted = mean_difference_variance(long_run, dt, fast, slow);
-        let observed = (self.fast - self.slow).powi(2) / predicted;
-        // An envelope: it rises within an averaging time and decays over the learning
-        // time, so the rare long excursions of a random-walk error are not averaged away.
-        let t = if observed > self.ratio {
-            fast
-        } else {
-            learning_time
-        };
-        let w = dt / (t + dt);
-        self.ratio = (self.ratio + w * (observed - self.ratio)).clamp(1.0, MAX_SCATTER_RATIO);
+        let mean = self.sum / self.count;
+        let predicted = 6.0 * long_run / self.count;
+        (self.sum, self.count, self.span) = (0.0, 0.0, 0.0);
+        if self.blocks >= 2.0 && learning_time > 0.0 {
+            let second = mean - 2.0 * self.means[0] + self.means[1];
+            let observed = second * second / predicted;
+            // An envelope: it rises within a block or two and decays over the learning time,
+            // so the rare long excursions of a random-walk error are not averaged away.
+            let t = if observed > self.ratio {
+                block
+            } else {
+                learning_time
+            };
+            let w = block / (t + block);
+            self.ratio =
+                (self.ratio + w * (observed - self.ratio)).clamp(1.0, MAX_SCATTER_RATIO);
+        }
+        self.means = [mean, self.means[0]];
+        self.blocks = (self.blocks + 1.0).min(2.0);
     }
 
     pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), String> {
-        v.f64(&mut self.fast)?;
-        v.f64(&mut self.slow)?;
-        v.f64(&mut self.since)?;
+        v.f64(&mut self.sum)?;
+        v.f64(&mut self.count)?;
+        v.f64(&mut self.span)?;
+        v.f64(&mut self.means[0])?;
+        v.f64(&mut self.means[1])?;
+        v.f64(&mut self.blocks)?;
         v.f64(&mut self.ratio)?;
         if V::LOADING
-            && !(self.fast.is_finite()
-                && self.slow.is_finite()
-                && self.since >= 0.0
-                && self.since.is_finite()
+            && !(self.sum.is_finite()
+                && self.means.iter().all(|m| m.is_finite())
+                && (0.0..=f64::MAX).contains(&self.count)
+                && (0.0..=f64::MAX).contains(&self.span)
+                && [0.0, 1.0, 2.0].contains(&self.blocks)
                 && (1.0..=MAX_SCATTER_RATIO).contains(&self.ratio))
         {
             return Err("estimator state: ESO force scatter is unreachable".into());
