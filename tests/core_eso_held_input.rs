@@ -25,27 +25,36 @@ struct Outcome {
     force_error: f64,
     held_var: f64,
     design: ObserverDesign,
+    /// The force error's long-run variance over the last two seconds, from its 0.1 s means
+    /// [N²]: what the rack σ's mean keeps ([`ObserverDesign::force_long_run_variance`]).
+    long_run_variance: f64,
 }
 
 /// 4 s with the rack held, samples every `n` ticks; the torque sampled, or its interval mean
 /// with `p.motor_torque_interval_mean`.
 fn run(p: &Params, n: usize) -> Outcome {
+    run_for(p, n, 4.0)
+}
+
+/// [`run`] over `seconds`.
+fn run_for(p: &Params, n: usize, seconds: f64) -> Outcome {
     let mut plant = Actuator::new(p);
     let mut eso = RackForceObserver::new(p, TICK);
     let mut rng = rand::rngs::StdRng::seed_from_u64(11);
     let n01 = Normal::new(0.0, 1.0).unwrap();
     let subs = (TICK / SUB_STEP).round() as usize;
-    let ticks = 4000;
+    let ticks = (seconds / TICK).round() as usize;
     let (mut still, mut last, mut err) = (0usize, 0usize, 0.0);
     let mut torque_sum = 0.0;
+    let (mut block, mut block_n, mut blocks) = (0.0, 0usize, Vec::new());
     for k in 0..ticks {
         let t = k as f64 * TICK;
         let (theta_m, x_r) =
             plant.sense(p.eso_motor_angle_noise, p.eso_rack_position_noise, &mut rng);
         let t_m =
             plant.command(0.01, theta_m) + FORCE / plant.ratio + DITHER * n01.sample(&mut rng);
-        torque_sum += t_m;
         if k % n == 0 {
+            // The interval this sample ends ran the torques of ticks k − n … k − 1.
             let handed = if p.motor_torque_interval_mean && k > 0 {
                 torque_sum / n as f64
             } else {
@@ -55,15 +64,31 @@ fn run(p: &Params, n: usize) -> Outcome {
             let sensed = handed + p.eso_motor_torque_noise * n01.sample(&mut rng);
             let interval = if k == 0 { TICK } else { n as f64 * TICK };
             let f = eso.step(theta_m, x_r, sensed, interval);
-            if t >= 3.0 {
+            if t >= 2.0 {
+                block += f - FORCE;
+                block_n += 1;
+                if (k + n) % 100 < n {
+                    blocks.push((block / block_n as f64, block_n));
+                    (block, block_n) = (0.0, 0);
+                }
+            }
+            if t >= seconds - 1.0 {
                 last += 1;
                 still += eso.quasi_static() as usize;
                 err += (f - FORCE).abs();
             }
         }
+        torque_sum += t_m;
         plant.advance(t_m, subs, |_, _| FORCE);
     }
+    let mean = blocks.iter().map(|b| b.0).sum::<f64>() / blocks.len() as f64;
+    let long_run_variance = blocks
+        .iter()
+        .map(|&(m, count)| (m - mean).powi(2) * count as f64)
+        .sum::<f64>()
+        / (blocks.len() - 1) as f64;
     Outcome {
+        long_run_variance,
         quasi_static_share: still as f64 / last as f64,
         force_error: err / last as f64,
         held_var: eso.held_torque_var(),
@@ -131,9 +156,9 @@ fn the_interval_mean_torque_keeps_the_force_close_to_the_one_tick_result() {
     // The interval's mean torque is the input the zero-order hold needs: what the held sample
     // misses of the dither averages out, so the force error stays near the one-tick error
     // however long the host step. Measured mean |F error|: 19 N at one tick; sampled / mean
-    // 88 / 27, 92 / 48, 192 / 56 N at 5, 10, 20 ticks. Bound: the mean at most 0.6× the
-    // sample's at every host step (0.30–0.52 measured). Handed the mean but predicting with
-    // the previous sample's torque, as for a sampled torque, fails it at 10 ticks (56 N).
+    // 88 / 32, 92 / 39, 192 / 45 N at 5, 10, 20 ticks. Bound: the mean at most 0.6× the
+    // sample's at every host step (0.23–0.42 measured). Handed the mean but predicting with
+    // the previous sample's torque, as for a sampled torque, fails it.
     let sampled = Params {
         eso_held_input: true,
         ..Params::default()
@@ -162,6 +187,41 @@ fn the_interval_mean_torque_keeps_the_force_close_to_the_one_tick_result() {
             m.quasi_static_share > 0.9,
             "{n} ticks: {}",
             m.quasi_static_share
+        );
+    }
+}
+
+#[test]
+fn the_interval_mean_design_states_the_force_scatter_it_leaves() {
+    // The rack σ trusts the design's long-run force variance (docs/method.md#held-input,
+    // *Interval-mean torque*). For an interval-mean torque the design must state the scatter
+    // the mean leaves, not bound it from far above as the sampled torque's bound does (which
+    // kept the brush plant's rack μ invalid at 5–20 ms). Over 18 s (180 block means of 0.1 s,
+    // ±5 % in σ), design / observed long-run σ: 0.87 at one tick (the sensor-noise design's
+    // own, the loop answering its sensor noise), 0.86, 0.84, 0.88, 0.79 at 2, 5, 10, 20
+    // ticks; the sampled torque's bound applied to the mean reads 5.1 at 2 ticks. Bound
+    // [0.7, 1.25]: the one-tick design's own under-read and 20 ticks' below, a bound's
+    // over-read far above.
+    let one = run_for(&Params::default(), 1, 20.0);
+    let one_ratio = (one.design.force_long_run_variance / one.long_run_variance).sqrt();
+    println!("1 tick: design / observed {one_ratio:.2}");
+    let mean = Params {
+        eso_held_input: true,
+        motor_torque_interval_mean: true,
+        ..Params::default()
+    };
+    for n in [2, 5, 10, 20] {
+        let out = run_for(&mean, n, 20.0);
+        let ratio = (out.design.force_long_run_variance / out.long_run_variance).sqrt();
+        println!(
+            "{n} ticks: long-run σ design {:.1} N, observed {:.1} N: {ratio:.2}",
+            out.design.force_long_run_variance.sqrt(),
+            out.long_run_variance.sqrt()
+        );
+        assert!(out.held_var > 0.0, "{n} ticks: no held design");
+        assert!(
+            (0.7..=1.25).contains(&ratio),
+            "{n} ticks: design / observed {ratio}"
         );
     }
 }

@@ -333,8 +333,7 @@ impl ForceScatter {
                 learning_time
             };
             let w = block / (t + block);
-            self.ratio =
-                (self.ratio + w * (observed - self.ratio)).clamp(1.0, MAX_SCATTER_RATIO);
+            self.ratio = (self.ratio + w * (observed - self.ratio)).clamp(1.0, MAX_SCATTER_RATIO);
         }
         self.means = [mean, self.means[0]];
         self.blocks = (self.blocks + 1.0).min(2.0);
@@ -359,5 +358,65 @@ impl ForceScatter {
             return Err("estimator state: ESO force scatter is unreachable".into());
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{rngs::StdRng, SeedableRng};
+    use rand_distr::{Distribution, Normal};
+
+    /// A 2 ms host and the brush plant's design there: 42 N of long-run error per sample.
+    const DT: f64 = 2.0e-3;
+    const LONG_RUN: f64 = 1800.0;
+
+    /// The largest ratio over 3 s of quasi-static F̂ = 1 kN + `drift`·t + white error of the
+    /// design's size (seed `seed`) + `bump` (N, over t in [from, to)).
+    fn peak_ratio(seed: u64, drift: f64, bump: (f64, f64, f64)) -> f64 {
+        let mut s = ForceScatter::default();
+        let mut rng = StdRng::seed_from_u64(seed);
+        let noise = Normal::new(0.0, LONG_RUN.sqrt()).unwrap();
+        let mut peak: f64 = 1.0;
+        for k in 0..1500 {
+            let t = k as f64 * DT;
+            let b = if (bump.0..bump.1).contains(&t) {
+                bump.2
+            } else {
+                0.0
+            };
+            let f = 1000.0 + drift * t + noise.sample(&mut rng) + b;
+            s.observe(f, DT, LONG_RUN, true, 1.0);
+            peak = peak.max(s.ratio);
+        }
+        peak
+    }
+
+    #[test]
+    fn a_steady_drift_through_the_stretch_reads_as_the_white_error_alone() {
+        // A force drifting at 100 N/s through the stretch (the yaw settling after a steering
+        // step; 59 N over a 1 s mean read a ratio of 190 with a fast-minus-slow difference)
+        // cancels in the second difference. White error of the design's size alone peaks at
+        // 3.3 (median) and 6.2 (largest) over these 40 seeds: the envelope of a χ²₁; bound 8.
+        for seed in 0..40 {
+            let white = peak_ratio(seed, 0.0, (0.0, 0.0, 0.0));
+            let drift = peak_ratio(seed, 100.0, (0.0, 0.0, 0.0));
+            assert!(
+                (drift - white).abs() <= 1e-6 * white,
+                "seed {seed}: {drift} vs {white}"
+            );
+            assert!(white <= 8.0, "seed {seed}: {white}");
+        }
+    }
+
+    #[test]
+    fn an_excursion_within_one_block_raises_the_ratio() {
+        // A held torque's error makes F̂ excursions of 200–300 N for 30–50 ms
+        // (docs/method.md#eso-noise-learning): 250 N for 40 ms must read far above white
+        // error's 8 (smallest peak over these seeds: 73).
+        for seed in 0..40 {
+            let peak = peak_ratio(seed, 0.0, (1.5, 1.54, 250.0));
+            assert!(peak >= 20.0, "seed {seed}: {peak}");
+        }
     }
 }
