@@ -7,9 +7,9 @@ each of the campaign's criteria on a few runs of both plants, about 1 s of CPU p
 - it does not buy that by never validating: a minimum valid share where the 1 ms run validates,
   and the 2 and 5 ms runs' valid shares within 10 points of it (host-step agreement);
 - a wrong table raises `tableMismatch` within 1 s of small-angle driving;
-- with the motor torque handed as its interval mean (`motorTorqueIntervalMean`), the 5 and
+- with the motor torque handed as its interval mean (`motorTorqueIntervalMean`), the 2, 5 and
   10 ms runs agree with 1 ms, the 20 ms run on a 0.2 road and the other plant's table at 2 ms
-  are never more than 10 % off.
+  are never more than 10 % off, and the other plant's table is flagged at 5 ms.
 """
 import math
 
@@ -33,8 +33,6 @@ KNOWN = {
     ("test_host_step_5ms_valid_share_agrees_with_1ms", "ours"): "valid share 0.0 % at 5 ms, 30.4 % at 1 ms",
     ("test_host_step_5ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 5 ms, 22.5 % at 1 ms",
     ("test_host_step_2ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 2 ms, 22.5 % at 1 ms",
-    ("test_mean_torque_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 5 and 10 ms "
-    "(rack σ 0.075 > 5 % of μ), 22.5 % at 1 ms",
 }
 
 
@@ -75,8 +73,8 @@ def two_ms(fmu_path, plant):
 
 @pytest.fixture(scope="module")
 def mean_torque(fmu_path, plant):
-    """The 5 and 10 ms runs with the torque handed as its interval mean."""
-    return [_run(fmu_path, plant, host_step=h, torque="mean") for h in (5e-3, 10e-3)]
+    """The 2, 5 and 10 ms runs with the torque handed as its interval mean."""
+    return [_run(fmu_path, plant, host_step=h, torque="mean") for h in (2e-3, 5e-3, 10e-3)]
 
 
 def _other(plant: str) -> str:
@@ -151,6 +149,9 @@ def test_wrong_table_is_flagged_within_1s(wrong_table):
 
 
 def test_mean_torque_valid_share_agrees_with_1ms(mean_torque, one_ms):
+    # Measured valid share at 2 / 5 / 10 ms: ours 29.8 / 28.1 / 29.1 % against 30.4 %; brush
+    # 29.1 / 26.8 / 27.0 % against 22.5 % (0.0 % at 5 and 10 ms while the interval mean was
+    # designed for with the sampled torque's bound, its rack σ 0.075).
     for row in mean_torque:
         assert row["violations"] == 0, _show(row)
         assert abs(row["valid_share"] - one_ms["valid_share"]) * 100 <= rb.AGREE_VALID, (_show(row), _show(one_ms))
@@ -158,8 +159,8 @@ def test_mean_torque_valid_share_agrees_with_1ms(mean_torque, one_ms):
 
 def test_mean_torque_steady_error_agrees_with_1ms(mean_torque, one_ms):
     # The published μ over the last 1.5 s, valid or not: within 1 point of the 1 ms run's
-    # (measured: ours 0.21 / 0.18 % at 5 / 10 ms against 0.19 %; brush 0.44 / 1.01 % against 0.66 %;
-    # with the torque sampled 2.47 / 2.09 % and 7.34 / 6.12 %).
+    # (measured: ours 0.19 / 0.22 / 0.17 % at 2 / 5 / 10 ms against 0.19 %; brush 0.40 / 0.52 /
+    # 0.43 % against 0.66 %; with the torque sampled at 5 / 10 ms 2.47 / 2.09 % and 7.34 / 6.12 %).
     for row in mean_torque:
         assert abs(row["steady_err"] - one_ms["steady_err"]) * 100 <= rb.AGREE_STEADY, (row["name"], row["steady_err"],
                                                                                      one_ms["steady_err"])
@@ -177,3 +178,12 @@ def test_wrong_table_with_mean_torque_at_2ms_is_never_more_than_10_percent_off(f
     # fitting, its rack μ gave 3,044 valid samples up to 64 % off.
     row = _run(fmu_path, plant, host_step=2e-3, table=_other(plant), torque="mean")
     assert row["violations"] == 0, _show(row)
+
+
+def test_wrong_table_with_mean_torque_at_5ms_is_flagged_before_the_lead_in_ends(fmu_path, plant):
+    # The lead-in's small-angle driving runs from 1 to 3 s. Measured: flagged at 1.61 s (ours,
+    # the brush table) and 2.27 s (brush, our table); with the interval mean designed for with
+    # the sampled torque's bound, 2.02 s and never.
+    row = _run(fmu_path, plant, host_step=5e-3, table=_other(plant), torque="mean")
+    assert row["violations"] == 0, _show(row)
+    assert not math.isnan(row["mismatch_time"]) and row["mismatch_time"] <= 3.0, _show(row)
