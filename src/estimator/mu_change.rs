@@ -21,6 +21,25 @@ use super::validity::RecoveryTimer;
 /// keep its noise near the long-run variance, and a step of μ shows in it within ≈ 10 ms.
 pub const SHORT_MEAN: f64 = 0.01;
 
+/// Fewest samples the short mean spans. Beyond a 5 ms host [`SHORT_MEAN`] holds fewer than
+/// two samples (one from 10 ms on), and its noise is the ESO's one-sample error. That error
+/// alternates from sample to sample at long intervals (lag-1 correlation −0.6 to −0.8 at
+/// 20 ms: the long-run variance is below the one-sample P⁺), so the test's noise, the
+/// long-run variance × Σw², under-read one sample 2× in σ and a single ±2σ force sample
+/// restarted the mean (docs/method.md#mu-change). Two samples cancel most of the alternation.
+pub const MIN_SHORT_SAMPLES: f64 = 2.0;
+
+/// The short mean's weight at sample interval `dt`: dt/[`SHORT_MEAN`], at most
+/// 1/[`MIN_SHORT_SAMPLES`] (up to 5 ms, tick sums a few ulps over it included, unchanged).
+pub fn short_mean_weight(dt: f64) -> f64 {
+    let w = dt / SHORT_MEAN;
+    if w > (1.0 + 1.0e-6) / MIN_SHORT_SAMPLES {
+        1.0 / MIN_SHORT_SAMPLES
+    } else {
+        w.min(1.0)
+    }
+}
+
 /// A departure counts as a change beyond this many σ of the short mean's noise: Gaussian
 /// noise exceeds 4 σ with probability 6e-5, about once per 15 s of samples correlated
 /// over 10 ms, and each false alarm costs only [`REARM_TIME`] of validity.
@@ -126,7 +145,7 @@ impl JumpTest {
             (self.short, self.short_weight_sq, self.primed) = (mu, 1.0, true);
             return false;
         }
-        let w = (dt / SHORT_MEAN).min(1.0);
+        let w = short_mean_weight(dt);
         (self.short, self.short_weight_sq) = mean_update(self.short, self.short_weight_sq, mu, w);
         let noise = mean_noise_variance(force_var, force_long_run_var, self.short_weight_sq);
         let design = dmu_dforce * dmu_dforce * noise;
@@ -232,9 +251,20 @@ mod tests {
     /// 27 N (hil) at |dμ/dF| = 5e-4, the long-run variance 2.2× that; returns the sample
     /// index of the first alarm.
     fn first_alarm(t: &mut JumpTest, mu: f64, average: f64, n: usize) -> Option<usize> {
+        first_alarm_at(t, mu, average, n, DT)
+    }
+
+    /// [`first_alarm`] at sample interval `dt`.
+    fn first_alarm_at(
+        t: &mut JumpTest,
+        mu: f64,
+        average: f64,
+        n: usize,
+        dt: f64,
+    ) -> Option<usize> {
         let p = Params::default();
         let var = 27.0_f64.powi(2);
-        (0..n).find(|_| t.observe(&p, mu, average, 5.0e-4, var, 2.2 * var, DT))
+        (0..n).find(|_| t.observe(&p, mu, average, 5.0e-4, var, 2.2 * var, dt))
     }
 
     #[test]
@@ -250,6 +280,41 @@ mod tests {
         // Re-armed after REARM_TIME: no alarm while rearming, then quiet on the new road.
         assert_eq!(first_alarm(&mut t, 0.2, 0.2, 200), None);
         assert!(!t.rearming());
+    }
+
+    #[test]
+    fn the_short_mean_spans_two_samples_beyond_a_5_ms_host() {
+        // Up to 5 ms (tick sums a few ulps over it included) dt / SHORT_MEAN as before.
+        for dt in [1e-3, 2e-3, 0.005, 0.001 + 0.001 + 0.001 + 0.001 + 0.001] {
+            assert_eq!(short_mean_weight(dt), (dt / SHORT_MEAN).min(1.0), "{dt}");
+        }
+        assert_eq!(short_mean_weight(0.01), 0.5);
+        assert_eq!(short_mean_weight(0.02), 0.5);
+    }
+
+    #[test]
+    fn an_alternating_burst_at_20_ms_does_not_alarm_a_step_does() {
+        // The 20 ms interval-mean ESO (ours, 30 km/h, μ 0.85, 8.26–8.34 s): P⁺ 89 N, long-run
+        // 42 N, its error alternating in sign from sample to sample; a burst of ±190 N (2.1 σ
+        // of P⁺) at |dμ/dF| 9.4e-4 is ±0.18 in μ, which a one-sample short mean tested
+        // against 4 × 9.4e-4 × 42 N = 0.16 took for a change.
+        let p = Params::default();
+        let (var, long_run, dmu) = (89.0_f64.powi(2), 42.3_f64.powi(2), 9.4e-4);
+        let dt = 0.02;
+        let mut t = JumpTest::default();
+        let alternating = |k: usize, a: f64| 0.85 + if k % 2 == 0 { a } else { -a };
+        let quiet = (0..100).position(|k| {
+            t.observe(&p, alternating(k, 0.025), 0.85, dmu, var, long_run, dt)
+        });
+        let burst = (0..3).position(|k| {
+            t.observe(&p, alternating(k, 0.18), 0.85, dmu, var, long_run, dt)
+        });
+        assert_eq!((quiet, burst), (None, None));
+        // A step 0.85 → 0.7 (−18 %, ≈ 160 N) alarms within two samples.
+        let mut t = JumpTest::default();
+        assert_eq!(first_alarm_at(&mut t, 0.85, 0.85, 50, dt), None);
+        let at = first_alarm_at(&mut t, 0.7, 0.85, 10, dt).expect("no alarm");
+        assert!(at < 2, "alarm after {at} samples");
     }
 
     #[test]
