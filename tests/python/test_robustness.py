@@ -8,8 +8,9 @@ each of the campaign's criteria on a few runs of both plants, about 1 s of CPU p
   and the 2 and 5 ms runs' valid shares within 10 points of it (host-step agreement);
 - a wrong table raises `tableMismatch` within 1 s of small-angle driving;
 - with the motor torque handed as its interval mean (`motorTorqueIntervalMean`), the 2, 5 and
-  10 ms runs agree with 1 ms, the 20 ms run on a 0.2 road and the other plant's table at 2 ms
-  are never more than 10 % off, and the other plant's table is flagged at 5 ms.
+  10 ms runs agree with 1 ms, the 20 ms run agrees in steady error, the 20 ms run on a 0.2
+  road and the other plant's table at 2 ms are never more than 10 % off, and the other
+  plant's table is flagged at 5 ms.
 """
 import math
 
@@ -164,6 +165,16 @@ def test_mean_torque_steady_error_agrees_with_1ms(mean_torque, one_ms):
     for row in mean_torque:
         assert abs(row["steady_err"] - one_ms["steady_err"]) * 100 <= rb.AGREE_STEADY, (row["name"], row["steady_err"],
                                                                                      one_ms["steady_err"])
+
+
+def test_mean_torque_at_20ms_steady_error_agrees_with_1ms(fmu_path, plant, one_ms):
+    # 50 samples a second cost validity (ours 18 % of the run against 30 %), not the estimate.
+    # Measured steady error: ours 0.87 % against 0.19 %, brush 1.32 % against 0.66 %. With a
+    # one-sample short mean in the μ-change test ours read 4.08 %: a force burst restarted the
+    # rack mean and its newest single inversion, 1.05, was held for 0.38 s.
+    row = _run(fmu_path, plant, host_step=20e-3, torque="mean")
+    assert row["violations"] == 0, _show(row)
+    assert abs(row["steady_err"] - one_ms["steady_err"]) * 100 <= rb.AGREE_STEADY, (_show(row), _show(one_ms))
 
 
 def test_mean_torque_at_20ms_on_a_low_road_is_never_more_than_10_percent_off(fmu_path, plant):
