@@ -255,13 +255,7 @@ mod tests {
     }
 
     /// [`first_alarm`] at sample interval `dt`.
-    fn first_alarm_at(
-        t: &mut JumpTest,
-        mu: f64,
-        average: f64,
-        n: usize,
-        dt: f64,
-    ) -> Option<usize> {
+    fn first_alarm_at(t: &mut JumpTest, mu: f64, average: f64, n: usize, dt: f64) -> Option<usize> {
         let p = Params::default();
         let var = 27.0_f64.powi(2);
         (0..n).find(|_| t.observe(&p, mu, average, 5.0e-4, var, 2.2 * var, dt))
@@ -303,12 +297,10 @@ mod tests {
         let dt = 0.02;
         let mut t = JumpTest::default();
         let alternating = |k: usize, a: f64| 0.85 + if k % 2 == 0 { a } else { -a };
-        let quiet = (0..100).position(|k| {
-            t.observe(&p, alternating(k, 0.025), 0.85, dmu, var, long_run, dt)
-        });
-        let burst = (0..3).position(|k| {
-            t.observe(&p, alternating(k, 0.18), 0.85, dmu, var, long_run, dt)
-        });
+        let quiet = (0..100)
+            .position(|k| t.observe(&p, alternating(k, 0.025), 0.85, dmu, var, long_run, dt));
+        let burst =
+            (0..3).position(|k| t.observe(&p, alternating(k, 0.18), 0.85, dmu, var, long_run, dt));
         assert_eq!((quiet, burst), (None, None));
         // A step 0.85 → 0.7 (−18 %, ≈ 160 N) alarms within two samples.
         let mut t = JumpTest::default();
