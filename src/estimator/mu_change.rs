@@ -296,7 +296,7 @@ mod tests {
         let (var, long_run, dmu) = (89.0_f64.powi(2), 42.3_f64.powi(2), 9.4e-4);
         let dt = 0.02;
         let mut t = JumpTest::default();
-        let alternating = |k: usize, a: f64| 0.85 + if k % 2 == 0 { a } else { -a };
+        let alternating = |k: usize, a: f64| 0.85 + if k.is_multiple_of(2) { a } else { -a };
         let quiet = (0..100)
             .position(|k| t.observe(&p, alternating(k, 0.025), 0.85, dmu, var, long_run, dt));
         let burst =
