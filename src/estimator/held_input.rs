@@ -11,6 +11,9 @@
 //! after the sample), and it enters the state as a torque held over the last h − tick of the
 //! interval: process noise D · Γ(h − tick) Γ(h − tick)ᵀ ([`super::rack_observer`]). Over
 //! independent held ticks it would be less; the bound errs on the side of a loose design.
+//! A sample that is the interval's mean torque (`motorTorqueIntervalMean`) leaves only each
+//! tick's deviation from the mean, for which the same D sets the variance
+//! ([`super::rack_observer::TorqueSample`]).
 //!
 //! D is learned as a 1 s mean of ln (ΔT)² (a steering transient's torque ramp moves a log
 //! mean little, as in [`super::eso_noise`]) and handed to the design rounded up to a power
