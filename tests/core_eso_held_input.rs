@@ -25,8 +25,8 @@ struct Outcome {
     force_error: f64,
     held_var: f64,
     design: ObserverDesign,
-    /// The force error's long-run variance over the last two seconds, from its 0.1 s means
-    /// [N²]: what the rack σ's mean keeps ([`ObserverDesign::force_long_run_variance`]).
+    /// The force error's long-run variance from 2 s on, from its 0.1 s means [N²]: what the
+    /// rack σ's mean keeps ([`ObserverDesign::force_long_run_variance`]).
     long_run_variance: f64,
 }
 

@@ -13,6 +13,7 @@
 //!   steering step it is still turning in: either way the rack force is not the table's.
 
 use super::params::Params;
+use super::sample_hold;
 use super::signals::Inputs;
 use super::state_io::StateVisitor;
 use super::validity::RecoveryTimer;
@@ -29,15 +30,10 @@ pub const SHORT_MEAN: f64 = 0.01;
 /// restarted the mean (docs/method.md#mu-change). Two samples cancel most of the alternation.
 pub const MIN_SHORT_SAMPLES: f64 = 2.0;
 
-/// The short mean's weight at sample interval `dt`: dt/[`SHORT_MEAN`], at most
-/// 1/[`MIN_SHORT_SAMPLES`] (up to 5 ms, tick sums a few ulps over it included, unchanged).
+/// The short mean's weight at sample interval `dt`: dt over its span, [`SHORT_MEAN`] or
+/// [`MIN_SHORT_SAMPLES`] intervals beyond a 5 ms host ([`sample_hold::span`]), at most 1.
 pub fn short_mean_weight(dt: f64) -> f64 {
-    let w = dt / SHORT_MEAN;
-    if w > (1.0 + 1.0e-6) / MIN_SHORT_SAMPLES {
-        1.0 / MIN_SHORT_SAMPLES
-    } else {
-        w.min(1.0)
-    }
+    (dt / sample_hold::span(SHORT_MEAN, MIN_SHORT_SAMPLES, dt)).min(1.0)
 }
 
 /// A departure counts as a change beyond this many σ of the short mean's noise: Gaussian

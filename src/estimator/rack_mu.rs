@@ -11,6 +11,7 @@ use super::mu_change::{self, JumpTest, SteadyCornering};
 use super::params::Params;
 use super::rack_observer::RackForceObserver;
 use super::rack_table::{RackTable, TableInversion};
+use super::sample_hold;
 use super::signals::Inputs;
 use super::state_io::StateVisitor;
 use super::validity;
@@ -30,12 +31,7 @@ pub const MIN_SAMPLES: f64 = 20.0;
 /// whole of it: before, a few correlated ESO samples are most of it, and its σ rests on the
 /// ESO design's one-sample noise alone (docs/method.md#mu-change).
 pub fn averaging_time(dt: f64) -> f64 {
-    let samples = MIN_SAMPLES * dt;
-    if samples > AVERAGING_TIME * (1.0 + 1.0e-6) {
-        samples
-    } else {
-        AVERAGING_TIME
-    }
+    sample_hold::span(AVERAGING_TIME, MIN_SAMPLES, dt)
 }
 
 /// Largest σ a loaded state may carry (see `visit_state`).

@@ -403,8 +403,9 @@ pub struct RackForceObserver {
     learning_time: f64,
     /// `esoHeldInput`: whether held intervals learn the held torque's error.
     held_input: bool,
-    /// `motorTorqueIntervalMean`: a sample's T_m is the mean over the interval it ends.
-    torque_is_mean: bool,
+    /// What a T_m sample stands for: `motorTorqueIntervalMean` makes it the mean over the
+    /// interval it ends.
+    torque_sample: TorqueSample,
     limits: QuasiStaticLimits,
     design: ObserverDesign,
     /// The design of the interval used before `design`'s: a host whose samples alternate
@@ -442,7 +443,11 @@ impl RackForceObserver {
             tick: dt,
             learning_time: p.eso_noise_learning_time,
             held_input: p.eso_held_input,
-            torque_is_mean: p.motor_torque_interval_mean,
+            torque_sample: if p.motor_torque_interval_mean {
+                TorqueSample::IntervalMean
+            } else {
+                TorqueSample::Instant
+            },
             limits: QuasiStaticLimits::from_params(p),
             x_prior: StateVector::zeros(),
             last_torque: 0.0,
@@ -508,11 +513,7 @@ impl RackForceObserver {
             dt,
             self.held_time(dt),
             self.held_torque.design_var,
-            if self.torque_is_mean {
-                TorqueSample::IntervalMean
-            } else {
-                TorqueSample::Instant
-            },
+            self.torque_sample,
         )
     }
 
@@ -568,7 +569,7 @@ impl RackForceObserver {
         self.learn_held_torque(motor_torque, dt);
         self.use_design(dt);
         if self.synced {
-            let input = if self.torque_is_mean {
+            let input = if self.torque_sample == TorqueSample::IntervalMean {
                 motor_torque
             } else {
                 self.last_torque

@@ -15,6 +15,19 @@ use super::state_io::StateVisitor;
 /// at (20 ms) and above the 50 ms a host may step; short against any change of road.
 pub const MAX_INTERVAL: f64 = 0.1;
 
+/// A span of `time` [s] that holds at least `min_samples` intervals of `dt`: `time`, or
+/// `min_samples`·dt where that is longer. A host step's interval is a sum of ticks a few ulps
+/// off its nominal value, so the span grows only beyond `time` by more than that round-off
+/// (0.1 s and 20 samples: unchanged up to 5 ms).
+pub fn span(time: f64, min_samples: f64, dt: f64) -> f64 {
+    let samples = min_samples * dt;
+    if samples > time * (1.0 + 1.0e-6) {
+        samples
+    } else {
+        time
+    }
+}
+
 /// Time since the last sample [s], ticks without a new sample included.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SampleInterval {
