@@ -225,3 +225,37 @@ fn the_interval_mean_design_states_the_force_scatter_it_leaves() {
         );
     }
 }
+
+#[test]
+fn a_20_ms_interval_mean_learns_the_held_error_its_sensor_noise_does_not_hide() {
+    // The host averages the 1 kHz current sensor's readings, so a mean of 20 carries σ_Tm²/20
+    // of its noise. Ticks white with σ 0.1 N·m (the plants' loop: 0.095–0.17) make the means
+    // change by D = 2v/20 = 1e-3 N²·m² between samples, against the full current-sense
+    // noise 2σ_Tm² = 8e-4 at the default σ_Tm 0.02: read against that, D is under one
+    // grid step of σ_Tm² and the design learns no held error (docs/method.md#held-input).
+    // The design's variance is D rounded up to σ_Tm²/20 · 2^k: [D, 4D] allows the 1 s log
+    // mean's scatter and the rounding.
+    let p = Params {
+        eso_held_input: true,
+        motor_torque_interval_mean: true,
+        ..Params::default()
+    };
+    let (n, tick_sigma) = (20, 0.1);
+    let mut eso = RackForceObserver::new(&p, TICK);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+    let n01 = Normal::new(0.0, 1.0).unwrap();
+    let reading = |rng: &mut rand::rngs::StdRng| {
+        1.0 + tick_sigma * n01.sample(rng) + p.eso_motor_torque_noise * n01.sample(rng)
+    };
+    eso.step(0.0, 0.0, reading(&mut rng), TICK);
+    for _ in 0..150 {
+        let mean = (0..n).map(|_| reading(&mut rng)).sum::<f64>() / n as f64;
+        eso.step(0.0, 0.0, mean, n as f64 * TICK);
+    }
+    let d = 2.0 * tick_sigma * tick_sigma / n as f64;
+    let learned = eso.held_torque_var();
+    assert!(
+        (d..=4.0 * d).contains(&learned),
+        "learned {learned:e} against D {d:e}"
+    );
+}

@@ -208,6 +208,8 @@ impl Estimator {
             self.rack_mu.interrupt();
             false
         };
+        self.observer
+            .observe_scatter(settled && self.rack_mu.cornering_steadily(), dt);
         self.monitor
             .observe(p, &self.table, &self.observer, u, force, dt);
         let rack_valid =

@@ -214,6 +214,11 @@ impl SteadyCornering {
         self.primed = true;
         self.steady
             .observe(self.sideslip_acceleration.abs() <= limit, dt);
+        self.holds()
+    }
+
+    /// Whether the last [`SteadyCornering::update`] found the car cornering steadily.
+    pub fn holds(&self) -> bool {
         self.steady.sane_for >= REARM_TIME
     }
 

@@ -79,6 +79,12 @@ impl RackMuAverage {
         self.jump.interrupt();
     }
 
+    /// Whether the car cornered as steadily as the tables' calibration at the last
+    /// [`RackMuAverage::observe`].
+    pub fn cornering_steadily(&self) -> bool {
+        self.steady.holds()
+    }
+
     /// Unusable input: the mean is interrupted and the steady-cornering filter restarts.
     pub fn hold(&mut self) {
         self.interrupt();

@@ -164,6 +164,23 @@ pub enum TorqueSample {
     IntervalMean,
 }
 
+impl TorqueSample {
+    /// Share of one tick's current-sense noise variance a sample over `ticks` ticks carries:
+    /// a mean of n ticks' readings holds 1/n of it.
+    fn sensor_noise_share(self, ticks: usize) -> f64 {
+        match self {
+            TorqueSample::Instant => 1.0,
+            TorqueSample::IntervalMean => 1.0 / ticks.max(1) as f64,
+        }
+    }
+}
+
+/// Ticks of `tick` [s] in a sampling interval `dt` (a host step's tick sum differs from
+/// the multiple in its last bits).
+fn ticks_in(dt: f64, tick: f64) -> usize {
+    (dt / tick).round() as usize
+}
+
 /// Process noise of an interval of `ticks` ticks predicted with its mean torque. The true
 /// input moves the state by Σ_k G_k T_k, G_k = Φ_tick^{n−k} Γ_tick; the mean moves it by
 /// Σ_k G_k T̄, leaving Σ_k (G_k − Ḡ)(T_k − T̄). For ticks white with variance v (the SbW
@@ -232,7 +249,7 @@ impl ObserverDesign {
                 }
                 TorqueSample::IntervalMean => {
                     let tick = dt - held;
-                    interval_mean_noise(model, tick, (dt / tick).round() as usize, held_var)
+                    interval_mean_noise(model, tick, ticks_in(dt, tick), held_var)
                 }
             };
             q += q_held;
@@ -546,8 +563,13 @@ impl RackForceObserver {
         }
         let change = motor_torque - self.last_torque;
         // The current-sense noise is the sensor's: the parameter, not a learned σ_Tm (which
-        // may hold some of the held error itself).
-        let noise_var = self.initial.sigma_torque.powi(2);
+        // may hold some of the held error itself), as the sample carries it. The full σ_Tm²
+        // against a 20 ms host's change of interval means (1e-3 N²m², 2σ_Tm² = 8e-4) leaves
+        // too little to learn from (docs/method.md#held-input).
+        let noise_var = self.initial.sigma_torque.powi(2)
+            * self
+                .torque_sample
+                .sensor_noise_share(ticks_in(dt, self.tick));
         if self.held_torque.observe(change, dt, noise_var) {
             self.replace_design(dt);
         }
@@ -610,8 +632,15 @@ impl RackForceObserver {
         if !jump {
             self.learn_noise(&innovation, dt);
         }
-        let long_run = self.design.force_long_run_variance;
-        let quasi_static = self.quasi_static();
+        self.x_post[FORCE]
+    }
+
+    /// Feeds the force-scatter check this sample's F̂ ([`ForceScatter`]) where the force's users
+    /// count it: the rack quasi-static and the car `cornering_steadily` (the rack μ's and the
+    /// table monitor's condition). A quasi-static rack also carries real force changes, a μ
+    /// change or the yaw settling after a steering step, which are not the design's error.
+    pub fn observe_scatter(&mut self, cornering_steadily: bool, dt: f64) {
+        let counts = cornering_steadily && self.quasi_static();
         // A held-input design's variances are not the measured ones either: its force
         // scatter is observed as a learned design's is (docs/method.md#held-input).
         let scatter_time = if self.learning_time > 0.0 || self.design.held_var == 0.0 {
@@ -619,9 +648,9 @@ impl RackForceObserver {
         } else {
             held_input::LEARNING_TIME
         };
+        let long_run = self.design.force_long_run_variance;
         self.scatter
-            .observe(self.x_post[FORCE], dt, long_run, quasi_static, scatter_time);
-        self.x_post[FORCE]
+            .observe(self.x_post[FORCE], dt, long_run, counts, scatter_time);
     }
 
     /// Learns the sensor noise from the innovation while the rack is slow and the observer

@@ -7,8 +7,8 @@ each of the campaign's criteria on a few runs of both plants, about 1 s of CPU p
 - it does not buy that by never validating: a minimum valid share where the 1 ms run validates,
   and the 2 and 5 ms runs' valid shares within 10 points of it (host-step agreement);
 - a wrong table raises `tableMismatch` within 1 s of small-angle driving;
-- with the motor torque handed as its interval mean (`motorTorqueIntervalMean`), the 2, 5 and
-  10 ms runs agree with 1 ms, the 20 ms run agrees in steady error, the 20 ms run on a 0.2
+- with the motor torque handed as its interval mean (`motorTorqueIntervalMean`), the 2, 5, 10
+  and 20 ms runs agree with 1 ms, and so does a μ rise at 10 ms; the 20 ms run on a 0.2
   road and the other plant's table at 2 ms are never more than 10 % off, and the other
   plant's table is flagged at 5 ms.
 """
@@ -167,14 +167,27 @@ def test_mean_torque_steady_error_agrees_with_1ms(mean_torque, one_ms):
                                                                                      one_ms["steady_err"])
 
 
-def test_mean_torque_at_20ms_steady_error_agrees_with_1ms(fmu_path, plant, one_ms):
-    # 50 samples a second cost validity (ours 18 % of the run against 30 %), not the estimate.
-    # Measured steady error: ours 0.87 % against 0.19 %, brush 1.32 % against 0.66 %. With a
-    # one-sample short mean in the μ-change test ours read 4.08 %: a force burst restarted the
-    # rack mean and its newest single inversion, 1.05, was held for 0.38 s.
+def test_mean_torque_at_20ms_agrees_with_1ms(fmu_path, plant, one_ms):
+    # Measured valid share / steady error: ours 25.8 / 0.17 % against 30.4 / 0.19 %, brush
+    # 24.0 / 1.17 % against 22.5 / 0.66 %. Ours gave 18.4 % valid while the held-torque learner
+    # read the means' change against the full current-sense noise (no held error learned, the
+    # design fell back to the parameters'), and 4.08 % steady error with a one-sample short
+    # mean in the μ-change test (a force burst restarted the rack mean).
     row = _run(fmu_path, plant, host_step=20e-3, torque="mean")
     assert row["violations"] == 0, _show(row)
+    assert abs(row["valid_share"] - one_ms["valid_share"]) * 100 <= rb.AGREE_VALID, (_show(row), _show(one_ms))
     assert abs(row["steady_err"] - one_ms["steady_err"]) * 100 <= rb.AGREE_STEADY, (_show(row), _show(one_ms))
+
+
+def test_mean_torque_mu_rise_at_10ms_valid_share_agrees_with_1ms(fmu_path, plant):
+    # The μ rise (0.2 → 0.85 at 6 s) changes the force while the rack is still: read as force
+    # scatter, it held the brush plant's rack σ high for the rest of the run (0 % valid). The
+    # scatter counts only while the car corners steadily. Measured: ours 49.9 % against
+    # 52.7 %, brush 27.2 % against 19.3 %.
+    one = _run(fmu_path, plant, road="rise")
+    row = _run(fmu_path, plant, host_step=10e-3, torque="mean", road="rise")
+    assert row["violations"] == 0, _show(row)
+    assert abs(row["valid_share"] - one["valid_share"]) * 100 <= rb.AGREE_VALID, (_show(row), _show(one))
 
 
 def test_mean_torque_at_20ms_on_a_low_road_is_never_more_than_10_percent_off(fmu_path, plant):
