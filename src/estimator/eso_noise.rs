@@ -263,9 +263,10 @@ pub fn mean_difference_variance(long_run: f64, dt: f64, fast: f64, slow: f64) ->
 /// host) against what the design predicts for it (docs/method.md#eso-noise-learning). The
 /// design's long-run variance assumes white noise of the fitted size; a torque the host holds
 /// over 2–20 ms errs in a random walk, not white, and the mean scatters more. In each
-/// quasi-static stretch F̂ is averaged over consecutive blocks of one averaging time, and the
-/// second difference of three block means, m₂ − 2m₁ + m₀, has for white error the variance
-/// 6 L / n (n samples per block); the ratio of its square to that is learned as an envelope.
+/// stretch that counts (the rack quasi-static, the car cornering steadily) F̂ is averaged
+/// over consecutive blocks of one averaging time, and the second difference of three block
+/// means, m₂ − 2m₁ + m₀, has for white error the variance 6 L / n (n samples per block); the
+/// ratio of its square to that is learned as an envelope.
 /// A force that drifts steadily through the stretch (the yaw settling after a steering step)
 /// cancels in the second difference; an excursion within one block does not.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -296,16 +297,17 @@ impl Default for ForceScatter {
 
 impl ForceScatter {
     /// One sample of F̂ `force`, `dt` after the last; `long_run` is the design's long-run
-    /// variance per sample [N²], `quasi_static` whether the force counts.
+    /// variance per sample [N²], `counts` whether the force counts (a stretch ends where it
+    /// does not).
     pub fn observe(
         &mut self,
         force: f64,
         dt: f64,
         long_run: f64,
-        quasi_static: bool,
+        counts: bool,
         learning_time: f64,
     ) {
-        if !quasi_static {
+        if !counts {
             *self = Self {
                 ratio: self.ratio,
                 ..Self::default()

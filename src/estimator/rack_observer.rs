@@ -636,8 +636,8 @@ impl RackForceObserver {
     }
 
     /// Feeds the force-scatter check this sample's F̂ ([`ForceScatter`]) where the force's users
-    /// count it: the rack quasi-static and the car `cornering_steadily` (the rack μ's and the
-    /// table monitor's condition). A quasi-static rack also carries real force changes, a μ
+    /// count it: the rack quasi-static and the car `cornering_steadily` (the rack μ's test; the
+    /// table monitor's is alike). A quasi-static rack also carries real force changes, a μ
     /// change or the yaw settling after a steering step, which are not the design's error.
     pub fn observe_scatter(&mut self, cornering_steadily: bool, dt: f64) {
         let counts = cornering_steadily && self.quasi_static();
