@@ -18,12 +18,14 @@ use super::signals::Inputs;
 use super::state_io::StateVisitor;
 use super::validity::RecoveryTimer;
 
-/// Time constant [s] of the short mean: three correlation times of the ESO error (≈ 3 ms)
-/// keep its noise near the long-run variance, and a step of μ shows in it within ≈ 10 ms.
-pub const SHORT_MEAN: f64 = 0.01;
+/// Time constant [s] of the short mean: several correlation times of the ESO error (≈ 3 ms)
+/// keep its noise near the long-run variance, it passes 0.20 of a 40 Hz force swing (0.37 at
+/// 10 ms: the second plant's 30–50 Hz bursts restarted the rack mean, docs/method.md#mu-change),
+/// and a step of μ still shows in it within ≈ 10 ms.
+pub const SHORT_MEAN: f64 = 0.02;
 
-/// Fewest samples the short mean spans. Beyond a 5 ms host [`SHORT_MEAN`] holds fewer than
-/// two samples (one from 10 ms on), and its noise is the ESO's one-sample error. That error
+/// Fewest samples the short mean spans. Beyond a 10 ms host [`SHORT_MEAN`] holds fewer than
+/// two samples (one at 20 ms), and its noise is the ESO's one-sample error. That error
 /// alternates from sample to sample at long intervals (lag-1 correlation −0.6 to −0.8 at
 /// 20 ms: the long-run variance is below the one-sample P⁺), so the test's noise, the
 /// long-run variance × Σw², under-read one sample 2× in σ and a single ±2σ force sample
@@ -31,7 +33,7 @@ pub const SHORT_MEAN: f64 = 0.01;
 pub const MIN_SHORT_SAMPLES: f64 = 2.0;
 
 /// The short mean's weight at sample interval `dt`: dt over its span, [`SHORT_MEAN`] or
-/// [`MIN_SHORT_SAMPLES`] intervals beyond a 5 ms host ([`sample_hold::span`]), at most 1.
+/// [`MIN_SHORT_SAMPLES`] intervals beyond a 10 ms host ([`sample_hold::span`]), at most 1.
 pub fn short_mean_weight(dt: f64) -> f64 {
     (dt / sample_hold::span(SHORT_MEAN, MIN_SHORT_SAMPLES, dt)).min(1.0)
 }
@@ -278,12 +280,13 @@ mod tests {
     }
 
     #[test]
-    fn the_short_mean_spans_two_samples_beyond_a_5_ms_host() {
-        // Up to 5 ms (tick sums a few ulps over it included) dt / SHORT_MEAN as before.
-        for dt in [1e-3, 2e-3, 0.005, 0.001 + 0.001 + 0.001 + 0.001 + 0.001] {
+    fn the_short_mean_spans_two_samples_beyond_a_10_ms_host() {
+        // Up to 10 ms (tick sums a few ulps over it included) dt / SHORT_MEAN; at 20 ms two
+        // samples.
+        let ten = (0..10).fold(0.0, |sum, _| sum + 0.001);
+        for dt in [1e-3, 2e-3, 0.005, 0.01, ten] {
             assert_eq!(short_mean_weight(dt), (dt / SHORT_MEAN).min(1.0), "{dt}");
         }
-        assert_eq!(short_mean_weight(0.01), 0.5);
         assert_eq!(short_mean_weight(0.02), 0.5);
     }
 
@@ -308,6 +311,33 @@ mod tests {
         assert_eq!(first_alarm_at(&mut t, 0.85, 0.85, 50, dt), None);
         let at = first_alarm_at(&mut t, 0.7, 0.85, 10, dt).expect("no alarm");
         assert!(at < 2, "alarm after {at} samples");
+    }
+
+    #[test]
+    fn a_40_hz_force_burst_does_not_restart_the_mean_a_step_does() {
+        // The second plant's ESO force carries 30–50 Hz bursts (hil, docs/method.md#mu-change):
+        // 180 N at 40 Hz for 0.1 s, at μ 0.85 and |dμ/dF| = 0.85 / 1300 N, is ±0.118 in μ. The
+        // 20 ms short mean departs by at most 0.036 (the burst's first lobe), under the 5 %
+        // floor (0.0425); a 10 ms one by 0.059, and alarmed 7 ms into the burst. A step to 0.7
+        // still alarms within 10 samples.
+        let p = Params::default();
+        let (var, dmu) = (27.0_f64.powi(2), 0.85 / 1300.0);
+        let mut t = JumpTest::default();
+        let burst = (0..1100).position(|k| {
+            let time = k as f64 * DT;
+            let swing = if time >= 1.0 {
+                180.0 * dmu * (2.0 * std::f64::consts::PI * 40.0 * time).sin()
+            } else {
+                0.0
+            };
+            t.observe(&p, 0.85 + swing, 0.85, dmu, var, 2.2 * var, DT)
+        });
+        assert_eq!(burst, None);
+        let step = (0..50).position(|_| t.observe(&p, 0.7, 0.85, dmu, var, 2.2 * var, DT));
+        assert!(
+            step.is_some_and(|k| k < 10),
+            "step alarm after {step:?} samples"
+        );
     }
 
     #[test]
