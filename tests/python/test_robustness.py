@@ -24,16 +24,16 @@ from roadsim import robustness as rb
 STEPS = dict(speed=30, road="0.85", manoeuvre="steps")
 # Minimum valid share of the 1 ms run. The rack path validates only at the 5 m/s² level, once
 # the rack is quasi-static, the ESO settled and the rack mean spans its 0.1 s: our plant gives
-# 30.4 % of the 10 s run and the brush plant 22.5 % (3.0 s and 2.25 s of the level's 3.5 s;
+# 30.4 % of the 10 s run and the brush plant 26.8 % (3.0 s and 2.7 s of the level's 3.5 s;
 # moving the same steps 2 s later in the noise realisation moved the brush plant's by 0.35 s).
-# 15 % fails a collapse to half of ours or two thirds of the brush plant's.
+# 15 % fails a collapse to half of either plant's.
 MIN_VALID_SHARE = 0.15
 # Criteria the FMU does not meet yet, (test, plant) -> the measured shortfall: strict xfail,
 # so a fix that meets one fails here until its entry goes.
 KNOWN = {
     ("test_host_step_5ms_valid_share_agrees_with_1ms", "ours"): "valid share 0.0 % at 5 ms, 30.4 % at 1 ms",
-    ("test_host_step_5ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 5 ms, 22.5 % at 1 ms",
-    ("test_host_step_2ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 2 ms, 22.5 % at 1 ms",
+    ("test_host_step_5ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 5 ms, 26.8 % at 1 ms",
+    ("test_host_step_2ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 2 ms, 26.8 % at 1 ms",
 }
 
 
@@ -150,8 +150,8 @@ def test_wrong_table_is_flagged_within_1s(wrong_table):
 
 
 def test_mean_torque_valid_share_agrees_with_1ms(mean_torque, one_ms):
-    # Measured valid share at 2 / 5 / 10 ms: ours 29.8 / 28.1 / 29.1 % against 30.4 %; brush
-    # 29.1 / 26.8 / 27.0 % against 22.5 % (0.0 % at 5 and 10 ms while the interval mean was
+    # Measured valid share at 2 / 5 / 10 ms: ours 29.8 / 28.1 / 28.8 % against 30.4 %; brush
+    # 29.6 / 26.8 / 27.2 % against 26.8 % (0.0 % at 5 and 10 ms while the interval mean was
     # designed for with the sampled torque's bound, its rack σ 0.075).
     for row in mean_torque:
         assert row["violations"] == 0, _show(row)
@@ -160,8 +160,8 @@ def test_mean_torque_valid_share_agrees_with_1ms(mean_torque, one_ms):
 
 def test_mean_torque_steady_error_agrees_with_1ms(mean_torque, one_ms):
     # The published μ over the last 1.5 s, valid or not: within 1 point of the 1 ms run's
-    # (measured: ours 0.19 / 0.22 / 0.17 % at 2 / 5 / 10 ms against 0.19 %; brush 0.40 / 0.52 /
-    # 0.43 % against 0.66 %; with the torque sampled at 5 / 10 ms 2.47 / 2.09 % and 7.34 / 6.12 %).
+    # (measured: ours 0.19 / 0.22 / 0.17 % at 2 / 5 / 10 ms against 0.19 %; brush 0.40 / 0.50 /
+    # 0.41 % against 0.66 %; with the torque sampled at 5 / 10 ms 2.47 / 2.09 % and 7.34 / 6.12 %).
     for row in mean_torque:
         assert abs(row["steady_err"] - one_ms["steady_err"]) * 100 <= rb.AGREE_STEADY, (row["name"], row["steady_err"],
                                                                                      one_ms["steady_err"])
@@ -169,7 +169,7 @@ def test_mean_torque_steady_error_agrees_with_1ms(mean_torque, one_ms):
 
 def test_mean_torque_at_20ms_agrees_with_1ms(fmu_path, plant, one_ms):
     # Measured valid share / steady error: ours 25.8 / 0.17 % against 30.4 / 0.19 %, brush
-    # 24.0 / 1.17 % against 22.5 / 0.66 %. Ours gave 18.4 % valid while the held-torque learner
+    # 24.0 / 1.17 % against 26.8 / 0.66 %. Ours gave 18.4 % valid while the held-torque learner
     # read the means' change against the full current-sense noise (no held error learned, the
     # design fell back to the parameters'), and 4.08 % steady error with a one-sample short
     # mean in the μ-change test (a force burst restarted the rack mean).
@@ -183,7 +183,7 @@ def test_mean_torque_mu_rise_at_10ms_valid_share_agrees_with_1ms(fmu_path, plant
     # The μ rise (0.2 → 0.85 at 6 s) changes the force while the rack is still: read as force
     # scatter, it held the brush plant's rack σ high for the rest of the run (0 % valid). The
     # scatter counts only while the car corners steadily. Measured: ours 49.9 % against
-    # 52.7 %, brush 27.2 % against 19.3 %.
+    # 52.7 %, brush 27.2 % against 27.8 %.
     one = _run(fmu_path, plant, road="rise")
     row = _run(fmu_path, plant, host_step=10e-3, torque="mean", road="rise")
     assert row["violations"] == 0, _show(row)
