@@ -19,9 +19,9 @@ use super::state_io::StateVisitor;
 use super::validity::RecoveryTimer;
 
 /// Time constant [s] of the short mean: several correlation times of the ESO error (≈ 3 ms)
-/// keep its noise near the long-run variance, it passes 0.20 of a 40 Hz force swing (0.37 at
-/// 10 ms: the second plant's 30–50 Hz bursts restarted the rack mean, docs/method.md#mu-change),
-/// and a step of μ still shows in it within ≈ 10 ms.
+/// keep its noise near the long-run variance, it passes 0.20 of a 40 Hz force swing (0.37
+/// at 10 ms, where the second plant's 30–50 Hz bursts restarted the rack mean,
+/// docs/method.md#mu-change), and a step of μ still shows in it within ≈ 10 ms.
 pub const SHORT_MEAN: f64 = 0.02;
 
 /// Fewest samples the short mean spans. Beyond a 10 ms host [`SHORT_MEAN`] holds fewer than
