@@ -39,8 +39,8 @@ pub fn short_mean_weight(dt: f64) -> f64 {
 }
 
 /// A departure counts as a change beyond this many σ of the short mean's noise: Gaussian
-/// noise exceeds 4 σ with probability 6e-5, about once per 15 s of samples correlated
-/// over 10 ms, and each false alarm costs only [`REARM_TIME`] of validity.
+/// noise exceeds 4 σ with probability 6e-5, about once per 30 s of samples correlated
+/// over [`SHORT_MEAN`], and each false alarm costs only [`REARM_TIME`] of validity.
 pub const JUMP_SIGMAS: f64 = 4.0;
 
 /// Time constant [s] of the departure's own mean square: long against a change (one change
