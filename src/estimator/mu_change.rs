@@ -266,7 +266,7 @@ mod tests {
 
     #[test]
     fn a_step_of_mu_is_detected_within_a_few_samples_and_rearms() {
-        // 0.85 → 0.2 against the old average: 4 σ of the short mean's noise is ≈ 0.02 and
+        // 0.85 → 0.2 against the old average: 4 σ of the short mean's noise is ≈ 0.013 and
         // the floor 0.05·0.85 = 0.04, so the first departure past the floor alarms; it must
         // within 10 samples (10 ms) of the step.
         let mut t = JumpTest::default();

@@ -74,8 +74,8 @@ def two_ms(fmu_path, plant):
 
 @pytest.fixture(scope="module")
 def mean_torque(fmu_path, plant):
-    """The 2, 5 and 10 ms runs with the torque handed as its interval mean."""
-    return [_run(fmu_path, plant, host_step=h, torque="mean") for h in (2e-3, 5e-3, 10e-3)]
+    """The 2, 5, 10 and 20 ms runs with the torque handed as its interval mean."""
+    return [_run(fmu_path, plant, host_step=h, torque="mean") for h in (2e-3, 5e-3, 10e-3, 20e-3)]
 
 
 def _other(plant: str) -> str:
@@ -150,9 +150,12 @@ def test_wrong_table_is_flagged_within_1s(wrong_table):
 
 
 def test_mean_torque_valid_share_agrees_with_1ms(mean_torque, one_ms):
-    # Measured valid share at 2 / 5 / 10 ms: ours 29.8 / 28.1 / 28.8 % against 30.4 %; brush
-    # 29.6 / 26.8 / 27.2 % against 26.8 % (0.0 % at 5 and 10 ms while the interval mean was
-    # designed for with the sampled torque's bound, its rack σ 0.075).
+    # Measured valid share at 2 / 5 / 10 / 20 ms: ours 29.8 / 28.1 / 28.8 / 25.8 % against
+    # 30.4 %; brush 29.6 / 26.8 / 27.2 / 24.0 % against 26.8 %. The brush plant gave 0.0 % at 5
+    # and 10 ms while the interval mean was designed for with the sampled torque's bound (its
+    # rack σ 0.075), and ours 18.4 % at 20 ms while the held-torque learner read the means'
+    # change against the full current-sense noise (no held error learned, the design fell back
+    # to the parameters').
     for row in mean_torque:
         assert row["violations"] == 0, _show(row)
         assert abs(row["valid_share"] - one_ms["valid_share"]) * 100 <= rb.AGREE_VALID, (_show(row), _show(one_ms))
@@ -160,23 +163,13 @@ def test_mean_torque_valid_share_agrees_with_1ms(mean_torque, one_ms):
 
 def test_mean_torque_steady_error_agrees_with_1ms(mean_torque, one_ms):
     # The published μ over the last 1.5 s, valid or not: within 1 point of the 1 ms run's
-    # (measured: ours 0.19 / 0.22 / 0.17 % at 2 / 5 / 10 ms against 0.19 %; brush 0.40 / 0.50 /
-    # 0.41 % against 0.66 %; with the torque sampled at 5 / 10 ms 2.47 / 2.09 % and 7.34 / 6.12 %).
+    # (measured: ours 0.19 / 0.22 / 0.17 / 0.17 % at 2 / 5 / 10 / 20 ms against 0.19 %; brush
+    # 0.40 / 0.50 / 0.41 / 1.17 % against 0.66 %; with the torque sampled at 5 / 10 ms 2.47 /
+    # 2.09 % and 7.34 / 6.12 %). Ours at 20 ms read 4.08 % with a one-sample short mean in the
+    # μ-change test: a force burst restarted the rack mean.
     for row in mean_torque:
         assert abs(row["steady_err"] - one_ms["steady_err"]) * 100 <= rb.AGREE_STEADY, (row["name"], row["steady_err"],
                                                                                      one_ms["steady_err"])
-
-
-def test_mean_torque_at_20ms_agrees_with_1ms(fmu_path, plant, one_ms):
-    # Measured valid share / steady error: ours 25.8 / 0.17 % against 30.4 / 0.19 %, brush
-    # 24.0 / 1.17 % against 26.8 / 0.66 %. Ours gave 18.4 % valid while the held-torque learner
-    # read the means' change against the full current-sense noise (no held error learned, the
-    # design fell back to the parameters'), and 4.08 % steady error with a one-sample short
-    # mean in the μ-change test (a force burst restarted the rack mean).
-    row = _run(fmu_path, plant, host_step=20e-3, torque="mean")
-    assert row["violations"] == 0, _show(row)
-    assert abs(row["valid_share"] - one_ms["valid_share"]) * 100 <= rb.AGREE_VALID, (_show(row), _show(one_ms))
-    assert abs(row["steady_err"] - one_ms["steady_err"]) * 100 <= rb.AGREE_STEADY, (_show(row), _show(one_ms))
 
 
 def test_mean_torque_mu_rise_at_10ms_valid_share_agrees_with_1ms(fmu_path, plant):
