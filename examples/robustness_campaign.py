@@ -71,8 +71,11 @@ def sets(rows: list) -> list:
     for p in dict.fromkeys(r["plant"] for r in rows):
         mine = [r for r in rows if r["plant"] == p and r["table"] == p]
         for sensors in dict.fromkeys(r["sensors"] for r in mine):
-            for h, tq, sub in by_step([r for r in mine if r["sensors"] == sensors]):
+            for h, tq, sub in by_step([r for r in mine if r["sensors"] == sensors and not rb.off_grid(r)]):
                 out.append((f"{p}, own table, {sensors}, {step_label(h, tq)}", sub))
+        off = [r for r in mine if rb.off_grid(r)]
+        if off:
+            out.append((f"{p}, own table, hil, 1 ms, roads off the table's curves", off))
         for t in dict.fromkeys(r["table"] for r in rows if r["plant"] == p and r["table"] != p):
             theirs = [r for r in rows if r["plant"] == p and r["table"] == t]
             for h, tq, sub in by_step(theirs):
@@ -138,7 +141,8 @@ def criteria_lines(rows: list, base_rows: dict) -> list:
         lines.append("- Host-step agreement: runs beyond the limits per host step "
                      + ", ".join(f"{step_label(a['host_step'], a['torque'])} {a['beyond']} of {a['runs']}"
                                  for a in agree) + ".")
-    ours = [r for r in own if r["plant"] == "ours" and r["sensors"] == "hil" and r["host_step"] == 1e-3]
+    ours = [r for r in own if r["plant"] == "ours" and r["sensors"] == "hil" and r["host_step"] == 1e-3
+            and not rb.off_grid(r)]
     base = [base_rows[r["name"]] for r in ours if r["name"] in base_rows and "error" not in base_rows[r["name"]]]
     if base:
         lines.append(f"- Valid share on our plant with its own table, hil, 1 ms: "

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{5ef5c9ea-9316-1cb3-b829-273ae0a78f7d}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{95b2da5d-a1b0-26ab-e4a3-e07260df50a8}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -345,7 +345,7 @@
       <Real unit="N/s" start="30000" min="1" max="1000000000"/>
     </ScalarVariable>
     <!-- index 69 -->
-    <ScalarVariable name="rackForceResolution" valueReference="1042" description="Curves closer than this are not distinguishable: mu from rack force is not identifiable there." causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="rackForceResolution" valueReference="1042" description="Neighbouring curves whose force differs by less than this per 0.2 of mu are not distinguishable: mu from rack force is not identifiable between them." causality="parameter" variability="tunable" initial="exact">
       <Real unit="N" start="40" min="0" max="100000"/>
     </ScalarVariable>
     <!-- index 70 -->

@@ -51,11 +51,11 @@ const TRUTH: [(f64, [f64; 9]); 6] = [
 
 #[test]
 fn plant_forces_between_the_curves_invert_to_their_mu() {
-    // Measured: RMS error 0.0029, worst 0.0088 (μ 0.3 and 0.32 at 3.2°); on the first
-    // tables the secant between the bracketing curves gave RMS 0.0071, worst 0.0215. Bounds:
-    // RMS 0.004 and worst 0.012, about a third above the measured. Per point also within 2σ
-    // of the table term in muStd (2·|dμ/dF|·rackTableForceError, 15 N): measured at most
-    // 0.68 of it.
+    // Measured on curves 0.1 apart: RMS error 0.0007, worst 0.0023 (μ 0.85 at 3.2°); with
+    // curves 0.2 apart RMS 0.0029, worst 0.0088, and the secant between the bracketing curves
+    // gave RMS 0.0071, worst 0.0215. Bounds: RMS 0.001 and worst 0.003, about a third above
+    // the measured. Per point also within 2σ of the table term in muStd
+    // (2·|dμ/dF|·rackTableForceError, 15 N).
     let json = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/resources/rack_table_force.json"
@@ -64,7 +64,12 @@ fn plant_forces_between_the_curves_invert_to_their_mu() {
     let t = RackTable::from_json_str(&json).unwrap();
     let table_error = RoadAdhesionEstimator::estimator::Params::default().rack_table_force_error;
     let (mut sum_sq, mut worst, mut n) = (0.0_f64, 0.0_f64, 0);
-    for (mu, forces) in TRUTH {
+    // μ 0.3, 0.5, 0.7 and 0.9 are curves of the table (0.1 apart); what lies between is 0.32
+    // and 0.85.
+    let between = TRUTH
+        .iter()
+        .filter(|(mu, _)| t.mu_values().iter().all(|m| (m - mu).abs() > 1e-9));
+    for &(mu, forces) in between {
         // The two curves around μ; where either has no data at this angle (its calibration
         // sweep stopped below it, or the angle is past the last grid point with data) the
         // inversion must decline rather than bridge the gap.
@@ -106,6 +111,6 @@ fn plant_forces_between_the_curves_invert_to_their_mu() {
     }
     let rms = (sum_sq / n as f64).sqrt();
     println!("RMS {rms:.4}, worst {worst:.4} over {n} points");
-    assert!(n >= 40, "only {n} of 54 points covered by the table");
-    assert!(rms < 0.004 && worst < 0.012, "RMS {rms}, worst {worst}");
+    assert!(n >= 14, "only {n} of 18 points covered by the table");
+    assert!(rms < 0.001 && worst < 0.003, "RMS {rms}, worst {worst}");
 }

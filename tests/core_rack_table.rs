@@ -141,6 +141,43 @@ fn small_angles_and_out_of_range_are_not_identifiable() {
     assert_eq!(t.invert(f, a, 20.0, 1.0e4), TableInversion::NotIdentifiable);
 }
 
+#[test]
+fn splitting_a_bracket_in_two_keeps_its_mu_identifiable() {
+    // The same synthetic curves on μ 0.2, 0.4, …, 1.0 and on 0.2, 0.3, …, 1.0. Where the 0.8
+    // and 1.0 curves lie 40–80 N apart, 0.8 to 0.9 and 0.9 to 1.0 lie 20–40 N apart: the
+    // resolution is a force per 0.2 of μ, so μ 0.85 stays identifiable on the finer grid.
+    // Compared as a raw gap, the finer bracket was refused.
+    let angles: Vec<f64> = (0..=150).map(|i| i as f64 * 0.002).collect();
+    let speeds = test_kit::rack::table_speeds();
+    let fine_mu: Vec<f64> = (2..=10).map(|i| i as f64 / 10.0).collect();
+    let fine =
+        RackTable::from_json_str(&CurveFamily::CORE.table_json(&fine_mu, &speeds, &angles, "fine"))
+            .unwrap();
+    let coarse = core_table();
+    let v = speeds[10];
+    let gap = |t: &RackTable, lo: usize, a: f64| {
+        let mut f = [0.0; MAX_CURVES];
+        t.curves_at(a, v, &mut f).unwrap();
+        f[lo + 1] - f[lo]
+    };
+    let a = angles
+        .iter()
+        .copied()
+        .find(|&a| (RES..2.0 * RES).contains(&gap(&coarse, 3, a)))
+        .expect("an angle where the 0.8 and 1.0 curves are 40-80 N apart");
+    assert!(
+        gap(&fine, 6, a) < RES,
+        "the finer bracket is closer than the resolution"
+    );
+    let force = CurveFamily::CORE.force(0.85, v, a);
+    for t in [&coarse, &fine] {
+        match t.invert(force, a, v, RES) {
+            TableInversion::Identified { mu, .. } => assert!((mu - 0.85).abs() < 0.01, "{mu}"),
+            TableInversion::NotIdentifiable => panic!("μ 0.85 not identifiable at {a} rad"),
+        }
+    }
+}
+
 /// Applies `edit` to the valid synthetic table's JSON and expects rejection naming `reason`.
 fn rejects(edit: impl Fn(&mut serde_json::Value), reason: &str) {
     let mut v: serde_json::Value = serde_json::from_str(&core_table_json()).unwrap();

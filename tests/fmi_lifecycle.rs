@@ -531,6 +531,29 @@ fn resource_location_forms() {
 }
 
 #[test]
+fn a_table_whose_mu_curves_are_more_than_0_1_apart_is_warned_about_at_initialization() {
+    // The fixture's curves are 0.2 apart; between such curves the rack μ erred by up to 15 %
+    // within a muStd of 2 %.
+    let f = new_fmu();
+    assert_eq!(f.init(), fmi2OK);
+    let warned = |f: &Fmu| {
+        f.messages()
+            .iter()
+            .any(|l| l.category == "logStatusWarning" && l.message.contains("curves are up to"))
+    };
+    assert!(warned(&f), "{:?}", f.messages());
+    // The shipped table's are 0.1 apart.
+    let shipped = file_uri(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources"));
+    let f = instantiate(Options {
+        resources: Some(&shipped),
+        ..Default::default()
+    })
+    .unwrap_or_else(|log| panic!("{log:?}"));
+    assert_eq!(f.init(), fmi2OK);
+    assert!(!warned(&f), "{:?}", f.messages());
+}
+
+#[test]
 fn rack_table_file_is_applied_at_exit_initialization() {
     // Relative to the resources folder.
     let f = new_fmu();

@@ -54,7 +54,7 @@ def main(argv=None) -> int:
     ap.add_argument("--estimator-param", action="append", metavar="NAME=VALUE",
                     help="estimator FMU parameter for this vehicle, repeatable")
     ap.add_argument("--speeds", help="comma-separated km/h (default 0,5,...,120)")
-    ap.add_argument("--mus", help="comma-separated μ (default 0.2,0.4,0.6,0.8,1.0)")
+    ap.add_argument("--mus", help="comma-separated μ (default 0.2,0.3,...,1.0)")
     ap.add_argument("--processes", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--scheduler", metavar="ADDRESS", help="run the sweeps on this Dask scheduler")
     ap.add_argument("--report", metavar="DIR",

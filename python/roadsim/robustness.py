@@ -276,6 +276,17 @@ def run(case: Case, fmu_path: str, tables: dict | None = None, overrides: dict |
 # --- the campaign ----------------------------------------------------------------------------
 
 ROADS = tuple(f"{m:g}" for m in MUS) + tuple(MU_STEPS)
+# Roads off the tables' curves (0.2, 0.3, ..., 1.0), which ROADS sit on but for μ 0.85: midway
+# between two, and below and above the outermost. A table is exact only on its curves.
+OFF_GRID_ROADS = ("0.1", "0.15", "0.25", "0.35", "0.45", "0.65", "1.1")
+OFF_GRID_SPEEDS = (30, 50, 80)
+
+
+def off_grid(row: dict) -> bool:
+    """The run is on one of `OFF_GRID_ROADS`."""
+    return row["road"] in OFF_GRID_ROADS
+
+
 # The motor torque as the host hands it at a held host step (`Case.torque`).
 TORQUES = ("sample", "mean")
 # Speeds of the sensor-set and host-step runs (all four with `full`).
@@ -284,17 +295,19 @@ SUB_SPEEDS = (30, 80)
 
 def cases(plants: tuple[str, ...] | None = None, full: bool = False) -> list[Case]:
     """The campaign. Per plant, with its own table: the whole grid (speed × road × manoeuvre)
-    with `hil` sensors at 1 ms; `sim` and 3× `hil` actuator noise at 1 ms and the host steps
-    2, 5, 10 and 20 ms on the grid at `SUB_SPEEDS` (all speeds with `full`), each with the
-    torque sampled and as its interval mean. With the other plant's table: every speed,
-    constant road and manoeuvre (μ steps too with `full`) at 1 ms, and the `SUB_SPEEDS` grid's
-    constant roads at each held host step, both torque inputs.
+    with `hil` sensors at 1 ms, and the `OFF_GRID_ROADS` at `OFF_GRID_SPEEDS`; `sim` and 3×
+    `hil` actuator noise at 1 ms and the host steps 2, 5, 10 and 20 ms on the grid at
+    `SUB_SPEEDS` (all speeds with `full`), each with the torque sampled and as its interval
+    mean. With the other plant's table: every speed, constant road and manoeuvre (μ steps too
+    with `full`) at 1 ms, and the `SUB_SPEEDS` grid's constant roads at each held host step,
+    both torque inputs.
     Each case runs once: no set repeats another's (plant, table, sensors, host step, torque)."""
     plants = plants or available_plants()
     out = []
     for plant in plants:
         grid = [(v, r, m) for v in SPEEDS for r in ROADS for m in MANOEUVRES]
         out += [Case(plant, v, r, m) for v, r, m in grid]
+        out += [Case(plant, v, r, m) for v in OFF_GRID_SPEEDS for r in OFF_GRID_ROADS for m in MANOEUVRES]
         sub = grid if full else [g for g in grid if g[0] in SUB_SPEEDS]
         for sensors in ("sim", "hil3x"):
             out += [Case(plant, v, r, m, sensors) for v, r, m in sub]

@@ -127,7 +127,7 @@ params! {
     eso_force_rate_noise: f64 = 3.0e4; "esoForceRateNoise", Real, "N/s", false, [1.0, 1.0e9], "Drift of the rack-force rate used to choose the ESO gains (the rate is a random walk whose std grows by this much in 1 s); sets its bandwidth. Choice: 3e4 N/s minimises the noisy 2 Hz, 1 kN tracking error.";
 
     // --- Rack-force table inversion (Section 3.3.2) ---
-    rack_force_resolution: f64 = 40.0; "rackForceResolution", Real, "N", true, [0.0, 1.0e5], "Curves closer than this are not distinguishable: mu from rack force is not identifiable there.";
+    rack_force_resolution: f64 = 40.0; "rackForceResolution", Real, "N", true, [0.0, 1.0e5], "Neighbouring curves whose force differs by less than this per 0.2 of mu are not distinguishable: mu from rack force is not identifiable between them.";
 
     // --- Segmented fusion (Section 4.1.2) ---
     angle_low: f64 = 0.048520; "angleLow", Real, "rad", true, [0.0, 0.5], "Below this |delta| mu comes from the AUKF (2.78 deg).";

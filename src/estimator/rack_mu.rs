@@ -34,6 +34,17 @@ pub fn averaging_time(dt: f64) -> f64 {
     sample_hold::span(AVERAGING_TIME, MIN_SAMPLES, dt)
 }
 
+/// How far `mu` lies beyond the table's outermost curves `curves` (0 within them). There μ
+/// is the outermost bracket's secant extrapolated, along a curve no calibration saw: the
+/// whole distance counts as 1-σ, so a valid μ lies within 5 % of the calibrated range
+/// (docs/method.md#table-extrapolation).
+fn beyond_calibration(mu: f64, curves: &[f64]) -> f64 {
+    match (curves.first(), curves.last()) {
+        (Some(&lo), Some(&hi)) => (lo - mu).max(mu - hi).max(0.0),
+        _ => 0.0,
+    }
+}
+
 /// Largest σ a loaded state may carry (see `visit_state`).
 const MAX_STD: f64 = 1.0e3;
 
@@ -159,6 +170,9 @@ impl RackMuAverage {
                     self.since = 0.0;
                 }
                 self.update(mu, dmu_dforce, var, long_run, p.rack_table_force_error, dt);
+                self.std = self
+                    .std
+                    .hypot(beyond_calibration(self.mu, table.mu_values()));
                 !self.jump.rearming() && self.since >= averaging_time(dt)
             }
             TableInversion::NotIdentifiable => {
@@ -213,6 +227,16 @@ impl RackMuAverage {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_mu_beyond_the_outermost_curves_carries_its_distance_as_sigma() {
+        let curves = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
+        for mu in [0.1, 0.55, 1.0] {
+            assert_eq!(beyond_calibration(mu, &curves), 0.0, "{mu}");
+        }
+        assert!((beyond_calibration(0.07, &curves) - 0.03).abs() < 1e-12);
+        assert!((beyond_calibration(1.12, &curves) - 0.12).abs() < 1e-12);
+    }
 
     #[test]
     fn the_averaging_time_spans_twenty_samples_beyond_a_5_ms_host() {

@@ -20,6 +20,17 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Widest μ step between neighbouring curves the calibration's interpolation is measured
+/// for: at 0.2, F(μ) between the curves erred by up to 138 N where the trail recovers, and
+/// the rack μ there was confidently wrong (docs/method.md#table-curves).
+pub const MAX_MU_STEP: f64 = 0.1 + 1e-9;
+
+/// The μ span over which the force must change by `rackForceResolution` for μ to be
+/// identifiable: the curve spacing the limit was set for. A bracket's gap is scaled to it, so
+/// a finer grid does not make the μ between its curves unidentifiable
+/// (docs/method.md#table-identifiability).
+const RESOLUTION_MU_SPAN: f64 = 0.2;
+
 /// Most μ curves a table may hold (fixed so that inversion needs no heap).
 pub const MAX_CURVES: usize = 16;
 const MAX_SPEEDS: usize = 64;
@@ -273,6 +284,15 @@ impl RackTable {
         &self.file.mu
     }
 
+    /// The widest step between neighbouring μ curves.
+    pub fn widest_mu_step(&self) -> f64 {
+        self.file
+            .mu
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(0.0, f64::max)
+    }
+
     pub fn speeds(&self) -> &[f64] {
         &self.file.speeds
     }
@@ -360,10 +380,10 @@ fn invert_run(mu: &[f64], f: &[f64], force: f64, resolution: f64) -> TableInvers
     // Bracket j with f[j] <= force <= f[j+1]; the outermost brackets extrapolate.
     let j = f[..n].partition_point(|&v| v <= force).clamp(1, n - 1) - 1;
     let gap = f[j + 1] - f[j];
-    if gap.is_nan() || gap < resolution || gap <= 0.0 {
+    let h = mu[j + 1] - mu[j];
+    if gap.is_nan() || gap * RESOLUTION_MU_SPAN / h < resolution || gap <= 0.0 {
         return TableInversion::NotIdentifiable;
     }
-    let h = mu[j + 1] - mu[j];
     if force < f[0] || force > f[n - 1] {
         // Beyond the calibrated μ range: the outermost bracket's secant (a cubic's end
         // slope can be zero and would throw μ to infinity).

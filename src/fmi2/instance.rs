@@ -12,6 +12,7 @@ use super::resources::{self, LoadedTable};
 use super::types::{fmi2CoSimulation, fmi2Status, fmi2Type};
 use super::variables::{by_vr, Binding, Causality, VarType, Variable, INPUTS, OUTPUTS};
 use crate::estimator::magic_formula::MagicFormula;
+use crate::estimator::rack_table::MAX_MU_STEP;
 use crate::estimator::{Estimator, Inputs, Params, PARAMS};
 
 /// The FMI 2.0 CS states (FMI 2.0.x figure 6), without the asynchronous ones.
@@ -247,6 +248,13 @@ impl Instance {
     pub fn exit_initialization_mode(&mut self) -> CallResult {
         self.run.params.validate()?;
         self.ensure_core()?;
+        let step = self.run.core.rack_table().widest_mu_step();
+        if step > MAX_MU_STEP {
+            self.logger.log(
+                Category::Warning,
+                &format!("fmi2ExitInitializationMode: the rack table's mu curves are up to {step:.3} apart; between curves more than {MAX_MU_STEP:.1} apart the rack mu can err beyond its muStd (recalibrate with the default --mus)"),
+            );
+        }
         self.run.ticks = 0;
         self.run.time = self.run.start_time;
         self.run.last_successful_time = self.run.start_time;

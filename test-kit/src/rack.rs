@@ -90,8 +90,8 @@ pub fn core_table() -> RackTable {
     RackTable::from_json_str(&core_table_json()).expect("synthetic table is valid")
 }
 
-/// The benches' table: [`CurveFamily::FIXTURE`] on a grid of the shipped table's size
-/// (5 μ curves, 0–120 km/h every 5 km/h, |δ| 0–0.2 rad every 1 mrad).
+/// The benches' table: [`CurveFamily::FIXTURE`] on 5 μ curves (the shipped tables have 9),
+/// the shipped speeds (0–120 km/h every 5 km/h) and |δ| 0–0.2 rad every 1 mrad.
 pub fn bench_table() -> RackTable {
     let angles: Vec<f64> = (0..=200).map(|i| i as f64 * 1.0e-3).collect();
     let json = CurveFamily::FIXTURE.table_json(

@@ -1,6 +1,8 @@
 """A step of the road's μ on each path: past the stated detection window
 (`roadsim.robustness.DETECTION_WINDOW`, 0.1 s) no valid sample is more than 10 % off, and
 the path still validates (docs/method.md#mu-change, #mu-change-measured)."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -33,14 +35,23 @@ def window_and_shares(res, segment, step):
     return last, outside, float(valid[before & on].mean()), float(valid[late & on].mean())
 
 
+# The drop's low road. The campaign's 0.2 is where, at its 5 m/s² level (10.9°), the force
+# barely changes with μ (the 0.2 and 0.3 curves 110 N apart): its rack σ is 7 % of μ and
+# nothing validates there. 0.3 (0.3 and 0.4 curves 190 N apart: σ 2.6 %) is a road the rack
+# resolves at that angle.
+DROP_TO = 0.3
+
+
 @pytest.mark.parametrize("road", ["drop", "rise"])
 def test_rack_path_mu_step(fmu_path, road):
     # Our plant, 30 km/h, the campaign's steps: 2 m/s² (4.3° of steering, the rack segment),
-    # μ 0.85 ↔ 0.2 3 s into it (rb.MU_STEP_TIME), hil.
+    # then 5 m/s² from 6.5 s; μ 0.85 → 0.3 or 0.2 → 0.85 3 s into it (rb.MU_STEP_TIME), hil.
     case = rb.Case("ours", 30, road, "steps", "hil")
     plant = rb.make_plant(case.plant)
-    res = run_scenario(fmu_path, plant, rb.scenario(case, plant), 1e-3,
-                       rb.fmu_parameters(case, plant))
+    scenario = rb.scenario(case, plant)
+    if road == "drop":
+        scenario = dataclasses.replace(scenario, mu=lambda t: 0.85 if t < rb.MU_STEP_TIME else DROP_TO)
+    res = run_scenario(fmu_path, plant, scenario, 1e-3, rb.fmu_parameters(case, plant))
     last, outside, _, after = window_and_shares(res, 2, rb.MU_STEP_TIME)
     # The promise: past the window, not one valid sample more than 10 % off (before the
     # μ-change tests the rise run had 40, at μ 0.2 before the step).
@@ -48,9 +59,9 @@ def test_rack_path_mu_step(fmu_path, road):
     # The jump test restarts the mean within ≈ 10 ms (measured: no valid sample off after
     # the step, drop or rise); 30 ms leaves margin, and the lagging mean's 97 ms fails it.
     assert last <= 0.03, last
-    # Not bought with silence: the rack is valid on the new road (measured 36 % of the
-    # samples after the window on 0.2, of which the steady-cornering test holds off the
-    # car's settling; at 0.85 and 4.3° its σ is above the limit before the step).
+    # Not bought with silence: the rack is valid on the new road (measured 86 % of the
+    # samples after the window on 0.3, 78 % on 0.85; the steady-cornering test holds off the
+    # car's settling, and at 0.85 and 4.3° its σ is above the limit before the step).
     assert after > 0.3, after
 
 

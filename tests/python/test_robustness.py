@@ -2,8 +2,9 @@
 each of the campaign's criteria on a few runs of both plants, about 1 s of CPU per run.
 
 - `valid` keeps its promise: no valid sample more than 10 % off (outside the 0.1 s detection
-  window after a μ step), on both plants, at host steps of 1 and 5 ms, after a μ drop, and with
-  the other plant's table at 1 and 2 ms;
+  window after a μ step), on both plants, at host steps of 1 and 5 ms, after a μ drop, on roads
+  between the table's curves and below its lowest, and with the other plant's table at 1 and
+  2 ms;
 - it does not buy that by never validating: a minimum valid share where the 1 ms run validates,
   and the 2 and 5 ms runs' valid shares within 10 points of it (host-step agreement);
 - a wrong table raises `tableMismatch` within 1 s of small-angle driving;
@@ -24,16 +25,16 @@ from roadsim import robustness as rb
 STEPS = dict(speed=30, road="0.85", manoeuvre="steps")
 # Minimum valid share of the 1 ms run. The rack path validates only at the 5 m/s² level, once
 # the rack is quasi-static, the ESO settled and the rack mean spans its 0.1 s: our plant gives
-# 30.4 % of the 10 s run and the brush plant 26.8 % (3.0 s and 2.7 s of the level's 3.5 s;
+# 30.3 % of the 10 s run and the brush plant 28.2 % (3.0 s and 2.8 s of the level's 3.5 s;
 # moving the same steps 2 s later in the noise realisation moved the brush plant's by 0.35 s).
 # 15 % fails a collapse to half of either plant's.
 MIN_VALID_SHARE = 0.15
 # Criteria the FMU does not meet yet, (test, plant) -> the measured shortfall: strict xfail,
 # so a fix that meets one fails here until its entry goes.
 KNOWN = {
-    ("test_host_step_5ms_valid_share_agrees_with_1ms", "ours"): "valid share 0.0 % at 5 ms, 30.4 % at 1 ms",
-    ("test_host_step_5ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 5 ms, 26.8 % at 1 ms",
-    ("test_host_step_2ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 2 ms, 26.8 % at 1 ms",
+    ("test_host_step_5ms_valid_share_agrees_with_1ms", "ours"): "valid share 0.0 % at 5 ms, 30.3 % at 1 ms",
+    ("test_host_step_5ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 5 ms, 28.2 % at 1 ms",
+    ("test_host_step_2ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 2 ms, 28.2 % at 1 ms",
 }
 
 
@@ -134,6 +135,28 @@ def test_mu_drop_outside_the_detection_window(fmu_path, plant):
     assert row["violations"] == 0, _show(row)
 
 
+# Roads off the table's curves (0.2, 0.3, ..., 1.0); the grid roads above sit on them but
+# for 0.85. A table is exact only on its curves. With curves 0.2 apart our plant's
+# μ 0.25 road here gave 516 valid samples up to 11 % off: where the trail recovers with μ the
+# force between two curves is not the cubic through them. The brush plant validates at 30 km/h
+# only from μ 0.5 up, so its road is midway between 0.6 and 0.7. Measured: ours 43.5 % valid,
+# worst valid sample 4.6 % off; brush 27.8 %, 2.3 %.
+BETWEEN_CURVES = {"ours": "0.25", "brush": "0.65"}
+
+
+def test_a_road_between_the_tables_curves_is_never_more_than_10_percent_off(fmu_path, plant):
+    row = _run(fmu_path, plant, road=BETWEEN_CURVES[plant])
+    assert row["violations"] == 0, _show(row)
+    assert row["valid_share"] >= MIN_VALID_SHARE, _show(row)
+
+
+def test_a_road_below_the_tables_lowest_curve_is_never_more_than_10_percent_off(fmu_path, plant):
+    # Below the lowest curve (0.2) μ is extrapolated along a curve no calibration saw: our
+    # plant gave 3,143 valid samples up to 16 % off here.
+    row = _run(fmu_path, plant, road="0.15", speed=50)
+    assert row["violations"] == 0, _show(row)
+
+
 def test_wrong_table_is_never_more_than_10_percent_off(wrong_table):
     assert wrong_table["violations"] == 0, _show(wrong_table)
 
@@ -150,8 +173,8 @@ def test_wrong_table_is_flagged_within_1s(wrong_table):
 
 
 def test_mean_torque_valid_share_agrees_with_1ms(mean_torque, one_ms):
-    # Measured valid share at 2 / 5 / 10 / 20 ms: ours 29.8 / 28.1 / 28.8 / 25.8 % against
-    # 30.4 %; brush 29.6 / 26.8 / 27.2 / 24.0 % against 26.8 %. The brush plant gave 0.0 % at 5
+    # Measured valid share at 2 / 5 / 10 / 20 ms: ours 29.9 / 28.1 / 28.9 / 25.8 % against
+    # 30.3 %; brush 29.7 / 28.0 / 28.1 / 24.4 % against 28.2 %. The brush plant gave 0.0 % at 5
     # and 10 ms while the interval mean was designed for with the sampled torque's bound (its
     # rack σ 0.075), and ours 18.4 % at 20 ms while the held-torque learner read the means'
     # change against the full current-sense noise (no held error learned, the design fell back
@@ -163,9 +186,9 @@ def test_mean_torque_valid_share_agrees_with_1ms(mean_torque, one_ms):
 
 def test_mean_torque_steady_error_agrees_with_1ms(mean_torque, one_ms):
     # The published μ over the last 1.5 s, valid or not: within 1 point of the 1 ms run's
-    # (measured: ours 0.19 / 0.22 / 0.17 / 0.17 % at 2 / 5 / 10 / 20 ms against 0.19 %; brush
-    # 0.40 / 0.50 / 0.41 / 1.17 % against 0.66 %; with the torque sampled at 5 / 10 ms 2.47 /
-    # 2.09 % and 7.34 / 6.12 %). Ours at 20 ms read 4.08 % with a one-sample short mean in the
+    # (measured: ours 0.27 / 0.26 / 0.24 / 0.35 % at 2 / 5 / 10 / 20 ms against 0.30 %; brush
+    # 0.50 / 0.56 / 0.55 / 1.44 % against 0.84 %; with the torque sampled at 5 / 10 ms 2.61 /
+    # 2.15 % and 7.64 / 6.24 %). Ours at 20 ms read 4.08 % with a one-sample short mean in the
     # μ-change test: a force burst restarted the rack mean.
     for row in mean_torque:
         assert abs(row["steady_err"] - one_ms["steady_err"]) * 100 <= rb.AGREE_STEADY, (row["name"], row["steady_err"],
@@ -175,8 +198,8 @@ def test_mean_torque_steady_error_agrees_with_1ms(mean_torque, one_ms):
 def test_mean_torque_mu_rise_at_10ms_valid_share_agrees_with_1ms(fmu_path, plant):
     # The μ rise (0.2 → 0.85 at 6 s) changes the force while the rack is still: read as force
     # scatter, it held the brush plant's rack σ high for the rest of the run (0 % valid). The
-    # scatter counts only while the car corners steadily. Measured: ours 49.9 % against
-    # 52.7 %, brush 27.2 % against 27.8 %.
+    # scatter counts only while the car corners steadily. Measured: ours 50.4 % against
+    # 52.7 %, brush 28.1 % against 28.2 %.
     one = _run(fmu_path, plant, road="rise")
     row = _run(fmu_path, plant, host_step=10e-3, torque="mean", road="rise")
     assert row["violations"] == 0, _show(row)
@@ -191,15 +214,16 @@ def test_mean_torque_at_20ms_on_a_low_road_is_never_more_than_10_percent_off(fmu
 
 
 def test_wrong_table_with_mean_torque_at_2ms_is_never_more_than_10_percent_off(fmu_path, plant):
-    # Our table on the brush plant reads |z| 1.93 here, just short of the flag: confirmed as
-    # fitting, its rack μ gave 3,044 valid samples up to 64 % off.
+    # Our table on the brush plant reads |z| up to 2.47 here (flagged at 1.73 s); a build where
+    # it read 1.93, just short of the flag, confirmed it as fitting, and its rack μ gave 3,044
+    # valid samples up to 64 % off.
     row = _run(fmu_path, plant, host_step=2e-3, table=_other(plant), torque="mean")
     assert row["violations"] == 0, _show(row)
 
 
 def test_wrong_table_with_mean_torque_at_5ms_is_flagged_before_the_lead_in_ends(fmu_path, plant):
-    # The lead-in's small-angle driving runs from 1 to 3 s. Measured: flagged at 1.61 s (ours,
-    # the brush table) and 2.27 s (brush, our table); with the interval mean designed for with
+    # The lead-in's small-angle driving runs from 1 to 3 s. Measured: flagged at 1.65 s (ours,
+    # the brush table) and 1.76 s (brush, our table); with the interval mean designed for with
     # the sampled torque's bound, 2.02 s and never.
     row = _run(fmu_path, plant, host_step=5e-3, table=_other(plant), torque="mean")
     assert row["violations"] == 0, _show(row)

@@ -10,7 +10,7 @@ from .protocol import PlantSpec, plant_facts
 from .sweep import ANGLES, BAND, SLOW, SMOOTH, SPEED_BANDWIDTH, SWEEP_TIME, calibrate_curve
 
 SPEEDS_KMH = tuple(range(0, 125, 5))
-MUS = (0.2, 0.4, 0.6, 0.8, 1.0)
+MUS = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 
 
 def _task(args):
