@@ -74,8 +74,12 @@ struct TableFile {
 #[derive(Clone, Debug, PartialEq)]
 pub struct RackTable {
     file: TableFile,
-    /// last[speed][mu]: one past the last angle index with data (0: none).
-    last: Vec<Vec<usize>>,
+    /// last[speed · n_mu + mu]: one past the last angle index with data (0: none).
+    last: Vec<usize>,
+    /// The file's forces in one array, force[(speed · n_mu + mu) · n_angles + angle], NaN
+    /// where the file has none: `curves_at` reads every curve twice a sample, and the nested
+    /// vectors of optional values cost it as much again.
+    force: Vec<f64>,
 }
 
 /// Result of inverting an observed rack force.
@@ -141,17 +145,13 @@ impl RackTable {
         }
         let file: TableFile = serde_json::from_str(s).map_err(invalid)?;
         Self::validate(&file)?;
-        let last = file
-            .force
-            .iter()
-            .map(|block| {
-                block
-                    .iter()
-                    .map(|c| c.iter().take_while(|v| v.is_some()).count())
-                    .collect()
-            })
+        let curves = file.force.iter().flatten();
+        let last = curves
+            .clone()
+            .map(|c| c.iter().take_while(|v| v.is_some()).count())
             .collect();
-        Ok(RackTable { file, last })
+        let force = curves.flatten().map(|v| v.unwrap_or(f64::NAN)).collect();
+        Ok(RackTable { file, last, force })
     }
 
     /// Writes the table back in the documented format.
@@ -309,16 +309,18 @@ impl RackTable {
         let (ia, ta) = bracket(&self.file.angles, angle)?;
         let (is, ts) = bracket(&self.file.speeds, speed)?;
         let needed = if ta == 0.0 { ia + 1 } else { ia + 2 };
+        let (n_mu, n_angles) = (self.file.mu.len(), self.file.angles.len());
         let at = |s: usize, m: usize| {
-            if self.last[s][m] < needed {
+            let curve = s * n_mu + m;
+            if self.last[curve] < needed {
                 return f64::NAN;
             }
-            let c = &self.file.force[s][m];
-            let lo = c[ia].unwrap_or(f64::NAN);
+            let i = curve * n_angles + ia;
+            let lo = self.force[i];
             if ta == 0.0 {
                 lo
             } else {
-                lo + ta * (c[ia + 1].unwrap_or(f64::NAN) - lo)
+                lo + ta * (self.force[i + 1] - lo)
             }
         };
         for (m, o) in out.iter_mut().enumerate().take(self.file.mu.len()) {
