@@ -19,7 +19,8 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 FORCE_ERROR = 15.0  # N, the FMU's rackTableForceError default
-RESOLUTION = 40.0  # N, rackForceResolution: closer bracketing curves are not identifiable
+RESOLUTION = 40.0  # N per RESOLUTION_MU_SPAN of μ, rackForceResolution
+RESOLUTION_MU_SPAN = 0.2  # rack_table::RESOLUTION_MU_SPAN
 MAX_REL_STD = 0.05  # maxValidRelStd
 TOLERANCE = 0.10
 
@@ -30,16 +31,15 @@ def load(path: str):
     return t, force
 
 
-def invert(mus, f, force):
-    """(μ, dμ/dF) of `force` on the curves `f` (all with data) by the table's monotone cubic,
-    or None where the FMU would not identify μ (beyond the curves, a bracket closer than
-    RESOLUTION, curves out of order)."""
+def invert(mus, f, cubic, force):
+    """(μ, dμ/dF) of `force` on the curves `f` (all with data, `cubic` their monotone cubic in
+    μ) as the FMU inverts it, or None where the FMU would not identify μ (beyond the curves,
+    a bracket closer than RESOLUTION per RESOLUTION_MU_SPAN of μ, curves out of order)."""
     if force < f[0] or force > f[-1] or np.any(np.diff(f) <= 0):
         return None
     j = min(int(np.searchsorted(f, force, side="right")) - 1, len(f) - 2)
-    if f[j + 1] - f[j] < RESOLUTION:
+    if (f[j + 1] - f[j]) * RESOLUTION_MU_SPAN / (mus[j + 1] - mus[j]) < RESOLUTION:
         return None
-    cubic = PchipInterpolator(mus, f)
     lo, hi = mus[j], mus[j + 1]
     for _ in range(60):
         mid = 0.5 * (lo + hi)
@@ -69,14 +69,15 @@ def main():
                 ok = ~np.isnan(f)
                 if np.isnan(force) or ok.sum() < 2:
                     continue
-                got = invert(mus[ok], f[ok], force)
+                cubic = PchipInterpolator(mus[ok], f[ok])
+                got = invert(mus[ok], f[ok], cubic, force)
                 if got is None:
                     continue
                 mu, dmu_df = got
                 err = abs(mu - mu_true) / mu_true
                 row["cells"] += 1
                 row["err"] = max(row["err"], err)
-                row["force"] = max(row["force"], abs(float(PchipInterpolator(mus[ok], f[ok])(mu_true)) - force))
+                row["force"] = max(row["force"], abs(float(cubic(mu_true)) - force))
                 row["wrong"] += err > TOLERANCE and FORCE_ERROR * abs(dmu_df) <= MAX_REL_STD * mu
     print(f"table {args.table} (μ {table['mu']}), probe {args.probe} at "
           f"{', '.join(f'{v / (1 / 3.6):.0f}' for v in probe['speeds'])} km/h")
