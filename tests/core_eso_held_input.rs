@@ -11,7 +11,7 @@ use test_kit::actuator::{Actuator, SUB_STEP};
 use RoadAdhesionEstimator::estimator::rack_observer::{
     ActuatorModel, NoiseModel, ObserverDesign, RackForceObserver,
 };
-use RoadAdhesionEstimator::estimator::Params;
+use RoadAdhesionEstimator::estimator::{mu_change, rack_mu, Params};
 
 const TICK: f64 = 1.0e-3;
 /// The torque dither per tick [N·m], between the two plants' measured 0.095 and 0.17.
@@ -25,9 +25,13 @@ struct Outcome {
     force_error: f64,
     held_var: f64,
     design: ObserverDesign,
-    /// The force error's long-run variance from 2 s on, from its 0.1 s means [N²]: what the
-    /// rack σ's mean keeps ([`ObserverDesign::force_long_run_variance`]).
+    /// The force error's long-run variance from 2 s on, from its means over the rack μ's
+    /// averaging time [N²]: what the rack σ's mean keeps
+    /// ([`ObserverDesign::force_long_run_variance`]).
     long_run_variance: f64,
+    /// The same from the μ-change test's short mean of the error, an exponential mean of
+    /// weight α: its variance × (2 − α) / α ([`ObserverDesign::force_short_run_variance`]).
+    short_run_variance: f64,
 }
 
 /// 4 s with the rack held, samples every `n` ticks; the torque sampled, or its interval mean
@@ -47,27 +51,35 @@ fn run_for(p: &Params, n: usize, seconds: f64) -> Outcome {
     let (mut still, mut last, mut err) = (0usize, 0usize, 0.0);
     let mut torque_sum = 0.0;
     let (mut block, mut block_n, mut blocks) = (0.0, 0usize, Vec::new());
+    // Blocks of the rack μ's averaging time, the mean the design's long-run variance is for.
+    let interval = n as f64 * TICK;
+    let block_samples = (rack_mu::averaging_time(interval) / interval).round() as usize;
+    let alpha = mu_change::short_mean_weight(interval);
+    let (mut short, mut shorts) = (0.0, Vec::new());
     for k in 0..ticks {
         let t = k as f64 * TICK;
         let (theta_m, x_r) =
             plant.sense(p.eso_motor_angle_noise, p.eso_rack_position_noise, &mut rng);
         let t_m =
             plant.command(0.01, theta_m) + FORCE / plant.ratio + DITHER * n01.sample(&mut rng);
+        // The current sensor reads every tick; an interval mean averages its readings.
+        let sensed = t_m + p.eso_motor_torque_noise * n01.sample(&mut rng);
         if k % n == 0 {
             // The interval this sample ends ran the torques of ticks k − n … k − 1.
             let handed = if p.motor_torque_interval_mean && k > 0 {
                 torque_sum / n as f64
             } else {
-                t_m
+                sensed
             };
             torque_sum = 0.0;
-            let sensed = handed + p.eso_motor_torque_noise * n01.sample(&mut rng);
             let interval = if k == 0 { TICK } else { n as f64 * TICK };
-            let f = eso.step(theta_m, x_r, sensed, interval);
+            let f = eso.step(theta_m, x_r, handed, interval);
+            short += alpha * (f - FORCE - short);
             if t >= 2.0 {
+                shorts.push(short);
                 block += f - FORCE;
                 block_n += 1;
-                if (k + n) % 100 < n {
+                if block_n == block_samples {
                     blocks.push((block / block_n as f64, block_n));
                     (block, block_n) = (0.0, 0);
                 }
@@ -78,7 +90,7 @@ fn run_for(p: &Params, n: usize, seconds: f64) -> Outcome {
                 err += (f - FORCE).abs();
             }
         }
-        torque_sum += t_m;
+        torque_sum += sensed;
         plant.advance(t_m, subs, |_, _| FORCE);
     }
     let mean = blocks.iter().map(|b| b.0).sum::<f64>() / blocks.len() as f64;
@@ -87,8 +99,14 @@ fn run_for(p: &Params, n: usize, seconds: f64) -> Outcome {
         .map(|&(m, count)| (m - mean).powi(2) * count as f64)
         .sum::<f64>()
         / (blocks.len() - 1) as f64;
+    let short_mean = shorts.iter().sum::<f64>() / shorts.len() as f64;
+    let short_run_variance = shorts.iter().map(|x| (x - short_mean).powi(2)).sum::<f64>()
+        / (shorts.len() - 1) as f64
+        * (2.0 - alpha)
+        / alpha;
     Outcome {
         long_run_variance,
+        short_run_variance,
         quasi_static_share: still as f64 / last as f64,
         force_error: err / last as f64,
         held_var: eso.held_torque_var(),
@@ -193,15 +211,17 @@ fn the_interval_mean_torque_keeps_the_force_close_to_the_one_tick_result() {
 
 #[test]
 fn the_interval_mean_design_states_the_force_scatter_it_leaves() {
-    // The rack σ trusts the design's long-run force variance (docs/method.md#held-input,
-    // *Interval-mean torque*). For an interval-mean torque the design must state the scatter
-    // the mean leaves, not bound it from far above as the sampled torque's bound does (which
-    // kept the brush plant's rack μ invalid at 5–20 ms). Over 18 s (180 block means of 0.1 s,
-    // ±5 % in σ), design / observed long-run σ: 0.87 at one tick (the sensor-noise design's
-    // own, the loop answering its sensor noise), 0.86, 0.84, 0.88, 0.79 at 2, 5, 10, 20
-    // ticks; the sampled torque's bound applied to the mean reads 5.1 at 2 ticks. Bound
-    // [0.7, 1.25]: the one-tick design's own under-read and 20 ticks' below, a bound's
-    // over-read far above.
+    // The rack σ trusts the design's long-run force variance, the μ-change test its
+    // short-run one (docs/method.md#held-input, *Interval-mean torque*). For an interval-mean
+    // torque the design must state the scatter each mean leaves, not bound it from far above
+    // as the sampled torque's bound does (which kept the brush plant's rack μ invalid at
+    // 5–20 ms). Over 18 s (45–180 block means of the rack μ's averaging time, ±10 % in σ),
+    // design / observed σ at 2, 5, 10, 20 ticks: 0.93, 1.03, 1.16, 1.08 for the rack mean
+    // (0.92 at one tick), 1.03, 1.19, 1.08, 1.14 for the short mean. Bound [0.8, 1.3]: that
+    // scatter about 1. A mean of n readings taken to carry one reading's current-sense noise
+    // read 1.75 at 5 ticks. The undiscounted long-run variance for both (the means' windows
+    // are not long against the error's swing-back) read 0.84 and 0.77 at 2 ticks, and 0.77
+    // for the rack mean at 5.
     let one = run_for(&Params::default(), 1, 20.0);
     let one_ratio = (one.design.force_long_run_variance / one.long_run_variance).sqrt();
     println!("1 tick: design / observed {one_ratio:.2}");
@@ -213,15 +233,18 @@ fn the_interval_mean_design_states_the_force_scatter_it_leaves() {
     for n in [2, 5, 10, 20] {
         let out = run_for(&mean, n, 20.0);
         let ratio = (out.design.force_long_run_variance / out.long_run_variance).sqrt();
+        let short = (out.design.force_short_run_variance / out.short_run_variance).sqrt();
         println!(
-            "{n} ticks: long-run σ design {:.1} N, observed {:.1} N: {ratio:.2}",
+            "{n} ticks: long-run σ design {:.1} N, observed {:.1} N: {ratio:.2}; short mean's {:.1} N, {:.1} N: {short:.2}",
             out.design.force_long_run_variance.sqrt(),
-            out.long_run_variance.sqrt()
+            out.long_run_variance.sqrt(),
+            out.design.force_short_run_variance.sqrt(),
+            out.short_run_variance.sqrt()
         );
         assert!(out.held_var > 0.0, "{n} ticks: no held design");
         assert!(
-            (0.7..=1.25).contains(&ratio),
-            "{n} ticks: design / observed {ratio}"
+            (0.8..=1.3).contains(&ratio) && (0.8..=1.3).contains(&short),
+            "{n} ticks: design / observed {ratio} (rack mean), {short} (short mean)"
         );
     }
 }

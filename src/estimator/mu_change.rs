@@ -27,9 +27,8 @@ pub const SHORT_MEAN: f64 = 0.02;
 /// Fewest samples the short mean spans. Beyond a 10 ms host [`SHORT_MEAN`] holds fewer than
 /// two samples (one at 20 ms), and its noise is the ESO's one-sample error. That error
 /// alternates from sample to sample at long intervals (lag-1 correlation −0.6 to −0.8 at
-/// 20 ms: the long-run variance is below the one-sample P⁺), so the test's noise, the
-/// long-run variance × Σw², under-read one sample 2× in σ and a single ±2σ force sample
-/// restarted the mean (docs/method.md#mu-change). Two samples cancel most of the alternation.
+/// 20 ms), and a single ±2σ force sample restarted the mean (docs/method.md#mu-change). Two
+/// samples cancel most of the alternation.
 pub const MIN_SHORT_SAMPLES: f64 = 2.0;
 
 /// The short mean's weight at sample interval `dt`: dt over its span, [`SHORT_MEAN`] or
@@ -120,8 +119,10 @@ pub struct JumpTest {
 }
 
 impl JumpTest {
-    /// Adds an inversion `mu` (sensitivity `dmu_dforce` [1/N], ESO one-sample and long-run
-    /// variances [N²]) and tests it against the rack average `average` (before this sample).
+    /// Adds an inversion `mu` (sensitivity `dmu_dforce` [1/N], the ESO's one-sample variance
+    /// and its long-run variance as the short mean sees it,
+    /// `ObserverDesign::force_short_run_variance` [N²]) and tests it against the rack average
+    /// `average` (before this sample).
     /// Returns true when a change is detected: the caller restarts the average.
     #[allow(clippy::too_many_arguments)]
     pub fn observe(
@@ -131,7 +132,7 @@ impl JumpTest {
         average: f64,
         dmu_dforce: f64,
         force_var: f64,
-        force_long_run_var: f64,
+        force_short_run_var: f64,
         dt: f64,
     ) -> bool {
         if self.rearm > 0.0 {
@@ -145,7 +146,7 @@ impl JumpTest {
         }
         let w = short_mean_weight(dt);
         (self.short, self.short_weight_sq) = mean_update(self.short, self.short_weight_sq, mu, w);
-        let noise = mean_noise_variance(force_var, force_long_run_var, self.short_weight_sq);
+        let noise = mean_noise_variance(force_var, force_short_run_var, self.short_weight_sq);
         let design = dmu_dforce * dmu_dforce * noise;
         let departure = self.short - average;
         let changed = departure.abs() > JUMP_SIGMAS * design.max(self.spread).sqrt()
@@ -292,8 +293,8 @@ mod tests {
 
     #[test]
     fn an_alternating_burst_at_20_ms_does_not_alarm_a_step_does() {
-        // The 20 ms interval-mean ESO (ours, 30 km/h, μ 0.85, 8.26–8.34 s): P⁺ 89 N, long-run
-        // 42 N, its error alternating in sign from sample to sample; a burst of ±190 N (2.1 σ
+        // A 20 ms interval-mean ESO (ours, 30 km/h, μ 0.85, 8.26–8.34 s): P⁺ 89 N, the short
+        // mean's long-run σ 42 N, its error alternating in sign from sample to sample; a burst of ±190 N (2.1 σ
         // of P⁺) at |dμ/dF| 9.4e-4 is ±0.18 in μ, which a one-sample short mean tested
         // against 4 × 9.4e-4 × 42 N = 0.16 took for a change.
         let p = Params::default();

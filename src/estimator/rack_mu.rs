@@ -103,8 +103,9 @@ impl RackMuAverage {
     }
 
     /// Adds one inversion `mu` with sensitivity `dmu_dforce` [1/N]. `force_var` is the ESO's
-    /// one-sample error variance P⁺ [N²], `force_long_run_var` its long-run variance (Σ of
-    /// the error's autocovariance, [N²]), `table_error` the table's own 1-σ force error [N].
+    /// one-sample error variance P⁺ [N²], `force_long_run_var` its long-run variance as this
+    /// mean sees it (`ObserverDesign::force_long_run_variance`, [N²]), `table_error` the
+    /// table's own 1-σ force error [N].
     pub fn update(
         &mut self,
         mu: f64,
@@ -161,9 +162,10 @@ impl RackMuAverage {
                 );
                 let mu = mu.clamp(p.mu_min, p.mu_max);
                 self.sensitivity = (dmu_dforce * folded / mu).abs();
+                let short_run = observer.force_short_run_variance();
                 let changed = self
                     .jump
-                    .observe(p, mu, self.mu, dmu_dforce, var, long_run, dt);
+                    .observe(p, mu, self.mu, dmu_dforce, var, short_run, dt);
                 // While re-arming each sample starts the mean again: it publishes the newest
                 // inversion, and the mean that counts holds no sample of the transition.
                 if changed || self.jump.rearming() {

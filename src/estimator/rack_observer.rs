@@ -31,7 +31,9 @@ use nalgebra::{Matrix2, SMatrix, SVector};
 use super::eso_noise::{ForceScatter, NoiseLearner, NOISE_RANGE};
 use super::held_input::{self, HeldTorque};
 use super::linalg::expm_balanced;
+use super::mu_change;
 use super::params::Params;
+use super::rack_mu;
 use super::state_io::StateVisitor;
 use super::validity::{self, QuasiStaticLimits};
 
@@ -142,15 +144,20 @@ pub struct ObserverDesign {
     pub r: SMatrix<f64, 2, 2>,
     /// Largest |eigenvalue| of the error dynamics Φ(I − K C).
     pub spectral_radius: f64,
-    /// Long-run variance of the F_e error from sensor noise [N²]
-    /// (`sensor_long_run_variance`): what an average of F̂_e over n samples keeps, × n.
+    /// Long-run variance of the F_e error from sensor noise [N²] as the rack μ's mean sees it
+    /// (`sensor_long_run_variances`): what that average of F̂_e keeps, over its Σw².
     pub force_long_run_variance: f64,
+    /// The same for the μ-change test's short mean ([`mu_change::short_mean_weight`]).
+    pub force_short_run_variance: f64,
     /// Variance of the held torque's error the design allows for [N²·m²]: D, the variance
     /// of the change between consecutive samples less their noise (0 at one tick per
     /// sample; docs/method.md#held-input).
     pub held_var: f64,
     /// Its process noise (part of `q`), by what the sample stands for ([`TorqueSample`]).
     pub q_held: StateMatrix,
+    /// Share of the current-sense noise variance σ_Tm² one T_m sample carries
+    /// ([`TorqueSample::sensor_noise_share`]): 1 but for an interval mean.
+    pub torque_noise_share: f64,
 }
 
 /// What the T_m sample of a held interval stands for (docs/method.md#held-input).
@@ -214,8 +221,9 @@ impl ObserverDesign {
 
     /// The design for an interval `dt` of which `held` [s] had no new T_m sample (the host
     /// held it), the held torque's error variance being `held_var` [N²·m²], entering as
-    /// `sample` says (docs/method.md#held-input). `held_var` = 0 is
-    /// [`ObserverDesign::new`], bit for bit.
+    /// `sample` says, and the sample carrying its share of the current-sense noise
+    /// (docs/method.md#held-input). `held` = 0, or `held_var` = 0 with an instantaneous
+    /// sample, is [`ObserverDesign::new`], bit for bit.
     pub fn for_interval(
         model: &ActuatorModel,
         noise: &NoiseModel,
@@ -233,7 +241,12 @@ impl ObserverDesign {
         // T_m noise is held over the sample, so it enters exactly through Γ. Ḟ_e is a
         // random walk of intensity force_rate²/(1 s); integrated once more into F_e it gives
         // the standard integrated-random-walk covariance over dt.
-        let mut q = gamma * gamma.transpose() * noise.sigma_torque.powi(2);
+        let torque_noise_share = if held > 0.0 {
+            sample.sensor_noise_share(ticks_in(dt, dt - held))
+        } else {
+            1.0
+        };
+        let mut q = gamma * gamma.transpose() * (noise.sigma_torque.powi(2) * torque_noise_share);
         let qf = noise.force_rate.powi(2);
         q[(FORCE, FORCE)] += qf * dt.powi(3) / 3.0;
         q[(FORCE, FORCE_RATE)] += qf * dt.powi(2) / 2.0;
@@ -290,37 +303,59 @@ impl ObserverDesign {
             r,
             spectral_radius,
             force_long_run_variance: 0.0,
+            force_short_run_variance: 0.0,
             held_var,
             q_held,
+            torque_noise_share,
         };
-        design.force_long_run_variance = design.sensor_long_run_variance(noise);
+        [
+            design.force_long_run_variance,
+            design.force_short_run_variance,
+        ] = design.sensor_long_run_variances(
+            noise,
+            [
+                dt / rack_mu::averaging_time(dt),
+                mu_change::short_mean_weight(dt),
+            ],
+        );
         design
     }
 
-    /// Long-run variance of the filtered force error from sensor noise [N²]: Σ over all lags
-    /// l of Cov(e⁺_{k+l}, e⁺_k)[F_e, F_e]. With e⁺_{k+1} = A e⁺_k + (I − KC)Γ n_T − K v,
+    /// Long-run variances of the filtered force error from sensor noise [N²], as exponential
+    /// means of weights `alphas` see it: for weight α, Σ over all lags l of
+    /// β^l Cov(e⁺_{k+l}, e⁺_k)[F_e, F_e], β = 1 − α. The mean's variance is then exactly this
+    /// × α / (2 − α), its Σ of squared weights. With e⁺_{k+1} = A e⁺_k + (I − KC)Γ n_T − K v,
     /// A = (I − KC)Φ, the stationary covariance P_s solves P_s = A P_s Aᵀ + N, the lag-l
-    /// covariance is A^l P_s and the sum P_s + A(I − A)⁻¹P_s + its transpose. A mean of the
-    /// force over n samples then has variance ≈ this / n; P⁺ / n would under-read it by the
-    /// error's correlation (a few samples). The design's force drift is left out: a constant
+    /// covariance is A^l P_s and the sum P_s + βA(I − βA)⁻¹P_s + its transpose. P⁺ alone
+    /// would under-read it by the error's correlation; the undiscounted sum (β = 1) misreads
+    /// a mean whose window is not long against the correlation, as at a 20 ms host, where
+    /// the error of an interval's held torque swings back within a few samples
+    /// (docs/method.md#held-input). The design's force drift is left out: a constant
     /// (quasi-static) force has none (docs/method.md#rack-sigma).
-    fn sensor_long_run_variance(&self, noise: &NoiseModel) -> f64 {
+    fn sensor_long_run_variances<const N: usize>(
+        &self,
+        noise: &NoiseModel,
+        alphas: [f64; N],
+    ) -> [f64; N] {
         let c = output_matrix();
         let ikc = StateMatrix::identity() - self.gain * c;
         let a = ikc * self.phi;
         let g = ikc * self.gamma;
-        let mut n = g * g.transpose() * noise.sigma_torque.powi(2)
+        let mut n = g * g.transpose() * (noise.sigma_torque.powi(2) * self.torque_noise_share)
             + self.gain * self.r * self.gain.transpose();
         if self.held_var > 0.0 {
             // The held torque's error is new at every sample, like the sensor noise.
             n += ikc * self.q_held * ikc.transpose();
         }
         let n = stationary_covariance(&a, &n, &[FORCE]);
-        let Some(inv) = (StateMatrix::identity() - a).try_inverse() else {
-            return f64::INFINITY;
-        };
-        let tail = a * inv * n;
-        (n + tail + tail.transpose())[(FORCE, FORCE)]
+        alphas.map(|alpha| {
+            let discounted = a * (1.0 - alpha);
+            let Some(inv) = (StateMatrix::identity() - discounted).try_inverse() else {
+                return f64::INFINITY;
+            };
+            let tail = discounted * inv * n;
+            (n + tail + tail.transpose())[(FORCE, FORCE)]
+        })
     }
 
     /// Steady-state innovation covariance S = C P⁻ Cᵀ + R.
@@ -330,7 +365,8 @@ impl ObserverDesign {
     }
 
     /// The innovation covariance of this design's gain as four parts: per unit variance of
-    /// θ_m noise, X_r noise and T_m noise, and the part of `noise`'s force-rate drift. With
+    /// θ_m noise, X_r noise and T_m current-sense noise (of which a sample carries its
+    /// share), and the part of `noise`'s force-rate drift. With
     /// the gain fixed the prior error e⁻_{k+1} = Φ(I − KC) e⁻_k − ΦK v_k + Γ n_T + w_F is
     /// linear in the noise, so S = Σ σ_i² S_i + S_F ([`super::eso_noise::fit`]).
     pub fn innovation_parts(&self, noise: &NoiseModel) -> [Matrix2<f64>; 4] {
@@ -347,7 +383,7 @@ impl ObserverDesign {
             c * p * c.transpose() + direct
         };
         let sensor = |i: usize| part(&(phik * unit(i) * phik.transpose()), unit(i));
-        let torque = self.gamma * self.gamma.transpose();
+        let torque = self.gamma * self.gamma.transpose() * self.torque_noise_share;
         let force = self.q - torque * noise.sigma_torque.powi(2);
         [
             sensor(0),
@@ -735,6 +771,12 @@ impl RackForceObserver {
     /// ([`ObserverDesign::force_long_run_variance`]).
     pub fn force_long_run_variance(&self) -> f64 {
         self.design.force_long_run_variance * self.scatter_factor()
+    }
+
+    /// The same for the μ-change test's short mean
+    /// ([`ObserverDesign::force_short_run_variance`]).
+    pub fn force_short_run_variance(&self) -> f64 {
+        self.design.force_short_run_variance * self.scatter_factor()
     }
 
     /// 1-σ of F̂_e from the design covariance [N].
