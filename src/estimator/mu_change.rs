@@ -294,9 +294,9 @@ mod tests {
     #[test]
     fn an_alternating_burst_at_20_ms_does_not_alarm_a_step_does() {
         // A 20 ms interval-mean ESO (ours, 30 km/h, μ 0.85, 8.26–8.34 s): P⁺ 89 N, the short
-        // mean's long-run σ 42 N, its error alternating in sign from sample to sample; a burst of ±190 N (2.1 σ
-        // of P⁺) at |dμ/dF| 9.4e-4 is ±0.18 in μ, which a one-sample short mean tested
-        // against 4 × 9.4e-4 × 42 N = 0.16 took for a change.
+        // mean's long-run σ 42 N, its error alternating in sign from sample to sample; a burst
+        // of ±190 N (2.1 σ of P⁺) at |dμ/dF| 9.4e-4 is ±0.18 in μ, which a one-sample short
+        // mean tested against 4 × 9.4e-4 × 42 N = 0.16 took for a change.
         let p = Params::default();
         let (var, long_run, dmu) = (89.0_f64.powi(2), 42.3_f64.powi(2), 9.4e-4);
         let dt = 0.02;

@@ -156,7 +156,7 @@ pub struct ObserverDesign {
     /// Its process noise (part of `q`), by what the sample stands for ([`TorqueSample`]).
     pub q_held: StateMatrix,
     /// Share of the current-sense noise variance σ_Tm² one T_m sample carries
-    /// ([`TorqueSample::sensor_noise_share`]): 1 but for an interval mean.
+    /// (`TorqueSample::sensor_noise_share`): 1 but for an interval mean.
     pub torque_noise_share: f64,
 }
 
