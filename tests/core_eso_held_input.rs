@@ -8,10 +8,11 @@
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use test_kit::actuator::{Actuator, SUB_STEP};
+use RoadAdhesionEstimator::estimator::eso_noise::mean_difference_variance;
 use RoadAdhesionEstimator::estimator::rack_observer::{
     ActuatorModel, NoiseModel, ObserverDesign, RackForceObserver,
 };
-use RoadAdhesionEstimator::estimator::{mu_change, rack_mu, Params};
+use RoadAdhesionEstimator::estimator::{mu_change, rack_mu, table_monitor, Params};
 
 const TICK: f64 = 1.0e-3;
 /// The torque dither per tick [N·m], between the two plants' measured 0.095 and 0.17.
@@ -32,6 +33,20 @@ struct Outcome {
     /// The same from the μ-change test's short mean of the error, an exponential mean of
     /// weight α: its variance × (2 − α) / α ([`ObserverDesign::force_short_run_variance`]).
     short_run_variance: f64,
+    /// The table monitor's rate tests on the error from 2 s on: the variance of the
+    /// difference of its two means, and of the least-squares slope over its window (per
+    /// sample, as [`ObserverDesign::force_window_variance`] over Σ x²) [N²].
+    pair_variance: f64,
+    window_variance: f64,
+}
+
+/// The parameters of a host that hands the interval-mean torque, the held input on.
+fn interval_mean() -> Params {
+    Params {
+        eso_held_input: true,
+        motor_torque_interval_mean: true,
+        ..Params::default()
+    }
 }
 
 /// 4 s with the rack held, samples every `n` ticks; the torque sampled, or its interval mean
@@ -56,6 +71,18 @@ fn run_for(p: &Params, n: usize, seconds: f64) -> Outcome {
     let block_samples = (rack_mu::averaging_time(interval) / interval).round() as usize;
     let alpha = mu_change::short_mean_weight(interval);
     let (mut short, mut shorts) = (0.0, Vec::new());
+    let pair_weight = |tau: f64| (interval / tau).min(1.0);
+    let (a_fast, a_slow) = (
+        pair_weight(table_monitor::PRE_MEAN),
+        pair_weight(table_monitor::SLOW_MEAN),
+    );
+    let (mut fast, mut slow, mut pairs) = (0.0, 0.0, Vec::new());
+    let rate_block = table_monitor::RATE_WINDOW / table_monitor::RATE_BLOCKS as f64;
+    let window =
+        table_monitor::RATE_BLOCKS * ((rate_block / interval) * (1.0 - 1e-9)).ceil() as usize;
+    let centred = |i: usize| i as f64 - 0.5 * (window - 1) as f64;
+    let x_sq: f64 = (0..window).map(|i| centred(i).powi(2)).sum();
+    let (mut recent, mut slopes) = (std::collections::VecDeque::new(), Vec::new());
     for k in 0..ticks {
         let t = k as f64 * TICK;
         let (theta_m, x_r) =
@@ -75,8 +102,19 @@ fn run_for(p: &Params, n: usize, seconds: f64) -> Outcome {
             let interval = if k == 0 { TICK } else { n as f64 * TICK };
             let f = eso.step(theta_m, x_r, handed, interval);
             short += alpha * (f - FORCE - short);
+            fast += a_fast * (f - FORCE - fast);
+            slow += a_slow * (f - FORCE - slow);
+            recent.push_back(f - FORCE);
+            if recent.len() > window {
+                recent.pop_front();
+            }
             if t >= 2.0 {
                 shorts.push(short);
+                pairs.push(fast - slow);
+                if recent.len() == window {
+                    let s: f64 = recent.iter().enumerate().map(|(i, e)| centred(i) * e).sum();
+                    slopes.push(s / x_sq);
+                }
                 block += f - FORCE;
                 block_n += 1;
                 if block_n == block_samples {
@@ -104,9 +142,15 @@ fn run_for(p: &Params, n: usize, seconds: f64) -> Outcome {
         / (shorts.len() - 1) as f64
         * (2.0 - alpha)
         / alpha;
+    let variance = |v: &[f64]| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64
+    };
     Outcome {
         long_run_variance,
         short_run_variance,
+        pair_variance: variance(&pairs),
+        window_variance: variance(&slopes) * x_sq,
         quasi_static_share: still as f64 / last as f64,
         force_error: err / last as f64,
         held_var: eso.held_torque_var(),
@@ -225,11 +269,7 @@ fn the_interval_mean_design_states_the_force_scatter_it_leaves() {
     let one = run_for(&Params::default(), 1, 20.0);
     let one_ratio = (one.design.force_long_run_variance / one.long_run_variance).sqrt();
     println!("1 tick: design / observed {one_ratio:.2}");
-    let mean = Params {
-        eso_held_input: true,
-        motor_torque_interval_mean: true,
-        ..Params::default()
-    };
+    let mean = interval_mean();
     for n in [2, 5, 10, 20] {
         let out = run_for(&mean, n, 20.0);
         let ratio = (out.design.force_long_run_variance / out.long_run_variance).sqrt();
@@ -258,11 +298,7 @@ fn a_20_ms_interval_mean_learns_the_held_error_its_sensor_noise_does_not_hide() 
     // grid step of σ_Tm² and the design learns no held error (docs/method.md#held-input).
     // The design's variance is D rounded up to σ_Tm²/20 · 2^k: [D, 4D] allows the 1 s log
     // mean's scatter and the rounding.
-    let p = Params {
-        eso_held_input: true,
-        motor_torque_interval_mean: true,
-        ..Params::default()
-    };
+    let p = interval_mean();
     let (n, tick_sigma) = (20, 0.1);
     let mut eso = RackForceObserver::new(&p, TICK);
     let mut rng = rand::rngs::StdRng::seed_from_u64(3);
@@ -281,4 +317,33 @@ fn a_20_ms_interval_mean_learns_the_held_error_its_sensor_noise_does_not_hide() 
         (d..=4.0 * d).contains(&learned),
         "learned {learned:e} against D {d:e}"
     );
+}
+
+#[test]
+fn the_interval_mean_design_states_the_noise_of_the_table_monitors_rate_tests() {
+    // At a held host step the table monitor's rate tests widen by two σ of their own noise
+    // (docs/method.md#held-input), from the design's variances for the difference of its
+    // 50 / 150 ms means and for its window's slope. Measured on the synthetic actuator over
+    // 18 s, design / observed σ, pair and window: 1.02 / 1.03, 1.15 / 1.09, 1.06 / 1.03,
+    // 1.14 / 1.16 at 2, 5, 10, 20 ticks. Bound [0.8, 1.3], the scatter of those estimates
+    // about 1. The rack mean's long-run variance in their place, read as white, gives a third
+    // of the pair's σ at 20 ms (71 against 217 N/s of 2σ for our plant's learned held error).
+    let mean = interval_mean();
+    for n in [2, 5, 10, 20] {
+        let out = run_for(&mean, n, 20.0);
+        let dt = n as f64 * TICK;
+        let pair = mean_difference_variance(
+            out.design.force_pair_variance,
+            dt,
+            table_monitor::PRE_MEAN,
+            table_monitor::SLOW_MEAN,
+        );
+        let pair_ratio = (pair / out.pair_variance).sqrt();
+        let window_ratio = (out.design.force_window_variance / out.window_variance).sqrt();
+        println!("{n} ticks: design / observed σ, pair {pair_ratio:.2}, window {window_ratio:.2}");
+        assert!(
+            (0.8..=1.3).contains(&pair_ratio) && (0.8..=1.3).contains(&window_ratio),
+            "{n} ticks: pair {pair_ratio}, window {window_ratio}"
+        );
+    }
 }

@@ -252,8 +252,8 @@ mod tests {
     const DT: f64 = 1.0e-3;
 
     /// Feeds `n` samples of `mu` against a fixed average with one-sample ESO noise of
-    /// 27 N (hil) at |dμ/dF| = 5e-4, the long-run variance 2.2× that; returns the sample
-    /// index of the first alarm.
+    /// 27 N (hil) at |dμ/dF| = 5e-4, the long-run variance 2.2× that (the short mean's own
+    /// reads 3.0× at hil); returns the sample index of the first alarm.
     fn first_alarm(t: &mut JumpTest, mu: f64, average: f64, n: usize) -> Option<usize> {
         first_alarm_at(t, mu, average, n, DT)
     }
@@ -293,10 +293,10 @@ mod tests {
 
     #[test]
     fn an_alternating_burst_at_20_ms_does_not_alarm_a_step_does() {
-        // A 20 ms interval-mean ESO (ours, 30 km/h, μ 0.85, 8.26–8.34 s): P⁺ 89 N, the short
-        // mean's long-run σ 42 N, its error alternating in sign from sample to sample; a burst
-        // of ±190 N (2.1 σ of P⁺) at |dμ/dF| 9.4e-4 is ±0.18 in μ, which a one-sample short
-        // mean tested against 4 × 9.4e-4 × 42 N = 0.16 took for a change.
+        // A 20 ms interval-mean ESO (ours, 30 km/h, μ 0.85, 8.26–8.34 s): P⁺ 89 N, a
+        // long-run σ of 42 N for the short mean, its error alternating in sign from sample to
+        // sample; a burst of ±190 N (2.1 σ of P⁺) at |dμ/dF| 9.4e-4 is ±0.18 in μ, which a
+        // one-sample short mean tested against 4 × 9.4e-4 × 42 N = 0.16 took for a change.
         let p = Params::default();
         let (var, long_run, dmu) = (89.0_f64.powi(2), 42.3_f64.powi(2), 9.4e-4);
         let dt = 0.02;

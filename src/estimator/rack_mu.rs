@@ -16,7 +16,7 @@ use super::signals::Inputs;
 use super::state_io::StateVisitor;
 use super::validity;
 
-/// Averaging time [s]: 0.1 s cuts the ESO noise ≈ 9× in σ (its long-run variance is ≈ 2.2
+/// Averaging time [s]: 0.1 s cuts the ESO noise ≈ 9× in σ (its long-run variance is ≈ 2.5
 /// × P⁺, and an exponential mean over 100 samples keeps 1/199 of that); short against a
 /// change of road, and the ESO itself needs 46 ms to count as settled after a transient.
 pub const AVERAGING_TIME: f64 = 0.1;

@@ -28,13 +28,14 @@
 
 use nalgebra::{Matrix2, SMatrix, SVector};
 
-use super::eso_noise::{ForceScatter, NoiseLearner, NOISE_RANGE};
+use super::eso_noise::{mean_difference_variance, ForceScatter, NoiseLearner, NOISE_RANGE};
 use super::held_input::{self, HeldTorque};
 use super::linalg::expm_balanced;
 use super::mu_change;
 use super::params::Params;
 use super::rack_mu;
 use super::state_io::StateVisitor;
+use super::table_monitor;
 use super::validity::{self, QuasiStaticLimits};
 
 /// Observer state count: θ_m, θ̇_m, X_r, Ẋ_r, F_e, Ḟ_e.
@@ -149,6 +150,12 @@ pub struct ObserverDesign {
     pub force_long_run_variance: f64,
     /// The same for the μ-change test's short mean ([`mu_change::short_mean_weight`]).
     pub force_short_run_variance: f64,
+    /// The same for the table monitor's two rate tests, each as the long-run variance of
+    /// white error that would give its rate the variance the design's correlation gives it:
+    /// the difference of the [`table_monitor::PRE_MEAN`] and [`table_monitor::SLOW_MEAN`]
+    /// means, and the slope over [`table_monitor::RATE_WINDOW`].
+    pub force_pair_variance: f64,
+    pub force_window_variance: f64,
     /// Variance of the held torque's error the design allows for [N²·m²]: D, the variance
     /// of the change between consecutive samples less their noise (0 at one tick per
     /// sample; docs/method.md#held-input).
@@ -304,39 +311,28 @@ impl ObserverDesign {
             spectral_radius,
             force_long_run_variance: 0.0,
             force_short_run_variance: 0.0,
+            force_pair_variance: 0.0,
+            force_window_variance: 0.0,
             held_var,
             q_held,
             torque_noise_share,
         };
-        [
-            design.force_long_run_variance,
-            design.force_short_run_variance,
-        ] = design.sensor_long_run_variances(
-            noise,
-            [
-                dt / rack_mu::averaging_time(dt),
-                mu_change::short_mean_weight(dt),
-            ],
-        );
+        let errors = design.sensor_error_correlation(noise);
+        design.force_long_run_variance = errors.mean_long_run(dt / rack_mu::averaging_time(dt));
+        design.force_short_run_variance = errors.mean_long_run(mu_change::short_mean_weight(dt));
+        if held_var > 0.0 {
+            // Only a held-input design's rate tests allow for their noise (`table_monitor`).
+            design.force_pair_variance = errors.pair_long_run(dt);
+            design.force_window_variance = errors.window_long_run(dt);
+        }
         design
     }
 
-    /// Long-run variances of the filtered force error from sensor noise [N²], as exponential
-    /// means of weights `alphas` see it: for weight α, Σ over all lags l of
-    /// β^l Cov(e⁺_{k+l}, e⁺_k)[F_e, F_e], β = 1 − α. The mean's variance is then exactly this
-    /// × α / (2 − α), its Σ of squared weights. With e⁺_{k+1} = A e⁺_k + (I − KC)Γ n_T − K v,
-    /// A = (I − KC)Φ, the stationary covariance P_s solves P_s = A P_s Aᵀ + N, the lag-l
-    /// covariance is A^l P_s and the sum P_s + βA(I − βA)⁻¹P_s + its transpose. P⁺ alone
-    /// would under-read it by the error's correlation; the undiscounted sum (β = 1) misreads
-    /// a mean whose window is not long against the correlation, as at a 20 ms host, where
-    /// the error of an interval's held torque swings back within a few samples
-    /// (docs/method.md#held-input). The design's force drift is left out: a constant
-    /// (quasi-static) force has none (docs/method.md#rack-sigma).
-    fn sensor_long_run_variances<const N: usize>(
-        &self,
-        noise: &NoiseModel,
-        alphas: [f64; N],
-    ) -> [f64; N] {
+    /// The filtered force error's autocovariance from sensor noise. With e⁺_{k+1} = A e⁺_k +
+    /// (I − KC)Γ n_T − K v, A = (I − KC)Φ, the stationary covariance P_s solves
+    /// P_s = A P_s Aᵀ + N and the lag-l covariance is A^l P_s. The design's force drift is
+    /// left out: a constant (quasi-static) force has none (docs/method.md#rack-sigma).
+    fn sensor_error_correlation(&self, noise: &NoiseModel) -> ErrorCorrelation {
         let c = output_matrix();
         let ikc = StateMatrix::identity() - self.gain * c;
         let a = ikc * self.phi;
@@ -347,15 +343,10 @@ impl ObserverDesign {
             // The held torque's error is new at every sample, like the sensor noise.
             n += ikc * self.q_held * ikc.transpose();
         }
-        let n = stationary_covariance(&a, &n, &[FORCE]);
-        alphas.map(|alpha| {
-            let discounted = a * (1.0 - alpha);
-            let Some(inv) = (StateMatrix::identity() - discounted).try_inverse() else {
-                return f64::INFINITY;
-            };
-            let tail = discounted * inv * n;
-            (n + tail + tail.transpose())[(FORCE, FORCE)]
-        })
+        ErrorCorrelation {
+            a,
+            stationary: stationary_covariance(&a, &n, &[FORCE]),
+        }
     }
 
     /// Steady-state innovation covariance S = C P⁻ Cᵀ + R.
@@ -401,6 +392,83 @@ impl ObserverDesign {
     /// Slowest time constant of the error dynamics [s]: −dt / ln ρ(Φ(I − KC)).
     pub fn time_constant(&self) -> f64 {
         -self.dt / self.spectral_radius.ln()
+    }
+}
+
+/// The F_e error's autocovariance γ(l) = [A^l P_s]_FF, and the long-run variances the means
+/// built on it see (docs/method.md#held-input, *The mean's own noise*). Each is the long-run
+/// variance of white error that gives that mean its variance: P⁺ alone would under-read a
+/// mean by the error's correlation, and the undiscounted Σ_l γ(l) misreads a mean whose
+/// window is not long against it, as at a 20 ms host, where the error of an interval's held
+/// torque swings back within a few samples.
+struct ErrorCorrelation {
+    a: StateMatrix,
+    stationary: StateMatrix,
+}
+
+impl ErrorCorrelation {
+    /// γ(0), the one-sample variance.
+    fn variance(&self) -> f64 {
+        self.stationary[(FORCE, FORCE)]
+    }
+
+    /// Σ_{l≥1} β^l γ(l): βA(I − βA)⁻¹ P_s.
+    fn discounted_tail(&self, beta: f64) -> f64 {
+        let discounted = self.a * beta;
+        (StateMatrix::identity() - discounted)
+            .try_inverse()
+            .map_or(f64::INFINITY, |inv| {
+                (discounted * inv * self.stationary)[(FORCE, FORCE)]
+            })
+    }
+
+    /// For an exponential mean of weight α: γ(0) + 2 Σ_{l≥1} β^l γ(l), β = 1 − α. The mean's
+    /// variance in steady state is exactly this × α / (2 − α), its Σ of squared weights.
+    fn mean_long_run(&self, alpha: f64) -> f64 {
+        self.variance() + 2.0 * self.discounted_tail(1.0 - alpha)
+    }
+
+    /// For the difference of the monitor's two exponential means at interval `dt`:
+    /// Var(y_f − y_s) = V_f + V_s − 2 Cov, Cov = α_f α_s / (1 − β_f β_s) · (γ(0) + S_f + S_s)
+    /// with S the discounted tails, over what white error of unit long-run variance gives
+    /// ([`mean_difference_variance`]).
+    fn pair_long_run(&self, dt: f64) -> f64 {
+        let weight = |tau: f64| (dt / tau).min(1.0);
+        let (a_f, a_s) = (
+            weight(table_monitor::PRE_MEAN),
+            weight(table_monitor::SLOW_MEAN),
+        );
+        let (s_f, s_s) = (
+            self.discounted_tail(1.0 - a_f),
+            self.discounted_tail(1.0 - a_s),
+        );
+        let g0 = self.variance();
+        let var = |a: f64, s: f64| a / (2.0 - a) * (g0 + 2.0 * s);
+        let cov = a_f * a_s / (1.0 - (1.0 - a_f) * (1.0 - a_s)) * (g0 + s_f + s_s);
+        let difference = var(a_f, s_f) + var(a_s, s_s) - 2.0 * cov;
+        let white =
+            mean_difference_variance(1.0, dt, table_monitor::PRE_MEAN, table_monitor::SLOW_MEAN);
+        difference / white
+    }
+
+    /// For the least-squares slope over the monitor's window at interval `dt`, its
+    /// [`table_monitor::RATE_BLOCKS`] whole blocks: Σ_ij x_i x_j γ(|i − j|) / Σ x², x the
+    /// samples' centred ages, which is what white error of that long-run variance gives the
+    /// slope, × Σ x².
+    fn window_long_run(&self, dt: f64) -> f64 {
+        let block = table_monitor::RATE_WINDOW / table_monitor::RATE_BLOCKS as f64;
+        let n = (table_monitor::RATE_BLOCKS * ((block / dt) * (1.0 - 1e-9)).ceil() as usize).max(2);
+        let centre = 0.5 * (n - 1) as f64;
+        let x = |i: usize| i as f64 - centre;
+        let spread: f64 = (0..n).map(|i| x(i) * x(i)).sum();
+        let mut lag = self.stationary.column(FORCE).into_owned();
+        let mut sum = 0.0;
+        for l in 0..n {
+            let weight: f64 = (0..n - l).map(|i| x(i) * x(i + l)).sum();
+            sum += if l == 0 { weight } else { 2.0 * weight } * lag[FORCE];
+            lag = self.a * lag;
+        }
+        sum / spread
     }
 }
 
@@ -777,6 +845,16 @@ impl RackForceObserver {
     /// ([`ObserverDesign::force_short_run_variance`]).
     pub fn force_short_run_variance(&self) -> f64 {
         self.design.force_short_run_variance * self.scatter_factor()
+    }
+
+    /// The same for the table monitor's rate tests, the pair's and the window's
+    /// ([`ObserverDesign::force_pair_variance`]).
+    pub fn force_rate_variances(&self) -> (f64, f64) {
+        let k = self.scatter_factor();
+        (
+            self.design.force_pair_variance * k,
+            self.design.force_window_variance * k,
+        )
     }
 
     /// 1-σ of F̂_e from the design covariance [N].

@@ -136,29 +136,38 @@ pub const STEADY_HOLD: f64 = SLOW_MEAN;
 /// the window's middle, and moves off it within a few samples.
 pub const WINDOW_HOLD: f64 = 0.5 * RATE_WINDOW;
 
-/// The force's error for the rate tests, for a held-input ESO design: its long-run variance
-/// and the sample interval (None for any other design: the limit's own allowance, ≈ 25 N/s
-/// at 1 ms, is for that). Each test widens by two σ of its rate's noise; a held host's force
-/// noise put the rate test out of reach and the monitor got no evidence
-/// (docs/method.md#held-input).
-fn rate_noise(observer: &RackForceObserver, dt: f64) -> Option<(f64, f64)> {
-    observer
-        .held_design()
-        .then(|| (observer.force_long_run_variance(), dt))
+/// The force's error for the rate tests, for a held-input ESO design: the long-run variances
+/// the pair and the window see (`RackForceObserver::force_rate_variances`) and the sample
+/// interval (None for any other design: the limit's own allowance, ≈ 25 N/s at 1 ms, is for
+/// that). Each test widens by two σ of its rate's noise; a held host's force noise put the
+/// rate test out of reach and the monitor got no evidence (docs/method.md#held-input).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RateNoise {
+    pub pair: f64,
+    pub window: f64,
+    pub dt: f64,
+}
+
+fn rate_noise(observer: &RackForceObserver, dt: f64) -> Option<RateNoise> {
+    observer.held_design().then(|| {
+        let (pair, window) = observer.force_rate_variances();
+        RateNoise { pair, window, dt }
+    })
 }
 
 /// Two σ [N/s] of the exponential pair's rate, the difference of the [`PRE_MEAN`] and
 /// [`SLOW_MEAN`] means of the force over their lag.
-fn pair_rate_noise(noise: Option<(f64, f64)>) -> f64 {
-    noise.map_or(0.0, |(long_run, dt)| {
-        2.0 * mean_difference_variance(long_run, dt, PRE_MEAN, SLOW_MEAN).sqrt()
+fn pair_rate_noise(noise: Option<RateNoise>) -> f64 {
+    noise.map_or(0.0, |n| {
+        2.0 * mean_difference_variance(n.pair, n.dt, PRE_MEAN, SLOW_MEAN).sqrt()
             / (SLOW_MEAN - PRE_MEAN)
     })
 }
 
-/// Two σ [N/s] of the window's slope: L·dt / Σ dt·(a − ā)² for white error.
-fn window_rate_noise(noise: Option<(f64, f64)>, spread: f64) -> f64 {
-    noise.map_or(0.0, |(long_run, dt)| 2.0 * (long_run * dt / spread).sqrt())
+/// Two σ [N/s] of the window's slope: L·dt / Σ dt·(a − ā)² for white error of long-run
+/// variance L.
+fn window_rate_noise(noise: Option<RateNoise>, spread: f64) -> f64 {
+    noise.map_or(0.0, |n| 2.0 * (n.window * n.dt / spread).sqrt())
 }
 
 /// Sums of one block of the rate window, each sample weighted by its interval, ages a from
@@ -254,7 +263,7 @@ impl PreMean {
         u: &Inputs,
         force: f64,
         dt: f64,
-        noise: Option<(f64, f64)>,
+        noise: Option<RateNoise>,
     ) -> Option<(f64, f64)> {
         if self.since == 0.0 {
             self.window = RateWindow::default();
@@ -488,7 +497,8 @@ impl TableMonitor {
 mod tests {
     use super::*;
 
-    /// ESO noise as at the hil preset: P⁺ = (27 N)², long-run variance 2.2 P⁺.
+    /// ESO noise as at the hil preset: P⁺ = (27 N)², long-run variance 2.2 P⁺ (the design's
+    /// undiscounted sum; the rack mean's own reads 2.5).
     const P_POST: f64 = 27.0 * 27.0;
     const LONG_RUN: f64 = 2.2 * P_POST;
     const SIGMA_T: f64 = 15.0;
