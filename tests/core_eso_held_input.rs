@@ -72,10 +72,8 @@ fn run_for(p: &Params, n: usize, seconds: f64) -> Outcome {
     let alpha = mu_change::short_mean_weight(interval);
     let (mut short, mut shorts) = (0.0, Vec::new());
     let pair_weight = |tau: f64| (interval / tau).min(1.0);
-    let (a_fast, a_slow) = (
-        pair_weight(table_monitor::PRE_MEAN),
-        pair_weight(table_monitor::SLOW_MEAN),
-    );
+    let (fast_mean, slow_mean) = table_monitor::pair_means(interval);
+    let (a_fast, a_slow) = (pair_weight(fast_mean), pair_weight(slow_mean));
     let (mut fast, mut slow, mut pairs) = (0.0, 0.0, Vec::new());
     let rate_block = table_monitor::RATE_WINDOW / table_monitor::RATE_BLOCKS as f64;
     let window =
@@ -322,22 +320,19 @@ fn a_20_ms_interval_mean_learns_the_held_error_its_sensor_noise_does_not_hide() 
 #[test]
 fn the_interval_mean_design_states_the_noise_of_the_table_monitors_rate_tests() {
     // At a held host step the table monitor's rate tests widen by two σ of their own noise
-    // (docs/method.md#held-input), from the design's variances for the difference of its
-    // 50 / 150 ms means and for its window's slope. Measured on the synthetic actuator over
-    // 18 s, design / observed σ, pair and window: 1.02 / 1.03, 1.15 / 1.09, 1.06 / 1.03,
-    // 1.14 / 1.16 at 2, 5, 10, 20 ticks. Bound [0.8, 1.3], the scatter of those estimates
-    // about 1. The rack mean's long-run variance in their place, read as white, gives a third
-    // of the pair's σ at 20 ms (71 against 217 N/s of 2σ for our plant's learned held error).
+    // (docs/method.md#held-input), from the design's variances for the difference of its two
+    // means and for its window's slope. Measured on the synthetic actuator over 18 s, design
+    // / observed σ, pair and window: 1.02 / 1.03, 1.15 / 1.09, 1.06 / 1.03, 1.13 / 1.16 at 2,
+    // 5, 10, 20 ticks. Bound [0.8, 1.3], the scatter of those estimates about 1. The rack
+    // mean's long-run variance in their place, read as white, gives a third of the pair's σ
+    // at 20 ms with 50 / 150 ms means (71 against 217 N/s of 2σ for our plant's learned held
+    // error).
     let mean = interval_mean();
     for n in [2, 5, 10, 20] {
         let out = run_for(&mean, n, 20.0);
         let dt = n as f64 * TICK;
-        let pair = mean_difference_variance(
-            out.design.force_pair_variance,
-            dt,
-            table_monitor::PRE_MEAN,
-            table_monitor::SLOW_MEAN,
-        );
+        let (fast, slow) = table_monitor::pair_means(dt);
+        let pair = mean_difference_variance(out.design.force_pair_variance, dt, fast, slow);
         let pair_ratio = (pair / out.pair_variance).sqrt();
         let window_ratio = (out.design.force_window_variance / out.window_variance).sqrt();
         println!("{n} ticks: design / observed σ, pair {pair_ratio:.2}, window {window_ratio:.2}");

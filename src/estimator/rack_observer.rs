@@ -434,10 +434,8 @@ impl ErrorCorrelation {
     /// ([`mean_difference_variance`]).
     fn pair_long_run(&self, dt: f64) -> f64 {
         let weight = |tau: f64| (dt / tau).min(1.0);
-        let (a_f, a_s) = (
-            weight(table_monitor::PRE_MEAN),
-            weight(table_monitor::SLOW_MEAN),
-        );
+        let (fast, slow) = table_monitor::pair_means(dt);
+        let (a_f, a_s) = (weight(fast), weight(slow));
         let (s_f, s_s) = (
             self.discounted_tail(1.0 - a_f),
             self.discounted_tail(1.0 - a_s),
@@ -446,8 +444,7 @@ impl ErrorCorrelation {
         let var = |a: f64, s: f64| a / (2.0 - a) * (g0 + 2.0 * s);
         let cov = a_f * a_s / (1.0 - (1.0 - a_f) * (1.0 - a_s)) * (g0 + s_f + s_s);
         let difference = var(a_f, s_f) + var(a_s, s_s) - 2.0 * cov;
-        let white =
-            mean_difference_variance(1.0, dt, table_monitor::PRE_MEAN, table_monitor::SLOW_MEAN);
+        let white = mean_difference_variance(1.0, dt, fast, slow);
         difference / white
     }
 

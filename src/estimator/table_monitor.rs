@@ -117,13 +117,42 @@ pub const RATE_LIMIT: f64 = 100.0;
 pub const SIDESLIP_ACCELERATION_LIMIT: f64 = 0.2;
 pub const SIDESLIP_LIMIT: f64 = 0.05;
 
-/// Time [s] the rate test must hold before a sample is evidence: the slow mean's span, so
-/// both means, and the rate between them, describe a stretch that was steady throughout.
+/// Time [s] the rate test must hold before a sample is evidence: the slow mean's span (its
+/// time constant from [`pair_means`]), so both means, and the rate between them, describe a
+/// stretch that was steady throughout.
 /// The rate test alone passes at every turning point of an oscillating force, and a single
 /// step's ringing ESO force passed it by chance: one such sample put z at 5.5 on our own
 /// table (steps, 30 km/h), and the turning points of a double lane change at 110 km/h, where
 /// the force leads δ, put it at 10 on the brush plant's own.
 pub const STEADY_HOLD: f64 = SLOW_MEAN;
+
+/// Fewest samples the pre-mean spans. Beyond a 10 ms host [`PRE_MEAN`] holds fewer than five
+/// (2.5 at 20 ms): the pair's rate then has 2σ of 217 N/s of its own noise, twice
+/// [`RATE_LIMIT`], so it passed the lead-in's turn-in for steady, whose residuals diluted z
+/// (docs/method.md#held-input). Five samples bring it to 2σ of 50 N/s.
+pub const MIN_PRE_MEAN_SAMPLES: f64 = 5.0;
+
+/// The pre-mean's and the slow mean's time constants at sample interval `dt` [s]:
+/// [`PRE_MEAN`], or [`MIN_PRE_MEAN_SAMPLES`] intervals beyond a 10 ms host, and three times
+/// that ([`SLOW_MEAN`]).
+pub fn pair_means(dt: f64) -> (f64, f64) {
+    let fast = super::sample_hold::span(PRE_MEAN, MIN_PRE_MEAN_SAMPLES, dt);
+    if fast == PRE_MEAN {
+        (PRE_MEAN, SLOW_MEAN)
+    } else {
+        (fast, fast * (SLOW_MEAN / PRE_MEAN))
+    }
+}
+
+/// The time the pair's rate test must hold for a slow mean of time constant `slow`:
+/// [`STEADY_HOLD`] in proportion.
+fn steady_hold(slow: f64) -> f64 {
+    if slow == SLOW_MEAN {
+        STEADY_HOLD
+    } else {
+        slow * (STEADY_HOLD / SLOW_MEAN)
+    }
+}
 
 /// Time [s] the window's rate test must hold, its window full: half the window, as the
 /// pair's [`STEADY_HOLD`]. The windows it covers then span 0.45 s, and a slope passes at a
@@ -159,8 +188,8 @@ fn rate_noise(observer: &RackForceObserver, dt: f64) -> Option<RateNoise> {
 /// [`SLOW_MEAN`] means of the force over their lag.
 fn pair_rate_noise(noise: Option<RateNoise>) -> f64 {
     noise.map_or(0.0, |n| {
-        2.0 * mean_difference_variance(n.pair, n.dt, PRE_MEAN, SLOW_MEAN).sqrt()
-            / (SLOW_MEAN - PRE_MEAN)
+        let (fast, slow) = pair_means(n.dt);
+        2.0 * mean_difference_variance(n.pair, n.dt, fast, slow).sqrt() / (slow - fast)
     })
 }
 
@@ -269,13 +298,14 @@ impl PreMean {
             self.window = RateWindow::default();
         }
         self.since += dt;
-        let w = dt / self.since.min(PRE_MEAN);
+        let (fast, slow) = pair_means(dt);
+        let w = dt / self.since.min(fast);
         self.delta += w * (u.front_wheel_angle - self.delta);
         self.force += w * (force - self.force);
         let a = u.sideslip_acceleration();
         self.sideslip_acceleration += w * (a - self.sideslip_acceleration);
-        self.force_slow += dt / self.since.min(SLOW_MEAN) * (force - self.force_slow);
-        let rate = (self.force - self.force_slow) / (SLOW_MEAN - PRE_MEAN);
+        self.force_slow += dt / self.since.min(slow) * (force - self.force_slow);
+        let rate = (self.force - self.force_slow) / (slow - fast);
         self.window.add(force, dt);
         let cornering = self.sideslip_acceleration.abs() <= SIDESLIP_ACCELERATION_LIMIT
             && u.sideslip_angle.abs() <= SIDESLIP_LIMIT;
@@ -293,7 +323,7 @@ impl PreMean {
         } else {
             0.0
         };
-        let steady = (self.since >= SLOW_MEAN && self.steady_for >= STEADY_HOLD)
+        let steady = (self.since >= slow && self.steady_for >= steady_hold(slow))
             || self.window_steady_for >= WINDOW_HOLD;
         (steady && cornering).then_some((self.delta, self.force))
     }

@@ -35,8 +35,6 @@ KNOWN = {
     ("test_host_step_5ms_valid_share_agrees_with_1ms", "ours"): "valid share 0.0 % at 5 ms, 30.3 % at 1 ms",
     ("test_host_step_5ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 5 ms, 28.2 % at 1 ms",
     ("test_host_step_2ms_valid_share_agrees_with_1ms", "brush"): "valid share 0.0 % at 2 ms, 28.2 % at 1 ms",
-    ("test_wrong_table_with_mean_torque_at_20ms_is_flagged_within_1s_at_80_kmh", "ours"):
-        "the brush table on our plant flagged at 2.08 s: the pair's rate noise (2σ 217 N/s) lets the turn-in in",
 }
 
 
@@ -238,7 +236,7 @@ def _flagged_within_1s(row) -> bool:
 
 
 def test_wrong_table_with_mean_torque_at_20ms_is_flagged_within_1s_at_30_kmh(fmu_path, plant):
-    # The lead-in at 0.64°. Measured: flagged at 1.62 s (ours, the brush table) and 1.74 s
+    # The lead-in at 0.64°. Measured: flagged at 1.70 s (ours, the brush table) and 1.74 s
     # (brush, our table). While the design took the 20 ticks' mean torque to carry one
     # reading's current-sense noise and its undiscounted long-run force variance for every
     # mean, the brush plant with our table was flagged at 2.18 s.
@@ -248,8 +246,9 @@ def test_wrong_table_with_mean_torque_at_20ms_is_flagged_within_1s_at_30_kmh(fmu
 
 
 def test_wrong_table_with_mean_torque_at_20ms_is_flagged_within_1s_at_80_kmh(fmu_path, plant):
-    # The lead-in at 0.09°. Measured: 1.60 s (brush, our table); ours with the brush table is
-    # known late (KNOWN).
+    # The lead-in at 0.09°. Measured: flagged at 1.96 s (ours, the brush table) and 1.64 s
+    # (brush, our table). With a 50 ms pre-mean (2.5 samples at 20 ms) the pair's own rate
+    # noise, 2σ 217 N/s, passed the turn-in for steady, and ours was flagged at 2.08 s.
     row = _run(fmu_path, plant, host_step=20e-3, table=_other(plant), torque="mean", speed=80)
     assert row["violations"] == 0, _show(row)
     assert _flagged_within_1s(row), _show(row)
