@@ -75,9 +75,7 @@ fn run_for(p: &Params, n: usize, seconds: f64) -> Outcome {
     let (fast_mean, slow_mean) = table_monitor::pair_means(interval);
     let (a_fast, a_slow) = (pair_weight(fast_mean), pair_weight(slow_mean));
     let (mut fast, mut slow, mut pairs) = (0.0, 0.0, Vec::new());
-    let rate_block = table_monitor::RATE_WINDOW / table_monitor::RATE_BLOCKS as f64;
-    let window =
-        table_monitor::RATE_BLOCKS * ((rate_block / interval) * (1.0 - 1e-9)).ceil() as usize;
+    let window = table_monitor::window_samples(interval);
     let centred = |i: usize| i as f64 - 0.5 * (window - 1) as f64;
     let x_sq: f64 = (0..window).map(|i| centred(i).powi(2)).sum();
     let (mut recent, mut slopes) = (std::collections::VecDeque::new(), Vec::new());

@@ -449,12 +449,11 @@ impl ErrorCorrelation {
     }
 
     /// For the least-squares slope over the monitor's window at interval `dt`, its
-    /// [`table_monitor::RATE_BLOCKS`] whole blocks: Σ_ij x_i x_j γ(|i − j|) / Σ x², x the
+    /// whole blocks ([`table_monitor::window_samples`]): Σ_ij x_i x_j γ(|i − j|) / Σ x², x the
     /// samples' centred ages, which is what white error of that long-run variance gives the
     /// slope, × Σ x².
     fn window_long_run(&self, dt: f64) -> f64 {
-        let block = table_monitor::RATE_WINDOW / table_monitor::RATE_BLOCKS as f64;
-        let n = (table_monitor::RATE_BLOCKS * ((block / dt) * (1.0 - 1e-9)).ceil() as usize).max(2);
+        let n = table_monitor::window_samples(dt).max(2);
         let centre = 0.5 * (n - 1) as f64;
         let x = |i: usize| i as f64 - centre;
         let spread: f64 = (0..n).map(|i| x(i) * x(i)).sum();

@@ -117,15 +117,6 @@ pub const RATE_LIMIT: f64 = 100.0;
 pub const SIDESLIP_ACCELERATION_LIMIT: f64 = 0.2;
 pub const SIDESLIP_LIMIT: f64 = 0.05;
 
-/// Time [s] the rate test must hold before a sample is evidence: the slow mean's span (its
-/// time constant from [`pair_means`]), so both means, and the rate between them, describe a
-/// stretch that was steady throughout.
-/// The rate test alone passes at every turning point of an oscillating force, and a single
-/// step's ringing ESO force passed it by chance: one such sample put z at 5.5 on our own
-/// table (steps, 30 km/h), and the turning points of a double lane change at 110 km/h, where
-/// the force leads δ, put it at 10 on the brush plant's own.
-pub const STEADY_HOLD: f64 = SLOW_MEAN;
-
 /// Fewest samples the pre-mean spans. Beyond a 10 ms host [`PRE_MEAN`] holds fewer than five
 /// (2.5 at 20 ms): the pair's rate then has 2σ of 217 N/s of its own noise, twice
 /// [`RATE_LIMIT`], so it passed the lead-in's turn-in for steady, whose residuals diluted z
@@ -134,7 +125,12 @@ pub const MIN_PRE_MEAN_SAMPLES: f64 = 5.0;
 
 /// The pre-mean's and the slow mean's time constants at sample interval `dt` [s]:
 /// [`PRE_MEAN`], or [`MIN_PRE_MEAN_SAMPLES`] intervals beyond a 10 ms host, and three times
-/// that ([`SLOW_MEAN`]).
+/// that ([`SLOW_MEAN`]). The slow mean's is also the time the pair's rate test must hold
+/// before a sample is evidence, so both means, and the rate between them, describe a stretch
+/// that was steady throughout. The rate test alone passes at every turning point of an
+/// oscillating force, and a single step's ringing ESO force passed it by chance: one such
+/// sample put z at 5.5 on our own table (steps, 30 km/h), and the turning points of a double
+/// lane change at 110 km/h, where the force leads δ, put it at 10 on the brush plant's own.
 pub fn pair_means(dt: f64) -> (f64, f64) {
     let fast = super::sample_hold::span(PRE_MEAN, MIN_PRE_MEAN_SAMPLES, dt);
     if fast == PRE_MEAN {
@@ -144,18 +140,8 @@ pub fn pair_means(dt: f64) -> (f64, f64) {
     }
 }
 
-/// The time the pair's rate test must hold for a slow mean of time constant `slow`:
-/// [`STEADY_HOLD`] in proportion.
-fn steady_hold(slow: f64) -> f64 {
-    if slow == SLOW_MEAN {
-        STEADY_HOLD
-    } else {
-        slow * (STEADY_HOLD / SLOW_MEAN)
-    }
-}
-
 /// Time [s] the window's rate test must hold, its window full: half the window, as the
-/// pair's [`STEADY_HOLD`]. The windows it covers then span 0.45 s, and a slope passes at a
+/// pair's holds for its slow mean's span ([`pair_means`]). The windows it covers then span 0.45 s, and a slope passes at a
 /// turning point only while the window's middle is within limit / |F̈| of it, so the hold
 /// shuts out any oscillation with |F̈| above 2 · [`RATE_LIMIT`] / 0.15 s ≈ 1300 N/s² (a
 /// double lane change at 110 km/h reaches 6000 on our plant, μ 0.2). A third of the window
@@ -227,6 +213,13 @@ impl RateBlock {
     }
 }
 
+/// Samples at interval `dt` in the rate window's [`RATE_BLOCKS`] whole blocks: a block closes
+/// once it spans [`RATE_WINDOW`] / [`RATE_BLOCKS`] ([`RateWindow::add`]).
+pub fn window_samples(dt: f64) -> usize {
+    let block = RATE_WINDOW / RATE_BLOCKS as f64;
+    RATE_BLOCKS * ((block / dt) * (1.0 - 1e-9)).ceil() as usize
+}
+
 /// The least-squares slope of F̂_e over the last [`RATE_WINDOW`], kept as [`RATE_BLOCKS`]
 /// whole blocks and the one being filled (`blocks[0]`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -282,8 +275,8 @@ pub struct PreMean {
 
 impl PreMean {
     /// Adds a sample; returns the pre-means (δ̄, F̄_e) once the force is steady
-    /// ([`RATE_LIMIT`]) by either rate test: the exponential pair's for [`STEADY_HOLD`], the
-    /// slow mean spanning [`SLOW_MEAN`], or the window's for [`WINDOW_HOLD`]. The pair
+    /// ([`RATE_LIMIT`]) by either rate test: the exponential pair's, held for the slow mean's
+    /// span and that mean spanning it ([`pair_means`]), or the window's for [`WINDOW_HOLD`]. The pair
     /// forgets a short transient (a turn-in at low speed) sooner, the window a slow settling
     /// (the yaw at 80–110 km/h). `noise` ([`rate_noise`]) widens both tests by their rate's
     /// own noise where the ESO's design says it is larger than the limit allows for.
@@ -323,7 +316,7 @@ impl PreMean {
         } else {
             0.0
         };
-        let steady = (self.since >= slow && self.steady_for >= steady_hold(slow))
+        let steady = (self.since >= slow && self.steady_for >= slow)
             || self.window_steady_for >= WINDOW_HOLD;
         (steady && cornering).then_some((self.delta, self.force))
     }
