@@ -14,10 +14,23 @@ from pathlib import Path
 
 import numpy as np
 
-from . import model_description
+from . import model_description, tir
 from .model_description import ROOT
 
-__all__ = ["ROOT", "DerivedQuantities", "PlantParams", "estimator_defaults", "fmu_defaults"]
+__all__ = ["ROOT", "MODES", "SHAPES", "DerivedQuantities", "PlantParams", "estimator_defaults", "fmu_defaults",
+           "shape_index"]
+
+# The tire's μ modes (`PlantParams.packed`'s `mode`; docs in roadsim.tire) and resultant-curve
+# shapes (`PlantParams.tire_shape`). Their one home: roadsim.tire imports them from here.
+MODES = ("peak", "force")
+SHAPES = ("mf", "dugoff")
+
+
+def shape_index(shape: str) -> int:
+    """Index of a resultant-curve name in SHAPES (the form the kernels take)."""
+    if shape not in SHAPES:
+        raise ValueError(f"unknown tire shape {shape!r}; use one of {SHAPES}")
+    return SHAPES.index(shape)
 
 
 def estimator_defaults(source: str | Path = model_description.COMMITTED) -> dict[str, float]:
@@ -127,12 +140,10 @@ class PlantParams(DerivedQuantities):
 
         Fields: the float fields above, the derived quantities (wheelbase, rack_gain, ...), the
         `.tir` coefficients `tir_*` (`roadsim.tir.packed_values`, zeros without `tire_file`),
-        `force_mode` (1 for μ mode `force`, 0 for `peak`) and `shape` (index in tire.SHAPES).
+        `force_mode` (1 for μ mode `force`, 0 for `peak`) and `shape` (index in SHAPES).
         """
-        from . import tir, tire
-
-        if mode not in tire.MODES:
-            raise ValueError(f"unknown tire mode {mode!r}; use one of {tire.MODES}")
+        if mode not in MODES:
+            raise ValueError(f"unknown tire mode {mode!r}; use one of {MODES}")
         values = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("tire_shape", "tire_file")}
         values.update(tir.packed_values(self.tire_file))
         values.update(wheelbase=self.wheelbase, rack_gain=self.rack_gain, rack_mass_eq=self.rack_mass_eq,
@@ -142,7 +153,7 @@ class PlantParams(DerivedQuantities):
         for k, v in values.items():
             out[k] = v
         out["force_mode"] = mode == "force"
-        out["shape"] = tire.shape_index(self.tire_shape)
+        out["shape"] = shape_index(self.tire_shape)
         return out
 
     @classmethod

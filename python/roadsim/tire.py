@@ -23,26 +23,18 @@ compiled ODE); `forces` and `resultant` are their array forms for tests and anal
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike
 
+# The μ modes and curve names live with the numbers that select them (PlantParams.packed
+# validates and packs them); they are re-exported here, where the kernels read them.
+from .params import MODES, SHAPES, PlantParams, shape_index
 from .tir import plant_wheel
 
-if TYPE_CHECKING:
-    from .params import PlantParams
-
-MODES = ("peak", "force")
-SHAPES = ("mf", "dugoff")
-
-
-def shape_index(shape: str) -> int:
-    """Index of a resultant-curve name in SHAPES (the form the kernels take)."""
-    if shape not in SHAPES:
-        raise ValueError(f"unknown tire shape {shape!r}; use one of {SHAPES}")
-    return SHAPES.index(shape)
+__all__ = ["MODES", "SHAPES", "shape_index", "resultant_one", "stiffness", "wheel_forces", "forces",
+           "resultant"]
 
 
 @njit(cache=True)
