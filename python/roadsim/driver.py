@@ -148,6 +148,46 @@ class Estimator:
         self.fmu.freeInstance()
 
 
+def output_row(step_outputs: tuple) -> list[float]:
+    """One doStep's (reals, ints, bools) as one row of floats: Integers and Booleans exact."""
+    reals, ints, bools = step_outputs
+    return list(reals) + [float(i) for i in ints] + [1.0 if b else 0.0 for b in bools]
+
+
+class Host:
+    """The host between a plant sampled every `step` and the FMU stepped every `host_step`.
+
+    `feed` takes the plant's measurements of each sample k (t_k = k·step) in turn. At every
+    `host_step / step`-th sample (k = 0, every, 2·every, ...) it sets the FMU inputs and runs
+    doStep(t_k, every·step), returning (reals, ints, bools); in between it returns None (the
+    host holds the inputs it last handed). `torque="sample"`: `motorTorque` as sampled;
+    `"mean"`: the mean of the samples of the interval the sample ends, (k − every, k] (fewer at
+    the start), for `motorTorqueIntervalMean`; the other signals are always the sample.
+    `run_scenario` and tools/replay feed the FMU through this, so a replay of recorded
+    measurements is the run's own feeding.
+    """
+
+    def __init__(self, step: float, host_step: float | None = None, torque: str = "sample"):
+        if torque not in ("sample", "mean"):
+            raise ValueError(f"torque: {torque!r} (sample | mean)")
+        self.step = step
+        self.every = max(int(round((host_step or step) / step)), 1)
+        self.torque = torque
+        self._torques: deque[float] = deque(maxlen=self.every)
+        self._k = 0
+
+    def feed(self, est: Estimator, meas: dict) -> tuple | None:
+        """Hand the next sample's measurements (FMU input names); the FMU's outputs if it stepped."""
+        k = self._k
+        self._k += 1
+        self._torques.append(meas["motorTorque"])
+        if k % self.every:
+            return None
+        sample = meas if self.torque == "sample" else {
+            **meas, "motorTorque": sum(self._torques) / len(self._torques)}
+        return est.step(k * self.step, self.every * self.step, sample)
+
+
 def run_scenario(fmu_path: str, plant: PlantProtocol, scenario: Scenario, step: float = 1e-3,
                  parameters: dict | None = None, csv_path: str | None = None,
                  host_step: float | None = None, torque: str = "sample") -> Results:
@@ -160,32 +200,27 @@ def run_scenario(fmu_path: str, plant: PlantProtocol, scenario: Scenario, step: 
     in between, like a slower host (Simulink block rate) on the same car. `torque="mean"`: the
     host hands `motorTorque` as the mean of the plant's samples over the interval the sample
     ends (an average before the FMU, for `motorTorqueIntervalMean`); the other signals stay
-    instantaneous samples.
+    instantaneous samples. The feeding is `Host`'s.
     """
-    if torque not in ("sample", "mean"):
-        raise ValueError(f"torque: {torque!r} (sample | mean)")
     import time as _time
 
     t0 = _time.perf_counter()
     n = int(round(scenario.duration / step))
-    every = max(int(round((host_step or step) / step)), 1)
     # The FMU's own outputs: another build (a baseline) may have fewer or more than ours.
     names = tuple(model_description.outputs(fmu_path, type=t) for t in ("Real", "Integer", "Boolean"))
+    host = Host(step, host_step, torque)
     est = Estimator(fmu_path, parameters, outputs=names)
     try:
         plant.reset(scenario, step)
         truth_rows, in_rows, out_rows = [], [], []
-        torques = deque(maxlen=every)
-        for k in range(n):
-            t = k * step
+        for _ in range(n):
             meas = plant.sensors()
-            torques.append(meas["motorTorque"])
-            if k % every == 0:
-                sample = meas if torque == "sample" else {**meas, "motorTorque": sum(torques) / len(torques)}
-                reals, ints, bools = est.step(t, every * step, sample)
+            step_outputs = host.feed(est, meas)
+            if step_outputs is not None:
+                row = output_row(step_outputs)
             truth_rows.append(plant.truth())
             in_rows.append(meas)
-            out_rows.append(list(reals) + [float(i) for i in ints] + [1.0 if b else 0.0 for b in bools])
+            out_rows.append(row)
             plant.step(step)
     finally:
         est.close()
