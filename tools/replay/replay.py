@@ -4,7 +4,7 @@
     # once: run the plant of every paper case, store the 13 FMU inputs at every 1 ms sample
     python tools/replay/replay.py record --out target/replay
     # once: the same for the default subset of the robustness campaign (`campaign_subset`),
-    # or for every campaign case whose name contains each TEXT
+    # or for every campaign case whose name contains each TEXT (or is named with --case)
     python tools/replay/replay.py record --campaign --out target/replay-campaign
     python tools/replay/replay.py record --campaign --match _h20ms --match brush --out DIR
     # compare two builds (e.g. before and after a refactor); paper cases at a host step of 1 ms
@@ -15,8 +15,10 @@
         --recordings target/replay-campaign
 
 The plant does not read the estimator's outputs, so a recording made once drives any build.
-A recording holds the inputs at the plant's 1 ms step and its case: a paper case
-(`roadsim.paper.Case`) or a campaign case (`roadsim.robustness.Case`, every field).
+The default campaign subset (28 cases of 10 s) records in about 12 s and compares two FMUs in
+about 9 s; `--duration` records less of each case. A recording holds the inputs at the
+plant's 1 ms step and its case: a paper case (`roadsim.paper.Case`) or a campaign case
+(`roadsim.robustness.Case`, every field).
 
 The FMU is fed by `roadsim.driver.Host`, the host of `run_scenario` itself: at a
 communication step h every input is the recorded sample at each communication point, held
@@ -92,11 +94,12 @@ def campaign_subset() -> list[robustness.Case]:
     return out
 
 
-def campaign_cases(match: list[str] | None = None) -> list[robustness.Case]:
-    """The campaign cases whose names contain every TEXT of `match`; without: `campaign_subset`."""
-    if not match:
+def campaign_cases(match: list[str] | None = None, names: list[str] | None = None) -> list[robustness.Case]:
+    """The cases of `robustness.cases()` named in `names` (all without) whose names contain every
+    TEXT of `match`; with neither, `campaign_subset()`."""
+    if not match and not names:
         return campaign_subset()
-    return [c for c in robustness.cases() if all(m in c.name for m in match)]
+    return [c for c in robustness.cases() if (not names or c.name in names) and all(m in c.name for m in match or ())]
 
 
 def _plant_and_scenario(case: Case):
@@ -249,9 +252,7 @@ def _recordings(args) -> list[Path]:
 
 def cmd_record(args) -> int:
     if args.campaign:
-        cases = campaign_cases(args.match)
-        if args.case:
-            cases = [c for c in cases if c.name in args.case]
+        cases = campaign_cases(args.match, args.case)
     elif args.match:
         print("--match selects campaign cases: use it with --campaign", file=sys.stderr)
         return 2
@@ -323,7 +324,8 @@ def main(argv=None) -> int:
                    help="campaign cases (default: campaign_subset(); with --match: those of robustness.cases())")
     r.add_argument("--match", action="append", metavar="TEXT",
                    help="with --campaign: every campaign case whose name contains each TEXT (repeatable)")
-    r.add_argument("--case", action="append", help="case name (repeatable; default: all paper cases)")
+    r.add_argument("--case", action="append",
+                   help="case name (repeatable; default: all paper cases; with --campaign: of robustness.cases())")
     r.add_argument("--duration", type=float, help="seconds to record (default: the whole scenario)")
     c = sub.add_parser("compare", help="replay recordings through two FMUs and compare the outputs")
     c.add_argument("--fmu-a", required=True)
