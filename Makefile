@@ -44,7 +44,7 @@ test-rust:
 test-python: fmu venv
 	$(PY) -m pytest -q tests/python --fmu $(FMU)
 
-# Regenerate the shipped rack-force table from the plant (see README).
+# Regenerate the shipped rack-force table from the plant (see CONTRIBUTING.md, Regenerate).
 calibrate: fmu venv
 	$(PY) -m roadsim.calibrate --plant roadsim.plants.default:make --fmu $(FMU) --out resources/rack_table.json
 
