@@ -22,8 +22,9 @@ use test_kit::host;
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
+use RoadAdhesionEstimator::estimator::aukf::vehicle;
 use RoadAdhesionEstimator::estimator::tire::TireModel;
-use RoadAdhesionEstimator::estimator::{vehicle, Estimator, Inputs, MuFilter};
+use RoadAdhesionEstimator::estimator::{Estimator, Inputs, MuFilter};
 
 /// Samples cycled by every bench (1 s of driving).
 const CYCLE: usize = 1000;

@@ -15,7 +15,7 @@
 use std::error::Error;
 
 use test_kit::input_csv;
-use RoadAdhesionEstimator::estimator::rack_observer::{
+use RoadAdhesionEstimator::estimator::rack::design::{
     ActuatorModel, NoiseModel, ObserverDesign, StateVector,
 };
 use RoadAdhesionEstimator::estimator::{Estimator, Params, RackTable, PARAMS};

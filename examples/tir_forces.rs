@@ -4,7 +4,7 @@
 //!
 //! `cargo run --example tir_forces -- resources/paper_car.tir > tests/fixtures/tir/paper_car_f0.csv`
 
-use RoadAdhesionEstimator::estimator::magic_formula::MagicFormula;
+use RoadAdhesionEstimator::estimator::tire::magic_formula::MagicFormula;
 
 /// Loads [N]: empty, light, near both static axle loads, heavy, beyond twice nominal.
 const LOADS: [f64; 7] = [0.0, 1000.0, 2500.0, 4000.0, 4662.0, 6500.0, 9000.0];

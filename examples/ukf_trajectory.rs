@@ -24,8 +24,9 @@ use std::time::Instant;
 use test_kit::input_csv;
 
 use nalgebra::{Matrix3, Vector3};
+use RoadAdhesionEstimator::estimator::aukf::vehicle;
 use RoadAdhesionEstimator::estimator::tire::TireModel;
-use RoadAdhesionEstimator::estimator::{vehicle, Estimator, Inputs, MuFilter, Params, RackTable};
+use RoadAdhesionEstimator::estimator::{Estimator, Inputs, MuFilter, Params, RackTable};
 
 const DT: f64 = 1.0e-3;
 

@@ -8,11 +8,10 @@
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use test_kit::actuator::{Actuator, SUB_STEP};
-use RoadAdhesionEstimator::estimator::eso_noise::mean_difference_variance;
-use RoadAdhesionEstimator::estimator::rack_observer::{
-    ActuatorModel, NoiseModel, ObserverDesign, RackForceObserver,
-};
-use RoadAdhesionEstimator::estimator::{mu_change, rack_mu, table_monitor, Params};
+use RoadAdhesionEstimator::estimator::rack::design::{ActuatorModel, NoiseModel, ObserverDesign};
+use RoadAdhesionEstimator::estimator::rack::observer::RackForceObserver;
+use RoadAdhesionEstimator::estimator::rack::windows::{self, mean_difference_variance};
+use RoadAdhesionEstimator::estimator::Params;
 
 const TICK: f64 = 1.0e-3;
 /// The torque dither per tick [N·m], between the two plants' measured 0.095 and 0.17.
@@ -68,14 +67,14 @@ fn run_for(p: &Params, n: usize, seconds: f64) -> Outcome {
     let (mut block, mut block_n, mut blocks) = (0.0, 0usize, Vec::new());
     // Blocks of the rack μ's averaging time, the mean the design's long-run variance is for.
     let interval = n as f64 * TICK;
-    let block_samples = (rack_mu::averaging_time(interval) / interval).round() as usize;
-    let alpha = mu_change::short_mean_weight(interval);
+    let block_samples = (windows::averaging_time(interval) / interval).round() as usize;
+    let alpha = windows::short_mean_weight(interval);
     let (mut short, mut shorts) = (0.0, Vec::new());
     let pair_weight = |tau: f64| (interval / tau).min(1.0);
-    let (fast_mean, slow_mean) = table_monitor::pair_means(interval);
+    let (fast_mean, slow_mean) = windows::pair_means(interval);
     let (a_fast, a_slow) = (pair_weight(fast_mean), pair_weight(slow_mean));
     let (mut fast, mut slow, mut pairs) = (0.0, 0.0, Vec::new());
-    let window = table_monitor::window_samples(interval);
+    let window = windows::window_samples(interval);
     let centred = |i: usize| i as f64 - 0.5 * (window - 1) as f64;
     let x_sq: f64 = (0..window).map(|i| centred(i).powi(2)).sum();
     let (mut recent, mut slopes) = (std::collections::VecDeque::new(), Vec::new());
@@ -329,7 +328,7 @@ fn the_interval_mean_design_states_the_noise_of_the_table_monitors_rate_tests() 
     for n in [2, 5, 10, 20] {
         let out = run_for(&mean, n, 20.0);
         let dt = n as f64 * TICK;
-        let (fast, slow) = table_monitor::pair_means(dt);
+        let (fast, slow) = windows::pair_means(dt);
         let pair = mean_difference_variance(out.design.force_pair_variance, dt, fast, slow);
         let pair_ratio = (pair / out.pair_variance).sqrt();
         let window_ratio = (out.design.force_window_variance / out.window_variance).sqrt();

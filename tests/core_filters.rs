@@ -4,7 +4,7 @@
 use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
-use RoadAdhesionEstimator::estimator::ukf::{Adaptive, Bounds, SigmaSpread, Ukf};
+use RoadAdhesionEstimator::estimator::aukf::ukf::{Adaptive, Bounds, SigmaSpread, Ukf};
 
 type M4 = SMatrix<f64, 4, 4>;
 type M3 = SMatrix<f64, 3, 3>;

@@ -2,8 +2,9 @@
 //! hysteresis (continuous, chatter-free); validity and 1-σ combination.
 
 use RoadAdhesionEstimator::estimator::fusion::{
-    fuse, variance_weighted, SegmentSelector, Source, Weighting,
+    fuse, variance_weighted, SegmentSelector, Weighting,
 };
+use RoadAdhesionEstimator::estimator::signals::Source;
 use RoadAdhesionEstimator::estimator::{Params, Segment};
 
 fn deg(d: f64) -> f64 {

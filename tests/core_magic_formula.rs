@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use RoadAdhesionEstimator::estimator::magic_formula::MagicFormula;
+use RoadAdhesionEstimator::estimator::tire::magic_formula::MagicFormula;
 use RoadAdhesionEstimator::estimator::Params;
 
 fn model(path: &Path) -> MagicFormula {

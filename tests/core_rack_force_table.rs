@@ -4,7 +4,8 @@
 //! procedure with the held-state fixes, exact sensors), read at grid angles at 50 km/h (the
 //! paper's speed).
 
-use RoadAdhesionEstimator::estimator::rack_table::{TableInversion, MAX_CURVES};
+use RoadAdhesionEstimator::estimator::rack::inversion::TableInversion;
+use RoadAdhesionEstimator::estimator::rack::table::MAX_CURVES;
 use RoadAdhesionEstimator::estimator::RackTable;
 
 const SPEED: f64 = 13.888889;

@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use test_kit::rack::core_table;
 use test_kit::scenario::Scenario;
-use RoadAdhesionEstimator::estimator::rack_table::TableInversion;
+use RoadAdhesionEstimator::estimator::rack::inversion::TableInversion;
 use RoadAdhesionEstimator::estimator::{Estimator, Params, Segment};
 
 const DT: f64 = 1.0e-3;

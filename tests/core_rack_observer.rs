@@ -7,9 +7,8 @@
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use test_kit::actuator::{Actuator, SUB_STEP};
-use RoadAdhesionEstimator::estimator::rack_observer::{
-    ActuatorModel, NoiseModel, ObserverDesign, RackForceObserver,
-};
+use RoadAdhesionEstimator::estimator::rack::design::{ActuatorModel, NoiseModel, ObserverDesign};
+use RoadAdhesionEstimator::estimator::rack::observer::RackForceObserver;
 use RoadAdhesionEstimator::estimator::Params;
 
 #[derive(Clone, Copy)]

@@ -2,7 +2,8 @@
 //! reason, speed interpolation and continuous μ inversion.
 
 use test_kit::rack::{core_table, core_table_json, CurveFamily};
-use RoadAdhesionEstimator::estimator::rack_table::{TableInversion, MAX_CURVES};
+use RoadAdhesionEstimator::estimator::rack::inversion::TableInversion;
+use RoadAdhesionEstimator::estimator::rack::table::MAX_CURVES;
 use RoadAdhesionEstimator::estimator::RackTable;
 
 /// Resolution used by the inversion tests: the default `rackForceResolution`.

@@ -6,7 +6,7 @@
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use test_kit::actuator::{Actuator, SUB_STEP};
-use RoadAdhesionEstimator::estimator::rack_observer::RackForceObserver;
+use RoadAdhesionEstimator::estimator::rack::observer::RackForceObserver;
 use RoadAdhesionEstimator::estimator::Params;
 
 const DT: f64 = 1.0e-3;

@@ -10,7 +10,7 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use test_kit::rack::{table_speeds, CurveFamily, TABLE_MU};
 use test_kit::scenario::Scenario;
-use RoadAdhesionEstimator::estimator::table_monitor::{PERSISTENCE, RAISE_AT};
+use RoadAdhesionEstimator::estimator::rack::monitor::{PERSISTENCE, RAISE_AT};
 use RoadAdhesionEstimator::estimator::{Estimator, Inputs, Outputs, Params, RackTable, Segment};
 
 const DT: f64 = 1.0e-3;

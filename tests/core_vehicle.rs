@@ -2,8 +2,10 @@
 
 use nalgebra::{Rotation2, Vector2, Vector3};
 use rand::{Rng, SeedableRng};
+use RoadAdhesionEstimator::estimator::aukf::vehicle;
+use RoadAdhesionEstimator::estimator::tire::dugoff;
 use RoadAdhesionEstimator::estimator::tire::TireModel;
-use RoadAdhesionEstimator::estimator::{tire, vehicle, Params};
+use RoadAdhesionEstimator::estimator::Params;
 
 #[test]
 fn h_times_mu_equals_the_direct_force_and_moment_sum() {
@@ -37,7 +39,7 @@ fn h_times_mu_equals_the_direct_force_and_moment_sum() {
         let mut force = Vector2::zeros();
         let mut moment = 0.0;
         for i in 0..4 {
-            let wheel = tire::dugoff(
+            let wheel = dugoff::dugoff(
                 1.0,
                 loads[i],
                 p.longitudinal_stiffness,
@@ -124,7 +126,7 @@ fn uncertain_forces_are_the_expectation_over_the_slip_error() {
     use rand_distr::{Distribution, Normal};
     let p = Params::default();
     let (fz, lambda, alpha, sigma) = (4000.0, 3e-4, 0.02, 2e-4);
-    let point = tire::normalized(
+    let point = dugoff::normalized(
         fz,
         p.longitudinal_stiffness,
         p.cornering_stiffness,
@@ -150,7 +152,7 @@ fn uncertain_forces_are_the_expectation_over_the_slip_error() {
     let n = Normal::new(lambda, sigma).unwrap();
     let samples: Vec<f64> = (0..200_000)
         .map(|_| {
-            tire::normalized(
+            dugoff::normalized(
                 fz,
                 p.longitudinal_stiffness,
                 p.cornering_stiffness,

@@ -21,8 +21,8 @@ use hardening_support::{core_of, rack_cornering, report, size};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use test_kit::rack::CurveFamily;
-use RoadAdhesionEstimator::estimator::mu_change::REARM_TIME;
-use RoadAdhesionEstimator::estimator::rack_mu::averaging_time;
+use RoadAdhesionEstimator::estimator::rack::mu_change::REARM_TIME;
+use RoadAdhesionEstimator::estimator::rack::windows::averaging_time;
 
 const TS: f64 = 0.001;
 const MU_MIN: f64 = 0.05;

@@ -15,12 +15,12 @@
 //! the δ noise or the actuator's overshoot. `angleHysteresis` = 0 gives the printed switch.
 //!
 //! The fused 1-σ combines the sources' 1-σ as independent errors plus their disagreement
-//! (see [`fuse`]); its validity rule is [`validity::fused`].
+//! (see [`fuse`]); its validity rule is [`fused`], and the published `valid` adds the σ
+//! limits ([`published`]).
 
 use super::params::Params;
-use super::signals::Segment;
+use super::signals::{Segment, Source};
 use super::state_io::StateVisitor;
-use super::validity;
 
 /// Rack weight w ∈ [0, 1] and the segment it reports.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -98,14 +98,6 @@ fn hard_switch(abs_delta: f64, p: &Params) -> Weighting {
     }
 }
 
-/// One source's estimate for fusion.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Source {
-    pub mu: f64,
-    pub std: f64,
-    pub valid: bool,
-}
-
 /// The hard switch's band weight from the sources' σ: w_rack = σ_a²/(σ_a² + σ_r²), the
 /// minimum-variance combination of two independent estimates.
 ///
@@ -144,6 +136,28 @@ pub fn fuse(aukf: Source, rack: Source, w: &Weighting) -> Source {
     Source {
         mu: wa * aukf.mu + wr * rack.mu,
         std: ((wa * aukf.std).powi(2) + (wr * rack.std).powi(2) + disagreement).sqrt(),
-        valid: validity::fused(wa, wr, &aukf, &rack),
+        valid: fused(wa, wr, &aukf, &rack),
     }
+}
+
+/// Two valid sources that differ by more than this many σ of their difference contradict
+/// each other: two independent unbiased estimates do so with probability 4.6 %
+/// (docs/method.md#cross-path-consistency).
+pub const CONSISTENCY_SIGMAS: f64 = 2.0;
+
+/// A fused μ is valid when every source with non-zero weight is, and, where both have
+/// weight, they agree within [`CONSISTENCY_SIGMAS`] of their combined 1-σ: one of two
+/// contradicting estimates is biased, and the weights cannot say which.
+pub fn fused(w_aukf: f64, w_rack: f64, aukf: &Source, rack: &Source) -> bool {
+    let consistent = w_aukf == 0.0
+        || w_rack == 0.0
+        || (aukf.mu - rack.mu).abs() <= CONSISTENCY_SIGMAS * aukf.std.hypot(rack.std);
+    (w_aukf == 0.0 || aukf.valid) && (w_rack == 0.0 || rack.valid) && consistent
+}
+
+/// The published `valid`: the fused source is valid, the inputs have recovered, and its
+/// 1-σ is inside both limits, absolute and relative to μ̂ (the paper's ±10 % claim needs
+/// 2σ inside it; docs/method.md#validity-limits).
+pub fn published(fused_valid: bool, recovered: bool, mu: f64, std: f64, p: &Params) -> bool {
+    fused_valid && recovered && std <= p.max_valid_std && std <= p.max_valid_rel_std * mu
 }

@@ -12,48 +12,37 @@
 //!   (for tunable changes mid-run; re-derives what depends on them);
 //! - `Estimator::save_state(&self, &mut Vec<u8>)` and `load_state(&mut self, &[u8]) -> Result<(), String>`:
 //!   the dynamic state only (parameters travel separately), little-endian, self-delimiting.
-//! - `rack_table::RackTable::from_json_str(&str) -> Result<RackTable, String>`.
+//! - `RackTable::from_json_str(&str) -> Result<RackTable, String>` ([`rack::table`]).
 
 pub mod aukf;
-pub mod eso_noise;
 pub mod fusion;
-pub mod held_input;
 pub mod linalg;
-pub mod magic_formula;
-mod magic_shape;
-pub mod mu_change;
 pub mod params;
 pub mod plausibility;
-pub mod rack_mu;
-pub mod rack_observer;
-pub mod rack_table;
+pub mod rack;
 pub mod sample_hold;
 pub mod signals;
 mod state_io;
-pub mod table_monitor;
-pub mod tir;
 pub mod tire;
-mod trig;
-pub mod ukf;
 pub mod validity;
-pub mod vehicle;
 
 pub use aukf::MuFilter;
 pub use params::{ParamKind, ParamSpec, Params, PARAMS};
-pub use rack_table::RackTable;
+pub use rack::table::RackTable;
 pub use signals::{Inputs, Outputs, Segment};
 
 use std::sync::Arc;
 
 use aukf::Aukf;
-use fusion::{SegmentSelector, Source, Weighting};
-use magic_formula::MagicFormula;
+use fusion::{SegmentSelector, Weighting};
 use plausibility::Plausibility;
-use rack_mu::RackMuAverage;
-use rack_observer::RackForceObserver;
+use rack::monitor::{self, TableMonitor};
+use rack::mu::RackMuAverage;
+use rack::observer::RackForceObserver;
 use sample_hold::SampleInterval;
+use signals::Source;
 use state_io::{StateReader, StateVisitor, StateWriter};
-use table_monitor::TableMonitor;
+use tire::magic_formula::MagicFormula;
 use tire::TireModel;
 use validity::RecoveryTimer;
 
@@ -213,7 +202,7 @@ impl Estimator {
         self.monitor
             .observe(p, &self.table, &self.observer, u, force, dt);
         let rack_valid =
-            validity::rack_trusted(rack_valid, &self.monitor, self.observer.held_design(), p);
+            monitor::rack_trusted(rack_valid, &self.monitor, self.observer.held_design(), p);
         let weighting = self.selector.weigh(u.front_wheel_angle.abs(), p);
         self.outputs = self.publish(weighting, aukf_valid, rack_valid);
         self.outputs
@@ -253,7 +242,7 @@ impl Estimator {
             mu_std: fused.std,
             rack_force: self.observer.rack_force(),
             segment: w.segment,
-            valid: validity::published(
+            valid: fusion::published(
                 fused.valid,
                 self.recovery.recovered(p),
                 fused.mu,

@@ -1,5 +1,5 @@
 //! The estimator's signals: the inputs of one sample, the outputs it publishes, and the
-//! segment that produced μ.
+//! segment that produced μ, and one source's estimate as fusion reads it ([`Source`]).
 
 use super::state_io::StateVisitor;
 
@@ -90,4 +90,12 @@ impl Outputs {
         v.bool(&mut self.table_mismatch)?;
         v.f64(&mut self.table_mismatch_stat)
     }
+}
+
+/// One source's estimate for fusion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Source {
+    pub mu: f64,
+    pub std: f64,
+    pub valid: bool,
 }

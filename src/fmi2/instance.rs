@@ -11,8 +11,8 @@ use super::model_description::guid;
 use super::resources::{self, LoadedTable};
 use super::types::{fmi2CoSimulation, fmi2Status, fmi2Type};
 use super::variables::{by_vr, Binding, Causality, VarType, Variable, INPUTS, OUTPUTS};
-use crate::estimator::magic_formula::MagicFormula;
-use crate::estimator::rack_table::MAX_MU_STEP;
+use crate::estimator::rack::table::MAX_MU_STEP;
+use crate::estimator::tire::magic_formula::MagicFormula;
 use crate::estimator::{Estimator, Inputs, Params, PARAMS};
 
 /// The FMI 2.0 CS states (FMI 2.0.x figure 6), without the asynchronous ones.
@@ -364,7 +364,7 @@ impl Instance {
                 &format!(
                     "fmi2DoStep: at t = {t} s the rack force does not fit the rack table where its mu curves coincide (tableMismatchStat {:.2}, limit {}): the table is for another car, tire or load; the rack mu is invalid until it fits again",
                     o.table_mismatch_stat,
-                    crate::estimator::table_monitor::RAISE_AT
+                    crate::estimator::rack::monitor::RAISE_AT
                 ),
             );
         }

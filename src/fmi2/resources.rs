@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 
 use sha2::{Digest, Sha256};
 
-use crate::estimator::magic_formula::MagicFormula;
-use crate::estimator::tir::MAX_TIR_BYTES;
+use crate::estimator::tire::magic_formula::MagicFormula;
+use crate::estimator::tire::tir::MAX_TIR_BYTES;
 use crate::estimator::RackTable;
 
 /// The shipped table, inside `resources/`.

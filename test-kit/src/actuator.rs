@@ -6,7 +6,7 @@
 use nalgebra::SVector;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, Normal};
-use RoadAdhesionEstimator::estimator::rack_observer::{ActuatorModel, StateMatrix, StateVector};
+use RoadAdhesionEstimator::estimator::rack::design::{ActuatorModel, StateMatrix, StateVector};
 use RoadAdhesionEstimator::estimator::Params;
 
 /// Integration sub-step of the plant [s].

@@ -10,7 +10,7 @@
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
-use RoadAdhesionEstimator::estimator::magic_formula::MagicFormula;
+use RoadAdhesionEstimator::estimator::tire::magic_formula::MagicFormula;
 use RoadAdhesionEstimator::estimator::{Estimator, Inputs, Params};
 
 use crate::rack::{bench_table, CurveFamily};

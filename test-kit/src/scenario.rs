@@ -1,6 +1,8 @@
 //! Steady manoeuvres whose signals follow the estimator's own vehicle model with a true μ.
 
-use RoadAdhesionEstimator::estimator::{tire, vehicle, Inputs, Params};
+use RoadAdhesionEstimator::estimator::aukf::vehicle;
+use RoadAdhesionEstimator::estimator::tire::{dugoff, force::TireForce};
+use RoadAdhesionEstimator::estimator::{Inputs, Params};
 
 use crate::rack::CurveFamily;
 
@@ -102,8 +104,8 @@ impl Scenario {
         let mut acc = [0.0; 3];
         for _ in 0..3 {
             let loads = vehicle::wheel_loads(p, acc[0], acc[1]);
-            let f0: [tire::TireForce; 4] = std::array::from_fn(|i| {
-                tire::normalized(
+            let f0: [TireForce; 4] = std::array::from_fn(|i| {
+                dugoff::normalized(
                     loads[i],
                     p.longitudinal_stiffness,
                     p.cornering_stiffness,

@@ -7,32 +7,14 @@
 //! it. Its 1-σ: docs/method.md#rack-sigma. A change of μ, or a car that leaves steady
 //! cornering, restarts the mean ([`mu_change`], docs/method.md#mu-change).
 
+use super::inversion::TableInversion;
 use super::mu_change::{self, JumpTest, SteadyCornering};
-use super::params::Params;
-use super::rack_observer::RackForceObserver;
-use super::rack_table::{RackTable, TableInversion};
-use super::sample_hold;
-use super::signals::Inputs;
-use super::state_io::StateVisitor;
-use super::validity;
-
-/// Averaging time [s]: 0.1 s cuts the ESO noise ≈ 9× in σ (its long-run variance is ≈ 2.5
-/// × P⁺, and an exponential mean over 100 samples keeps 1/199 of that); short against a
-/// change of road, and the ESO itself needs 46 ms to count as settled after a transient.
-pub const AVERAGING_TIME: f64 = 0.1;
-
-/// Fewest samples the averaging time spans: at a 20 ms host 0.1 s is 5 samples, and the σ
-/// of so short a mean, resting on the design's variances, read half the error seen
-/// (docs/method.md#rack-averaging).
-pub const MIN_SAMPLES: f64 = 20.0;
-
-/// The averaging time [s] at sample interval `dt`: [`AVERAGING_TIME`], or [`MIN_SAMPLES`]
-/// intervals at a host step beyond 5 ms. A restarted mean counts only once it spans the
-/// whole of it: before, a few correlated ESO samples are most of it, and its σ rests on the
-/// ESO design's one-sample noise alone (docs/method.md#mu-change).
-pub fn averaging_time(dt: f64) -> f64 {
-    sample_hold::span(AVERAGING_TIME, MIN_SAMPLES, dt)
-}
+use super::observer::{rack_usable, RackForceObserver};
+use super::table::RackTable;
+use super::windows::averaging_time;
+use crate::estimator::params::Params;
+use crate::estimator::signals::Inputs;
+use crate::estimator::state_io::StateVisitor;
 
 /// How far `mu` lies beyond the table's outermost curves `curves` (0 within them). There μ
 /// is the outermost bracket's secant extrapolated, along a curve no calibration saw: the
@@ -49,7 +31,7 @@ fn beyond_calibration(mu: f64, curves: &[f64]) -> f64 {
 const MAX_STD: f64 = 1.0e3;
 
 /// Running mean of the inverted μ since the rack force last became usable: a plain mean
-/// while that is shorter than [`AVERAGING_TIME`] (so the first sample after a gap is not
+/// while that is shorter than [`AVERAGING_TIME`](super::windows::AVERAGING_TIME) (so the first sample after a gap is not
 /// mixed with a stale μ), exponential after.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RackMuAverage {
@@ -146,7 +128,7 @@ impl RackMuAverage {
         let limit = mu_change::steady_cornering_limit(p, u.lateral_acceleration, self.sensitivity);
         let steady = self.steady.update(u, dt, limit);
         let quasi_static = observer.quasi_static() && steady;
-        let inverted = if validity::rack_usable(u.vehicle_speed, quasi_static) {
+        let inverted = if rack_usable(u.vehicle_speed, quasi_static) {
             table.invert(folded, d.abs(), u.vehicle_speed, p.rack_force_resolution)
         } else {
             TableInversion::NotIdentifiable
@@ -238,22 +220,5 @@ mod tests {
         }
         assert!((beyond_calibration(0.07, &curves) - 0.03).abs() < 1e-12);
         assert!((beyond_calibration(1.12, &curves) - 0.12).abs() < 1e-12);
-    }
-
-    #[test]
-    fn the_averaging_time_spans_twenty_samples_beyond_a_5_ms_host() {
-        // Up to 5 ms (tick sums a few ulps over the step included) the 0.1 s mean; beyond,
-        // MIN_SAMPLES intervals.
-        for dt in [
-            1e-3,
-            2e-3,
-            0.005,
-            5.0 * 1e-3 + 1e-18,
-            0.001 + 0.001 + 0.001 + 0.001 + 0.001,
-        ] {
-            assert_eq!(averaging_time(dt), AVERAGING_TIME, "{dt}");
-        }
-        assert!((averaging_time(0.01) - 0.2).abs() < 1e-15);
-        assert!((averaging_time(0.02) - 0.4).abs() < 1e-15);
     }
 }

@@ -12,34 +12,15 @@
 //!   only while a_y ≈ v_x·r (v_x·β̇ = a_y − v_x·r). After a μ drop the car slides, after a
 //!   steering step it is still turning in: either way the rack force is not the table's.
 
-use super::params::Params;
-use super::sample_hold;
-use super::signals::Inputs;
-use super::state_io::StateVisitor;
-use super::validity::RecoveryTimer;
-
-/// Time constant [s] of the short mean: several correlation times of the ESO error (≈ 3 ms)
-/// keep its noise near the long-run variance, it passes 0.20 of a 40 Hz force swing (0.37
-/// at 10 ms, where the second plant's 30–50 Hz bursts restarted the rack mean,
-/// docs/method.md#mu-change), and a step of μ still shows in it within ≈ 10 ms.
-pub const SHORT_MEAN: f64 = 0.02;
-
-/// Fewest samples the short mean spans. Beyond a 10 ms host [`SHORT_MEAN`] holds fewer than
-/// two samples (one at 20 ms), and its noise is the ESO's one-sample error. That error
-/// alternates from sample to sample at long intervals (lag-1 correlation −0.6 to −0.8 at
-/// 20 ms), and a single ±2σ force sample restarted the mean (docs/method.md#mu-change). Two
-/// samples cancel most of the alternation.
-pub const MIN_SHORT_SAMPLES: f64 = 2.0;
-
-/// The short mean's weight at sample interval `dt`: dt over its span, [`SHORT_MEAN`] or
-/// [`MIN_SHORT_SAMPLES`] intervals beyond a 10 ms host ([`sample_hold::span`]), at most 1.
-pub fn short_mean_weight(dt: f64) -> f64 {
-    (dt / sample_hold::span(SHORT_MEAN, MIN_SHORT_SAMPLES, dt)).min(1.0)
-}
+use super::windows::short_mean_weight;
+use crate::estimator::params::Params;
+use crate::estimator::signals::Inputs;
+use crate::estimator::state_io::StateVisitor;
+use crate::estimator::validity::RecoveryTimer;
 
 /// A departure counts as a change beyond this many σ of the short mean's noise: Gaussian
 /// noise exceeds 4 σ with probability 6e-5, about once per 30 s of samples correlated
-/// over [`SHORT_MEAN`], and each false alarm costs only [`REARM_TIME`] of validity.
+/// over [`SHORT_MEAN`](super::windows::SHORT_MEAN), and each false alarm costs only [`REARM_TIME`] of validity.
 pub const JUMP_SIGMAS: f64 = 4.0;
 
 /// Time constant [s] of the departure's own mean square: long against a change (one change
@@ -278,17 +259,6 @@ mod tests {
         // Re-armed after REARM_TIME: no alarm while rearming, then quiet on the new road.
         assert_eq!(first_alarm(&mut t, 0.2, 0.2, 200), None);
         assert!(!t.rearming());
-    }
-
-    #[test]
-    fn the_short_mean_spans_two_samples_beyond_a_10_ms_host() {
-        // Up to 10 ms (tick sums a few ulps over it included) dt / SHORT_MEAN; at 20 ms two
-        // samples.
-        let ten = (0..10).fold(0.0, |sum, _| sum + 0.001);
-        for dt in [1e-3, 2e-3, 0.005, 0.01, ten] {
-            assert_eq!(short_mean_weight(dt), (dt / SHORT_MEAN).min(1.0), "{dt}");
-        }
-        assert_eq!(short_mean_weight(0.02), 0.5);
     }
 
     #[test]

@@ -9,21 +9,21 @@
 //! D = E[(T_{k+1} − T_k)²] − 2σ_Tm², is the variance of the held ticks' deviation from the
 //! sample. In the worst case that deviation is the same on every held tick (a step right
 //! after the sample), and it enters the state as a torque held over the last h − tick of the
-//! interval: process noise D · Γ(h − tick) Γ(h − tick)ᵀ ([`super::rack_observer`]). Over
+//! interval: process noise D · Γ(h − tick) Γ(h − tick)ᵀ ([`super::design`]). Over
 //! independent held ticks it would be less; the bound errs on the side of a loose design.
 //! A sample that is the interval's mean torque (`motorTorqueIntervalMean`) leaves only each
 //! tick's deviation from the mean, for which the same D sets the variance
-//! ([`super::rack_observer::TorqueSample`]).
+//! ([`super::design::TorqueSample`]).
 //!
 //! D is learned as a 1 s mean of ln (ΔT)² (a steering transient's torque ramp moves a log
-//! mean little, as in [`super::eso_noise`]) and handed to the design rounded up to a power
+//! mean little, as in [`super::noise`]) and handed to the design rounded up to a power
 //! of two times σ_Tm², checked every [`CHECK_INTERVAL`], so a design is re-solved a few
 //! times per run, not per sample. At one tick per sample nothing is held and nothing is
 //! learned: a 1 ms host keeps the parameters' design bit for bit.
 
-use super::eso_noise::NOISE_RANGE;
-use super::state_io::StateVisitor;
-use super::validity::MOTOR_TORQUE_LIMIT;
+use super::noise::NOISE_RANGE;
+use crate::estimator::state_io::StateVisitor;
+use crate::estimator::validity::MOTOR_TORQUE_LIMIT;
 
 /// E[ln z²] for z ~ N(0, 1): ψ(1/2) + ln 2 (a mean of ln ΔT² reads ln D less this).
 const LOG_CHI2_1_MEAN: f64 = -1.270_362_845_461_478;

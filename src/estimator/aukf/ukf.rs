@@ -22,8 +22,8 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::linalg::project_spd;
-use super::state_io::StateVisitor;
+use crate::estimator::linalg::project_spd;
+use crate::estimator::state_io::StateVisitor;
 
 /// Unscented-transform spread parameters (Julier/Wan–van der Merwe).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -16,8 +16,9 @@
 
 use nalgebra::{Matrix2, Matrix3x2, Vector2, Vector3};
 
-use super::rack_observer::{NoiseModel, ObserverDesign};
-use super::state_io::StateVisitor;
+use super::design::{NoiseModel, ObserverDesign};
+use super::windows;
+use crate::estimator::state_io::StateVisitor;
 
 /// E[ln z²] for z ~ N(0, 1): ψ(1/2) + ln 2 (a mean of ln ν² reads ln σ² less this).
 const LOG_CHI2_1_MEAN: f64 = -1.270_362_845_461_478;
@@ -251,14 +252,6 @@ pub fn fit(
 /// Largest learned scatter ratio (a loaded state beyond it is refused).
 const MAX_SCATTER_RATIO: f64 = 1.0e4;
 
-/// Variance of the difference of two exponential means, with time constants `fast` and `slow`
-/// [s], of white error with long-run variance `long_run` per sample `dt` apart (density
-/// `long_run`·dt): L·dt·(1/(2T_f) + 1/(2T_s) − 2/(T_f + T_s)).
-pub fn mean_difference_variance(long_run: f64, dt: f64, fast: f64, slow: f64) -> f64 {
-    let shape = 0.5 / fast + 0.5 / slow - 2.0 / (fast + slow);
-    long_run * dt * shape
-}
-
 /// The observed scatter of a force mean like the rack μ's (0.1 s, 20 samples beyond a 5 ms
 /// host) against what the design predicts for it (docs/method.md#eso-noise-learning). The
 /// design's long-run variance assumes white noise of the fitted size; a torque the host holds
@@ -314,7 +307,7 @@ impl ForceScatter {
             };
             return;
         }
-        let block = super::rack_mu::averaging_time(dt);
+        let block = windows::averaging_time(dt);
         self.sum += force;
         self.count += 1.0;
         self.span += dt;

@@ -14,85 +14,7 @@
 //! are `F_x0 = F_x(μ = 1)` and `F_y0 = F_y(μ = 1)`, so the estimator's measurement model is
 //! exactly linear in μ (`F = μ F0`), the paper's eq. 5–6 form (see [`normalized`]).
 
-/// Slip ratios are kept inside this bound so that `1/(1 − λ)` stays finite: a wheel at
-/// |λ| = 0.95 is locked or spinning and carries no information a Dugoff tire could use.
-pub const MAX_SLIP_RATIO: f64 = 0.95;
-
-use std::sync::Arc;
-
-use super::magic_formula::{MagicFormula, WheelCurve};
-use super::params::Params;
-
-/// Where the AUKF's normalized forces F0 come from (parameter `tireModel`).
-#[derive(Clone, Debug, PartialEq)]
-pub enum TireModel {
-    /// The paper's normalized Dugoff model with `longitudinalStiffness` and
-    /// `corneringStiffness` (`tireModel = 0`).
-    Dugoff { c_x: f64, c_y: f64 },
-    /// A `.tir` file's Magic Formula (`tireModel = 1`); shared, so that cloning an
-    /// estimator (state save and load) copies no coefficients.
-    MagicFormula(Arc<MagicFormula>),
-}
-
-/// One wheel's F0 curve over the slip ratio at a fixed load and slip angle: the 3-point rule
-/// over the slip-ratio error evaluates it three times and shares what depends on the load.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum WheelTire<'a> {
-    Dugoff {
-        fz: f64,
-        c_x: f64,
-        c_y: f64,
-        alpha: f64,
-    },
-    MagicFormula(WheelCurve<'a>),
-}
-
-impl TireModel {
-    /// Dugoff with the parameters' stiffnesses.
-    pub fn dugoff(p: &Params) -> Self {
-        TireModel::Dugoff {
-            c_x: p.longitudinal_stiffness,
-            c_y: p.cornering_stiffness,
-        }
-    }
-
-    /// The curve of a wheel with load `fz` [N] and slip angle `alpha` [rad].
-    #[inline]
-    pub fn wheel(&self, fz: f64, alpha: f64) -> WheelTire<'_> {
-        match self {
-            TireModel::Dugoff { c_x, c_y } => WheelTire::Dugoff {
-                fz,
-                c_x: *c_x,
-                c_y: *c_y,
-                alpha,
-            },
-            TireModel::MagicFormula(mf) => WheelTire::MagicFormula(mf.at(fz, alpha)),
-        }
-    }
-}
-
-impl WheelTire<'_> {
-    /// F0 at slip ratio `lambda`.
-    #[inline]
-    pub fn normalized(&self, lambda: f64) -> TireForce {
-        match self {
-            WheelTire::Dugoff {
-                fz,
-                c_x,
-                c_y,
-                alpha,
-            } => normalized(*fz, *c_x, *c_y, lambda, *alpha),
-            WheelTire::MagicFormula(curve) => curve.force(lambda),
-        }
-    }
-}
-
-/// Longitudinal and lateral tire force in the wheel frame [N].
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TireForce {
-    pub fx: f64,
-    pub fy: f64,
-}
+use super::force::{TireForce, MAX_SLIP_RATIO};
 
 /// Dugoff saturation function f(L).
 fn saturation(l: f64) -> f64 {
@@ -128,7 +50,7 @@ pub fn dugoff(mu: f64, fz: f64, c_x: f64, c_y: f64, lambda: f64, alpha: f64) -> 
 /// F0 is evaluated at μ = 1, not at μ̂ (docs/method.md#normalized-forces). With F0 at μ̂,
 /// ∂F/∂μ is exactly zero in the linear range (L ≥ 1) and the filter learns nothing; with
 /// F0 at μ = 1 the model is `F = μ F0`, whose stiffness scales with μ. A physical tire's
-/// stiffness does not, so the excitation gate (`validity::aukf_excitation`) refuses to move
+/// stiffness does not, so the excitation gate (`aukf::aukf_excitation`) refuses to move
 /// μ while the tires are far from saturation.
 pub fn normalized(fz: f64, c_x: f64, c_y: f64, lambda: f64, alpha: f64) -> TireForce {
     dugoff(1.0, fz, c_x, c_y, lambda, alpha)

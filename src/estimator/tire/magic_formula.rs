@@ -25,9 +25,9 @@
 //! estimator's slip angles carry no offset. Sign convention: files in the ISO convention
 //! (PKY1 < 0, often PDY1 < 0) and in the adapted one read alike; F_y has the sign of tan α.
 
+use super::force::{TireForce, MAX_SLIP_RATIO};
 use super::magic_shape::ShapeTable;
 use super::tir::{in_range, TirError, TirFile};
-use super::tire::{TireForce, MAX_SLIP_RATIO};
 use super::trig;
 
 /// Loads up to this multiple of FNOMIN must keep positive friction and stiffness: a cornering

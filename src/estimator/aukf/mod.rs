@@ -1,16 +1,58 @@
 //! The AUKF path: the four-wheel μ filter's set-up from the parameters, one sample's
-//! excitation gate and update, and the 1-σ it publishes.
+//! excitation gate ([`aukf_excitation`]) and update, and the 1-σ it publishes. The filter
+//! itself is [`ukf`], the vehicle model it runs on [`vehicle`].
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
-use super::fusion::Source;
+pub mod ukf;
+pub mod vehicle;
+
 use super::params::Params;
-use super::signals::Inputs;
+use super::signals::{Inputs, Source};
 use super::state_io::StateVisitor;
 use super::tire::TireModel;
-use super::ukf::{Adaptive, Bounds, SigmaSpread, Ukf};
-use super::validity::{self, RecoveryTimer};
-use super::vehicle::{self, LowPass, SlipNoiseEstimator, YawAccelerationFilter};
+use super::validity::RecoveryTimer;
+use ukf::{Adaptive, Bounds, SigmaSpread, Ukf};
+use vehicle::{LowPass, SlipNoiseEstimator, YawAccelerationFilter};
+
+/// Why the AUKF may not move μ this sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Hold {
+    /// v_x below `minSpeed`, standstill or reversing: slip quantities are undefined.
+    Speed,
+    /// ‖R^{-1/2} H 1‖ below `minSensitivity`: the measurement barely depends on μ.
+    Sensitivity,
+    /// Friction utilisation below `minTireUtilisation`: a physical tire is in its linear
+    /// range, where the force does not depend on μ at all.
+    Utilisation,
+}
+
+/// The AUKF's excitation gate (the paper has none: docs/method.md#excitation-gate).
+/// Friction utilisation is measured at the vehicle level,
+/// sqrt(a_x² + a_y²)/(μ̂ g) with μ̂ the current mean estimate: it needs no tire model, and
+/// it is exactly what a μ-scaled plant ("force" mode, set minTireUtilisation = 0) does not
+/// need. Using μ̂ means a μ over-estimate under-reads utilisation, so the gate errs on the
+/// side of holding.
+pub fn aukf_excitation(
+    p: &Params,
+    v_x: f64,
+    sensitivity: f64,
+    a_x: f64,
+    a_y: f64,
+    mu_hat: f64,
+) -> Result<(), Hold> {
+    if v_x.is_nan() || v_x < p.min_speed || v_x <= 0.0 {
+        return Err(Hold::Speed);
+    }
+    if sensitivity.is_nan() || sensitivity < p.min_sensitivity {
+        return Err(Hold::Sensitivity);
+    }
+    let utilisation = a_x.hypot(a_y) / (mu_hat.max(p.mu_min) * p.gravity);
+    if utilisation.is_nan() || utilisation < p.min_tire_utilisation {
+        return Err(Hold::Utilisation);
+    }
+    Ok(())
+}
 
 /// The four-wheel μ filter: 4 states, 3 measurements (a_x, a_y, ṙ), 9 sigma points.
 pub type MuFilter = Ukf<4, 3, 9>;
@@ -220,7 +262,7 @@ impl Aukf {
             model.noise(&nominal_measurement_noise(p), &self.filter.x),
         );
         let sensitivity = sensitivity(&h, &r);
-        let gate = validity::aukf_excitation(p, u.vehicle_speed, sensitivity, a_x, a_y, mu_hat);
+        let gate = aukf_excitation(p, u.vehicle_speed, sensitivity, a_x, a_y, mu_hat);
         if gate.is_err() || !yaw_settled {
             self.filter.age();
             return false;

@@ -8,10 +8,12 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::params::Params;
-use super::signals::Inputs;
-use super::state_io::StateVisitor;
-use super::tire::{self, TireForce, TireModel, MAX_SLIP_RATIO};
+use crate::estimator::params::Params;
+use crate::estimator::signals::Inputs;
+use crate::estimator::state_io::StateVisitor;
+use crate::estimator::tire::dugoff;
+use crate::estimator::tire::force::{TireForce, MAX_SLIP_RATIO};
+use crate::estimator::tire::TireModel;
 
 /// H: rows a_x, a_y, ṙ; columns the wheel μ's FL, FR, RL, RR.
 pub type MeasurementMatrix = SMatrix<f64, 3, 4>;
@@ -110,7 +112,7 @@ pub fn normalized_forces(
     slip_angle: &[f64; 4],
 ) -> [TireForce; 4] {
     std::array::from_fn(|i| {
-        tire::normalized(
+        dugoff::normalized(
             loads[i],
             p.longitudinal_stiffness,
             p.cornering_stiffness,
