@@ -10,8 +10,9 @@ use std::ffi::CStr;
 use std::os::raw::{c_char, c_void};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use super::instance::{self as inst, CallResult, Instance, Mask};
+use super::instance::{CallResult, Instance};
 use super::logger::{Category, Logger};
+use super::model_state::{self as inst, Mask};
 use super::types::*;
 use super::variables::VarType;
 

@@ -1,5 +1,5 @@
-//! One FMU instance: the FMI 2.0 Co-Simulation state machine, value access by value
-//! reference, sub-stepping of the core at `internalStepSize`, and FMU state
+//! One FMU instance: the FMI 2.0 Co-Simulation state machine ([`super::model_state`]), value
+//! access by value reference, sub-stepping of the core at `internalStepSize`, and FMU state
 //! save/restore. Knows nothing of C pointers; `api.rs` does that.
 
 use std::ffi::{CStr, CString};
@@ -8,60 +8,13 @@ use std::path::PathBuf;
 use super::fmu_state::{self, Snapshot};
 use super::logger::{Category, Logger};
 use super::model_description::guid;
+use super::model_state::{Mask, ModelState};
 use super::resources::{self, LoadedTable};
 use super::types::{fmi2CoSimulation, fmi2Status, fmi2Type};
 use super::variables::{by_vr, Binding, Causality, VarType, Variable, INPUTS, OUTPUTS};
 use crate::estimator::rack::table::MAX_MU_STEP;
 use crate::estimator::tire::magic_formula::MagicFormula;
 use crate::estimator::{Estimator, Inputs, Params, PARAMS};
-
-/// The FMI 2.0 CS states (FMI 2.0.x figure 6), without the asynchronous ones.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-pub enum ModelState {
-    Instantiated = 0,
-    InitializationMode = 1,
-    StepComplete = 2,
-    Terminated = 3,
-    Error = 4,
-    Fatal = 5,
-}
-
-impl ModelState {
-    fn from_u8(v: u8) -> Option<ModelState> {
-        [
-            ModelState::Instantiated,
-            ModelState::InitializationMode,
-            ModelState::StepComplete,
-            ModelState::Terminated,
-            ModelState::Error,
-        ]
-        .into_iter()
-        .find(|m| *m as u8 == v)
-    }
-    fn bit(self) -> u8 {
-        1 << self as u8
-    }
-}
-
-/// Which states allow a call, as a bit set over [`ModelState`] (after Reference-FMUs).
-pub type Mask = u8;
-const INSTANTIATED: Mask = 1 << ModelState::Instantiated as u8;
-const INIT: Mask = 1 << ModelState::InitializationMode as u8;
-const STEP: Mask = 1 << ModelState::StepComplete as u8;
-const TERMINATED: Mask = 1 << ModelState::Terminated as u8;
-const ERROR: Mask = 1 << ModelState::Error as u8;
-pub const ANY: Mask =
-    INSTANTIATED | INIT | STEP | TERMINATED | ERROR | (1 << ModelState::Fatal as u8);
-pub const NOT_FATAL: Mask = INSTANTIATED | INIT | STEP | TERMINATED | ERROR;
-pub const M_SETUP_EXPERIMENT: Mask = INSTANTIATED;
-pub const M_ENTER_INIT: Mask = INSTANTIATED;
-pub const M_EXIT_INIT: Mask = INIT;
-pub const M_DO_STEP: Mask = STEP;
-pub const M_TERMINATE: Mask = STEP;
-pub const M_GET: Mask = INIT | STEP | TERMINATED | ERROR;
-pub const M_SET: Mask = INSTANTIATED | INIT | STEP;
-pub const M_STATUS: Mask = STEP | TERMINATED | ERROR;
 
 /// The result of a call that did not fail: `fmi2OK` or `fmi2Warning`.
 pub type CallResult = Result<fmi2Status, String>;
@@ -209,14 +162,7 @@ impl Instance {
     }
 
     pub fn check_state(&self, function: &str, mask: Mask) -> Result<(), String> {
-        if mask & self.model_state.bit() != 0 {
-            Ok(())
-        } else {
-            Err(format!(
-                "{function} is not allowed in state {:?}",
-                self.model_state
-            ))
-        }
+        self.model_state.check(function, mask)
     }
 
     fn event(&self, msg: &str) {

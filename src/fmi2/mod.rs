@@ -5,7 +5,8 @@
 //! [`crate::estimator::Estimator::step`] (the method).
 //!
 //! - [`api`]: the exported `fmi2*` functions, nothing else;
-//! - [`instance`]: the state machine, values by reference, sub-stepping, FMU state;
+//! - [`instance`]: one instance: values by reference, sub-stepping, FMU state;
+//! - [`model_state`]: the state machine's states and each call's allowed states;
 //! - [`variables`]: the variable table (from the I/O lists and the core's `PARAMS`);
 //! - [`model_description`]: `modelDescription.xml` and the GUID, from that table;
 //! - [`fmu_state`]: the serialized-state byte format;
@@ -20,6 +21,7 @@ pub mod instance;
 pub mod interface_doc;
 pub mod logger;
 pub mod model_description;
+pub mod model_state;
 pub mod resources;
 pub mod types;
 pub mod variables;
