@@ -56,7 +56,7 @@ pub struct Outputs {
     pub segment: Segment,
     /// The excitation supports the current estimate.
     pub valid: bool,
-    /// The rack table does not fit the car ([`super::table_monitor`]).
+    /// The rack table does not fit the car ([`super::rack::monitor`]).
     pub table_mismatch: bool,
     /// The monitor's normalized mismatch statistic z.
     pub table_mismatch_stat: f64,

@@ -314,8 +314,8 @@ impl Aukf {
 
     /// The tire model's bias bound on μ̂ = `mean`: Dugoff's grows with the utilisation
     /// (`tireModelError`), a `.tir` file's fit error holds at every utilisation
-    /// (`tireFileError`, docs/method.md#tire-file-error). Multiplied left to right, as the
-    /// Dugoff bound always was, so its rounding does not change.
+    /// (`tireFileError`, docs/method.md#tire-file-error). Multiplied left to right
+    /// (μ̂ · error · utilisation): the order is part of the published bits.
     fn tire_model_bias(&self, p: &Params, mean: f64) -> f64 {
         match self.tire {
             TireModel::Dugoff { .. } => mean * p.tire_model_error * self.utilisation,

@@ -45,9 +45,9 @@ pub const MAX_RATIO: f64 = NOISE_RANGE * NOISE_RANGE;
 
 /// The variance handed to the design is a power of two times σ_Tm², rounded up, so the
 /// design's bound is never below the learned D: it moves up as soon as D exceeds it, and down
-/// only once D is below it by more than this many octaves (a 1 s log mean of 50 samples at a
-/// 20 ms host scatters ±0.3 in ln, 0.45 octaves; without the margin the design toggled
-/// between grid points every few checks).
+/// only once D is below it by more than this many octaves: a 1 s log mean of 50 samples at a
+/// 20 ms host scatters ±0.3 in ln, 0.45 octaves, and a smaller margin would re-solve the
+/// design between neighbouring grid points every few checks.
 const DOWN_MARGIN: f64 = 1.5;
 
 /// Learns the held torque's error variance D [N²·m²] from the torque samples of held

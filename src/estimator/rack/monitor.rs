@@ -26,7 +26,8 @@ use crate::estimator::state_io::StateVisitor;
 /// |z| at which the flag rises: a mismatch of twice the table's stated 1-σ. The measured
 /// error of a calibrated table is at most half of that 1-σ (docs/method.md#rack-sigma), so a
 /// consistent table stays 4× below this; a 20 % scale error reaches it where the force is
-/// 120–150 N, which our own table's coincident region holds from 20 to 90 km/h.
+/// 120–150 N, which the shipped table's coincident region (`resources/rack_table.json`)
+/// holds from 20 to 90 km/h.
 pub const RAISE_AT: f64 = 2.0;
 
 /// |z| at which a raised flag clears: the table's own 1-σ. The gap to [`RAISE_AT`] keeps the
@@ -208,8 +209,9 @@ impl TableMonitor {
         // Only a test that could see a mismatch confirms the table, and only a table that
         // reads within its own 1-σ: with the ESO's noise in the mean at most the table's own
         // error, a mismatch of 1.5 σ_T reads |z| ≥ 1.06. Between CLEAR_AT and RAISE_AT the
-        // table is neither flagged nor confirmed (our table on the brush plant read 1.93 at a
-        // 2 ms host and, confirmed, its rack μ was valid 64 % off).
+        // table is neither flagged nor confirmed: another car's table can read just below
+        // RAISE_AT, and confirming it would make its rack μ valid however far off (the
+        // robustness campaign's cases with another plant's table, results/robustness.md).
         let fits = e.coincident && powerful && !self.raised && self.stat.abs() <= CLEAR_AT;
         self.fitting_for = if fits { self.fitting_for + dt } else { 0.0 };
         self.checked = !self.raised && (self.checked || self.fitting_for >= PERSISTENCE);

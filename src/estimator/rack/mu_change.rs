@@ -41,8 +41,8 @@ pub const REARM_TIME: f64 = 0.05;
 pub const STEADY_CORNERING_FLOOR: f64 = 0.07;
 
 /// The share of a lateral mismatch (a_y − v_x r)/a_y by which the rack force is not yet its
-/// steady value: 0.3 measured in a turn-in at 2.78° (0.26 m/s² of 2.9, the force 5 % below
-/// its steady 1300 N), 0.7 in a car sliding after a μ drop (docs/method.md#mu-change).
+/// steady value: about 0.3 in a turn-in at the segment threshold (2.78°), about 0.7 in a car
+/// sliding after a μ drop; the limit takes the middle (docs/method.md#mu-change).
 pub const TRANSIENT_FORCE_SHARE: f64 = 0.5;
 
 /// The share of |a_y| allowed while the rack μ's relative sensitivity |dμ/dF|·|F|/μ is not
@@ -263,10 +263,10 @@ mod tests {
 
     #[test]
     fn an_alternating_burst_at_20_ms_does_not_alarm_a_step_does() {
-        // A 20 ms interval-mean ESO (ours, 30 km/h, μ 0.85, 8.26–8.34 s): P⁺ 89 N, a
+        // A 20 ms interval-mean ESO as on the test plant at 30 km/h, μ 0.85: P⁺ 89 N, a
         // long-run σ of 42 N for the short mean, its error alternating in sign from sample to
         // sample; a burst of ±190 N (2.1 σ of P⁺) at |dμ/dF| 9.4e-4 is ±0.18 in μ, which a
-        // one-sample short mean tested against 4 × 9.4e-4 × 42 N = 0.16 took for a change.
+        // one-sample short mean tested against 4 × 9.4e-4 × 42 N = 0.16 takes for a change.
         let p = Params::default();
         let (var, long_run, dmu) = (89.0_f64.powi(2), 42.3_f64.powi(2), 9.4e-4);
         let dt = 0.02;

@@ -28,7 +28,8 @@ const LOG_CHI2_1_MEAN: f64 = -1.270_362_845_461_478;
 const MAX_LOG_STEP: f64 = 4.605_170_185_988_091;
 
 /// How far the learned noise may leave the initial guess, as a factor on each σ: from 1 %
-/// to 100× (a 20 ms host's held torque reads 35× the current-sense noise).
+/// to 100× (a 20 ms host's held torque reads tens of times the current-sense noise;
+/// `examples/eso_host_steps.rs` prints what is learned per host step).
 pub const NOISE_RANGE: f64 = 100.0;
 
 /// The innovation statistics are fitted every this long [s]: many samples per fit, ten

@@ -254,9 +254,9 @@ impl RackForceObserver {
         }
         let change = motor_torque - self.last_torque;
         // The current-sense noise is the sensor's: the parameter, not a learned σ_Tm (which
-        // may hold some of the held error itself), as the sample carries it. The full σ_Tm²
-        // against a 20 ms host's change of interval means (1e-3 N²m², 2σ_Tm² = 8e-4) leaves
-        // too little to learn from (docs/method.md#held-input).
+        // may hold some of the held error itself), as the sample carries it. At a 20 ms host
+        // the change of interval means is hardly larger than 2σ_Tm² of one tick's noise, and
+        // subtracting that would leave too little to learn from (docs/method.md#held-input).
         let noise_var = self.initial.sigma_torque.powi(2)
             * self
                 .torque_sample

@@ -9,11 +9,10 @@ use super::windows::{mean_difference_variance, pair_means, RATE_BLOCKS, RATE_WIN
 use crate::estimator::signals::Inputs;
 
 /// Largest |dF̂_e/dt| [N/s] at which the car counts as in steady state. The table holds the
-/// steady force; while the force moves the vehicle's yaw and sideslip and the tire's
-/// relaxation lag or lead it: on our plant a 420 N/s ramp read 30 N above the table at
-/// 50 km/h and 20 N below at 80 km/h (≈ 70 ms of lead or lag). At this limit that is at most
-/// 7 N, half the table's error. The rate's own noise is ≈ 25 N/s for the exponential pair,
-/// 18 N/s for the window (hil, 1 ms).
+/// steady force; while the force moves, the vehicle's yaw and sideslip and the tire's
+/// relaxation lag or lead it, on the test plant by about 70 ms of the rate. At this limit
+/// that is at most 7 N, half the table's error (`rackTableForceError`). The rates' own noise
+/// at the hil preset and 1 ms is a quarter of the limit or less.
 pub const RATE_LIMIT: f64 = 100.0;
 
 /// Largest |a_y − v_x r| [m/s²] of the pre-mean, and largest |β| [rad], at which the car
@@ -25,21 +24,23 @@ pub const SIDESLIP_ACCELERATION_LIMIT: f64 = 0.2;
 pub const SIDESLIP_LIMIT: f64 = 0.05;
 
 /// Time [s] the window's rate test must hold, its window full: half the window, as the
-/// pair's holds for its slow mean's span ([`pair_means`]). The windows it covers then span 0.45 s, and a slope passes at a
-/// turning point only while the window's middle is within limit / |F̈| of it, so the hold
-/// shuts out any oscillation with |F̈| above 2 · [`RATE_LIMIT`] / 0.15 s ≈ 1300 N/s² (a
-/// double lane change at 110 km/h reaches 6000 on our plant, μ 0.2). A third of the window
-/// let in 9 samples at the friction limit of the brush plant's double lane change (μ 0.5,
-/// 110 km/h), where the force flattens while δ moves on: z 2.64 on its own table (9 ms of
-/// evidence, the flag needs 0.2 s). A ringing transient has no weight in the slope only at
-/// the window's middle, and moves off it within a few samples.
+/// pair's holds for its slow mean's span ([`pair_means`]). The windows it covers then span
+/// 0.45 s, and a slope passes at a turning point only while the window's middle is within
+/// limit / |F̈| of it, so the hold shuts out any oscillation with |F̈| above
+/// 2 · [`RATE_LIMIT`] / 0.15 s ≈ 1300 N/s², which a double lane change at highway speed
+/// exceeds several times. A shorter hold lets in samples at the friction limit, where the
+/// force flattens while δ moves on and a fitting table reads as a mismatch (the double lane
+/// changes of the robustness campaign, `examples/robustness_campaign.py`,
+/// results/robustness.md). A ringing transient has no weight in the slope only at the
+/// window's middle, and moves off it within a few samples.
 pub const WINDOW_HOLD: f64 = 0.5 * RATE_WINDOW;
 
 /// The force's error for the rate tests, for a held-input ESO design: the long-run variances
 /// the pair and the window see (`RackForceObserver::force_rate_variances`) and the sample
 /// interval (None for any other design: the limit's own allowance, ≈ 25 N/s at 1 ms, is for
-/// that). Each test widens by two σ of its rate's noise; a held host's force noise put the
-/// rate test out of reach and the monitor got no evidence (docs/method.md#held-input).
+/// that). Each test widens by two σ of its rate's noise: without it a held host's force noise
+/// puts the rate test out of reach and the monitor gets no evidence
+/// (docs/method.md#held-input).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RateNoise {
     pub pair: f64,
@@ -153,9 +154,9 @@ pub struct PreMean {
 impl PreMean {
     /// Adds a sample; returns the pre-means (δ̄, F̄_e) once the force is steady
     /// ([`RATE_LIMIT`]) by either rate test: the exponential pair's, held for the slow mean's
-    /// span and that mean spanning it ([`pair_means`]), or the window's for [`WINDOW_HOLD`]. The pair
-    /// forgets a short transient (a turn-in at low speed) sooner, the window a slow settling
-    /// (the yaw at 80–110 km/h). `noise` ([`rate_noise`]) widens both tests by their rate's
+    /// span and that mean spanning it ([`pair_means`]), or the window's for [`WINDOW_HOLD`].
+    /// The pair forgets a short transient (a turn-in at low speed) sooner, the window a slow
+    /// settling (the yaw at 80–110 km/h). `noise` ([`rate_noise`]) widens both tests by their rate's
     /// own noise where the ESO's design says it is larger than the limit allows for.
     pub fn add(
         &mut self,

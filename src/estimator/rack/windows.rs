@@ -11,9 +11,10 @@ use crate::estimator::sample_hold;
 /// change of road, and the ESO itself needs 46 ms to count as settled after a transient.
 pub const AVERAGING_TIME: f64 = 0.1;
 
-/// Fewest samples the averaging time spans: at a 20 ms host 0.1 s is 5 samples, and the σ
-/// of so short a mean, resting on the design's variances, read half the error seen
-/// (docs/method.md#rack-averaging).
+/// Fewest samples the averaging time spans: at a 20 ms host 0.1 s is 5 samples, too few for
+/// the design's variances to describe the mean's error, and its σ under-reads it
+/// (docs/method.md#rack-averaging; the 20 ms cases of the robustness campaign,
+/// results/robustness.md).
 pub const MIN_SAMPLES: f64 = 20.0;
 
 /// The averaging time [s] at sample interval `dt`: [`AVERAGING_TIME`], or [`MIN_SAMPLES`]
@@ -26,15 +27,15 @@ pub fn averaging_time(dt: f64) -> f64 {
 
 /// Time constant [s] of the short mean: several correlation times of the ESO error (≈ 3 ms)
 /// keep its noise near the long-run variance, it passes 0.20 of a 40 Hz force swing (0.37
-/// at 10 ms, where the second plant's 30–50 Hz bursts restarted the rack mean,
-/// docs/method.md#mu-change), and a step of μ still shows in it within ≈ 10 ms.
+/// at 10 ms), so a plant whose steering adds 30–50 Hz force content does not restart the
+/// rack mean (docs/method.md#mu-change), and a step of μ still shows in it within ≈ 10 ms.
 pub const SHORT_MEAN: f64 = 0.02;
 
 /// Fewest samples the short mean spans. Beyond a 10 ms host [`SHORT_MEAN`] holds fewer than
 /// two samples (one at 20 ms), and its noise is the ESO's one-sample error. That error
 /// alternates from sample to sample at long intervals (lag-1 correlation −0.6 to −0.8 at
-/// 20 ms), and a single ±2σ force sample restarted the mean (docs/method.md#mu-change). Two
-/// samples cancel most of the alternation.
+/// 20 ms), so a one-sample mean takes a single ±2σ force sample for a change
+/// (docs/method.md#mu-change). Two samples cancel most of the alternation.
 pub const MIN_SHORT_SAMPLES: f64 = 2.0;
 
 /// The short mean's weight at sample interval `dt`: dt over its span, [`SHORT_MEAN`] or
@@ -56,11 +57,12 @@ pub const PRE_MEAN: f64 = 0.05;
 pub const SLOW_MEAN: f64 = 0.15;
 
 /// Length [s] of the window of the second rate test, a least-squares slope
-/// ([`RateWindow`]). The exponential pair never forgets: after a slow settling its tail holds
-/// the settling's own rise (the slow mean's time constant is the yaw's), so at 80 km/h a
-/// true 10–20 N/s read 60–130 N/s for 0.4 s after the yaw had settled and the evidence came
-/// 0.85 s after turn-in; the window forgets all before it. The slope's noise falls as the
-/// length^1.5: 0.3 s gives 18 N/s at hil, 1 ms (the pair: 25 N/s), 0.2 s would give 51.
+/// ([`RateWindow`](super::steady::RateWindow)). The exponential pair never forgets: after a
+/// slow settling its tail holds the settling's own rise (the slow mean's time constant is the
+/// yaw's), so it reads a rate several times the true one well after the yaw has settled and
+/// delays the evidence; the window forgets all before it (the settling turn-in test of
+/// `super::steady`). The slope's noise falls as the length^1.5; 0.3 s is about the shortest
+/// window whose noise at the hil preset and 1 ms stays below the pair's.
 pub const RATE_WINDOW: f64 = 0.3;
 
 /// Blocks the rate window is kept in: the window is this many whole blocks and the one
@@ -69,9 +71,10 @@ pub const RATE_WINDOW: f64 = 0.3;
 pub const RATE_BLOCKS: usize = 6;
 
 /// Fewest samples the pre-mean spans. Beyond a 10 ms host [`PRE_MEAN`] holds fewer than five
-/// (2.5 at 20 ms): the pair's rate then has 2σ of 217 N/s of its own noise, twice
-/// [`RATE_LIMIT`], so it passed the lead-in's turn-in for steady, whose residuals diluted z
-/// (docs/method.md#held-input). Five samples bring it to 2σ of 50 N/s.
+/// (2.5 at 20 ms), and the pair's rate carries about twice
+/// [`RATE_LIMIT`](super::steady::RATE_LIMIT) of its own noise (2σ): the rate test, widened by
+/// it, then passes a turn-in for steady, whose residuals dilute z
+/// (docs/method.md#held-input). Five samples bring the noise to half the limit.
 pub const MIN_PRE_MEAN_SAMPLES: f64 = 5.0;
 
 /// The pre-mean's and the slow mean's time constants at sample interval `dt` [s]:
@@ -79,9 +82,10 @@ pub const MIN_PRE_MEAN_SAMPLES: f64 = 5.0;
 /// that ([`SLOW_MEAN`]). The slow mean's is also the time the pair's rate test must hold
 /// before a sample is evidence, so both means, and the rate between them, describe a stretch
 /// that was steady throughout. The rate test alone passes at every turning point of an
-/// oscillating force, and a single step's ringing ESO force passed it by chance: one such
-/// sample put z at 5.5 on our own table (steps, 30 km/h), and the turning points of a double
-/// lane change at 110 km/h, where the force leads δ, put it at 10 on the brush plant's own.
+/// oscillating force (a double lane change, where the force leads δ) and, by chance, on
+/// single samples of a steering step's ringing ESO force; either can push z past the
+/// monitor's flag on a table that fits (the steps and double-lane-change cases of the
+/// robustness campaign, results/robustness.md).
 pub fn pair_means(dt: f64) -> (f64, f64) {
     let fast = sample_hold::span(PRE_MEAN, MIN_PRE_MEAN_SAMPLES, dt);
     if fast == PRE_MEAN {
@@ -92,7 +96,8 @@ pub fn pair_means(dt: f64) -> (f64, f64) {
 }
 
 /// Samples at interval `dt` in the rate window's [`RATE_BLOCKS`] whole blocks: a block closes
-/// once it spans [`RATE_WINDOW`] / [`RATE_BLOCKS`] ([`RateWindow::add`]).
+/// once it spans [`RATE_WINDOW`] / [`RATE_BLOCKS`]
+/// ([`RateWindow::add`](super::steady::RateWindow::add)).
 pub fn window_samples(dt: f64) -> usize {
     let block = RATE_WINDOW / RATE_BLOCKS as f64;
     RATE_BLOCKS * ((block / dt) * (1.0 - 1e-9)).ceil() as usize
