@@ -12,34 +12,15 @@
 //!   only while a_y ≈ v_x·r (v_x·β̇ = a_y − v_x·r). After a μ drop the car slides, after a
 //!   steering step it is still turning in: either way the rack force is not the table's.
 
-use super::params::Params;
-use super::sample_hold;
-use super::signals::Inputs;
-use super::state_io::StateVisitor;
-use super::validity::RecoveryTimer;
-
-/// Time constant [s] of the short mean: several correlation times of the ESO error (≈ 3 ms)
-/// keep its noise near the long-run variance, it passes 0.20 of a 40 Hz force swing (0.37
-/// at 10 ms, where the second plant's 30–50 Hz bursts restarted the rack mean,
-/// docs/method.md#mu-change), and a step of μ still shows in it within ≈ 10 ms.
-pub const SHORT_MEAN: f64 = 0.02;
-
-/// Fewest samples the short mean spans. Beyond a 10 ms host [`SHORT_MEAN`] holds fewer than
-/// two samples (one at 20 ms), and its noise is the ESO's one-sample error. That error
-/// alternates from sample to sample at long intervals (lag-1 correlation −0.6 to −0.8 at
-/// 20 ms), and a single ±2σ force sample restarted the mean (docs/method.md#mu-change). Two
-/// samples cancel most of the alternation.
-pub const MIN_SHORT_SAMPLES: f64 = 2.0;
-
-/// The short mean's weight at sample interval `dt`: dt over its span, [`SHORT_MEAN`] or
-/// [`MIN_SHORT_SAMPLES`] intervals beyond a 10 ms host ([`sample_hold::span`]), at most 1.
-pub fn short_mean_weight(dt: f64) -> f64 {
-    (dt / sample_hold::span(SHORT_MEAN, MIN_SHORT_SAMPLES, dt)).min(1.0)
-}
+use super::windows::short_mean_weight;
+use crate::estimator::params::Params;
+use crate::estimator::signals::Inputs;
+use crate::estimator::state_io::StateVisitor;
+use crate::estimator::validity::RecoveryTimer;
 
 /// A departure counts as a change beyond this many σ of the short mean's noise: Gaussian
 /// noise exceeds 4 σ with probability 6e-5, about once per 30 s of samples correlated
-/// over [`SHORT_MEAN`], and each false alarm costs only [`REARM_TIME`] of validity.
+/// over [`SHORT_MEAN`](super::windows::SHORT_MEAN), and each false alarm costs only [`REARM_TIME`] of validity.
 pub const JUMP_SIGMAS: f64 = 4.0;
 
 /// Time constant [s] of the departure's own mean square: long against a change (one change
@@ -60,8 +41,8 @@ pub const REARM_TIME: f64 = 0.05;
 pub const STEADY_CORNERING_FLOOR: f64 = 0.07;
 
 /// The share of a lateral mismatch (a_y − v_x r)/a_y by which the rack force is not yet its
-/// steady value: 0.3 measured in a turn-in at 2.78° (0.26 m/s² of 2.9, the force 5 % below
-/// its steady 1300 N), 0.7 in a car sliding after a μ drop (docs/method.md#mu-change).
+/// steady value: about 0.3 in a turn-in at the segment threshold (2.78°), about 0.7 in a car
+/// sliding after a μ drop; the limit takes the middle (docs/method.md#mu-change).
 pub const TRANSIENT_FORCE_SHARE: f64 = 0.5;
 
 /// The share of |a_y| allowed while the rack μ's relative sensitivity |dμ/dF|·|F|/μ is not
@@ -281,22 +262,11 @@ mod tests {
     }
 
     #[test]
-    fn the_short_mean_spans_two_samples_beyond_a_10_ms_host() {
-        // Up to 10 ms (tick sums a few ulps over it included) dt / SHORT_MEAN; at 20 ms two
-        // samples.
-        let ten = (0..10).fold(0.0, |sum, _| sum + 0.001);
-        for dt in [1e-3, 2e-3, 0.005, 0.01, ten] {
-            assert_eq!(short_mean_weight(dt), (dt / SHORT_MEAN).min(1.0), "{dt}");
-        }
-        assert_eq!(short_mean_weight(0.02), 0.5);
-    }
-
-    #[test]
     fn an_alternating_burst_at_20_ms_does_not_alarm_a_step_does() {
-        // A 20 ms interval-mean ESO (ours, 30 km/h, μ 0.85, 8.26–8.34 s): P⁺ 89 N, a
+        // A 20 ms interval-mean ESO as on the test plant at 30 km/h, μ 0.85: P⁺ 89 N, a
         // long-run σ of 42 N for the short mean, its error alternating in sign from sample to
         // sample; a burst of ±190 N (2.1 σ of P⁺) at |dμ/dF| 9.4e-4 is ±0.18 in μ, which a
-        // one-sample short mean tested against 4 × 9.4e-4 × 42 N = 0.16 took for a change.
+        // one-sample short mean tested against 4 × 9.4e-4 × 42 N = 0.16 takes for a change.
         let p = Params::default();
         let (var, long_run, dmu) = (89.0_f64.powi(2), 42.3_f64.powi(2), 9.4e-4);
         let dt = 0.02;
