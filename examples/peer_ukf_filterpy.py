@@ -56,7 +56,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # part of R) costs.
 MU_TOLERANCE = 1.0e-6
 
-MAX_SLIP_RATIO = 0.95  # src/estimator/tire.rs
+MAX_SLIP_RATIO = 0.95  # src/estimator/tire/force.rs
 F64_MIN_POSITIVE = sys.float_info.min
 
 

@@ -135,7 +135,7 @@ def criteria_lines(rows: list, base_rows: dict) -> list:
         raised = sum(r["mismatch_time"] == r["mismatch_time"] for r in own)
         z = max(r.get("mismatch_stat_max", 0.0) for r in own)
         lines.append(f"- Own table: `tableMismatch` raised in {raised} of {len(own)} runs; largest |tableMismatchStat| "
-                     f"{z:.2f} (the flag rises at 2, `table_monitor::RAISE_AT`).")
+                     f"{z:.2f} (the flag rises at 2, `rack::monitor::RAISE_AT`).")
     agree = rb.agreement_table(rows)
     if agree:
         lines.append("- Host-step agreement: runs beyond the limits per host step "

@@ -1,7 +1,7 @@
 """Magic Formula tire from a `.tir` property file (MF-Tyre 5.2 / PAC2002), for the test plant.
 
-Written independently of the estimator's Rust reader (src/estimator/tir.rs and
-magic_formula.rs): its own line parser and its own evaluation of the same published
+Written independently of the estimator's Rust reader (src/estimator/tire/tir.rs and
+tire/magic_formula.rs): its own line parser and its own evaluation of the same published
 equations, so that the cross-check (tests/python/test_tir_cross_check.py) compares two
 implementations, not one with itself.
 

@@ -30,7 +30,7 @@ HOLD_WINDOW = 1.0
 DELTA_ERROR = 0.2 * np.pi / 180.0
 # rackForce bit-identical for FROZEN samples in a row while δ moves: the FMU holds its output.
 FROZEN = 20
-# The estimator's plausibility limits on its inputs (src/estimator/fusion.rs `inputs_are_sane`):
+# The estimator's plausibility limits on its inputs (src/estimator/validity.rs `inputs_are_sane`):
 # beyond them it treats the inputs as garbage and holds its outputs.
 INPUT_LIMITS = {
     "frontWheelAngle": 1.0, "vehicleSpeed": 100.0, "longitudinalAcceleration": 50.0,

@@ -49,7 +49,7 @@ def held_points(table: dict) -> list:
 
 
 def coincident(table: dict, i: int, error: float):
-    """The table monitor's coincident region of speed row `i` (src/estimator/table_monitor.rs):
+    """The table monitor's coincident region of speed row `i` (src/estimator/rack/monitor.rs):
     (top angle, its force, first angle with force ≥ `error`) of the grid run from δ = 0 where
     every curve has data and their spread is at most `error`; None if there is none."""
     f = np.array([[np.nan if x is None else x for x in c] for c in table["force"][i]])
