@@ -190,7 +190,8 @@ class Host:
 
 def run_scenario(fmu_path: str, plant: PlantProtocol, scenario: Scenario, step: float = 1e-3,
                  parameters: dict | None = None, csv_path: str | None = None,
-                 host_step: float | None = None, torque: str = "sample") -> Results:
+                 host_step: float | None = None, torque: str = "sample",
+                 sensitivities: bool = False) -> Results:
     """Run `scenario` on `plant` with the estimator FMU in the loop; optionally write CSV.
 
     Returns a `Results` whose truth/inputs/outputs are dicts of numpy arrays, one sample per
@@ -200,7 +201,9 @@ def run_scenario(fmu_path: str, plant: PlantProtocol, scenario: Scenario, step: 
     in between, like a slower host (Simulink block rate) on the same car. `torque="mean"`: the
     host hands `motorTorque` as the mean of the plant's samples over the interval the sample
     ends (an average before the FMU, for `motorTorqueIntervalMean`); the other signals stay
-    instantaneous samples. The feeding is `Host`'s.
+    instantaneous samples. The feeding is `Host`'s. `sensitivities`: the truth log also holds
+    the plant's `mu_sensitivity()` at each sample (roadsim.information; off by default, it
+    costs two more force evaluations per sample).
     """
     import time as _time
 
@@ -218,7 +221,10 @@ def run_scenario(fmu_path: str, plant: PlantProtocol, scenario: Scenario, step: 
             step_outputs = host.feed(est, meas)
             if step_outputs is not None:
                 row = output_row(step_outputs)
-            truth_rows.append(plant.truth())
+            truth = plant.truth()
+            if sensitivities:
+                truth.update(plant.mu_sensitivity())
+            truth_rows.append(truth)
             in_rows.append(meas)
             out_rows.append(row)
             plant.step(step)

@@ -9,6 +9,14 @@ Plant protocol (any object with these four methods can be driven by `driver.run_
     truth()                -> dict   true signals now (at least "mu"; anything else is logged)
 
 `sensors()` is called exactly once per step, before `step()`: it is where noise is drawn.
+
+Optional, for the information reference (roadsim.information):
+
+    mu_sensitivity()       -> dict   ∂/∂μ of (a_x, a_y, ṙ, F_e) at the current
+                                     true state, keyed by `information.SENSITIVITIES`: all four wheels'
+                                     road μ perturbed by ±`information.MU_EPS` (central difference), the
+                                     state (so the slips) and the loads held, through the
+                                     plant's own force and moment sums.
 """
 from __future__ import annotations
 
@@ -18,6 +26,7 @@ from typing import Protocol
 import numpy as np
 
 from . import actuator, vehicle
+from .information import MU_EPS, SENSITIVITIES
 from .params import PlantParams
 from .scenario import Scenario
 from .sensors import Sensors
@@ -149,6 +158,16 @@ class VehiclePlant:
             "fzFL": fz[0], "fzFR": fz[1], "fzRL": fz[2], "fzRR": fz[3],
             "kappaFL": a[vehicle.AUX_KAPPA], "kappaRL": a[vehicle.AUX_KAPPA + 2],
         }
+
+    def mu_sensitivity(self) -> dict:
+        """∂/∂μ of (a_x, a_y, ṙ, F_e) at the current state (module docstring)."""
+        xdot, aux = np.empty(vehicle.N_STATE), np.empty(vehicle.N_AUX)
+        out = []
+        for sign in (1.0, -1.0):
+            vehicle.evaluate(self.packed, self.x, self.fz, self._mu_arr + sign * MU_EPS, self.t_wheel,
+                             self.t_motor, xdot, aux)
+            out.append((aux[vehicle.AUX_AX], aux[vehicle.AUX_AY], xdot[vehicle.R], aux[vehicle.AUX_F_RACK]))
+        return {k: float(p - m) / (2.0 * MU_EPS) for k, p, m in zip(SENSITIVITIES, *out)}
 
     # --- internals ---
     def _refresh(self):

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import information
 from .params import ROOT, PlantParams
 from .scenario import KMH, Scenario
 from .sensors import ACTUATOR, PRESETS, SensorSpec
@@ -208,8 +209,10 @@ def scenario(case: Case, plant: PlantProtocol) -> Scenario:
 
 # --- metrics ---------------------------------------------------------------------------------
 
-def evaluate(case: Case, res: Results) -> dict:
-    """The metrics row of one run (see the module docstring)."""
+def evaluate(case: Case, res: Results, parameters: dict | None = None) -> dict:
+    """The metrics row of one run (see the module docstring); with `information`
+    (`information_row`) when the run recorded the plant's μ sensitivities. `parameters`: the
+    run's FMU parameters (the information reference's R of the rack force depends on them)."""
     t = res.time
     mu_true = res.truth["mu"]
     mu = res.outputs["mu"]
@@ -234,6 +237,8 @@ def evaluate(case: Case, res: Results) -> dict:
                                for i, s in enumerate(SEGMENTS)},
         wall=res.wall_time,
     )
+    if information.SENSITIVITIES[0] in res.truth:
+        row["information"] = information_row(case, res, valid, segment, parameters or {})
     if "tableMismatch" in res.outputs:
         flag = res.outputs["tableMismatch"] > 0.5
         row["mismatch_share"] = float(flag.mean())
@@ -243,17 +248,30 @@ def evaluate(case: Case, res: Results) -> dict:
     return row
 
 
+def information_row(case: Case, res: Results, valid: np.ndarray, segment: np.ndarray, parameters: dict) -> dict:
+    """Per path (aukf, rack, either): samples observable by the information reference
+    (roadsim.information, docs/method.md#information-reference), of them valid on the path,
+    valid on the path, and valid while not observable."""
+    spec = SENSORS[case.sensors]
+    noise = (PRESETS[spec] if isinstance(spec, str) else spec).noise
+    sigma = tuple(noise[k] for k in ("longitudinalAcceleration", "lateralAcceleration", "yawRate"))
+    ref = information.reference(res, sigma, parameters, case.host_step, case.torque)
+    return information.coverage(ref, valid, segment)
+
+
 def _case_row(case: Case) -> dict:
     return dict(name=case.name, plant=case.plant, speed=case.speed, road=case.road,
                 manoeuvre=case.manoeuvre, sensors=case.sensors, host_step=case.host_step,
                 table=case.table or case.plant, torque=case.torque)
 
 
-def run(case: Case, fmu_path: str, tables: dict | None = None, overrides: dict | None = None) -> dict:
+def run(case: Case, fmu_path: str, tables: dict | None = None, overrides: dict | None = None,
+        info: bool = False) -> dict:
     """Run one case through the FMU and return its metrics row, with the run's CPU time [s]
     (`cpu`, this process: plant, driver and FMU). `overrides` sets FMU parameters over the
-    case's. An FMU that refuses to initialise gives a row with `error` (its message) instead
-    of metrics."""
+    case's. `info`: record the plant's μ sensitivities and add the information reference
+    (`information_row`). An FMU that refuses to initialise gives a row with `error` (its
+    message) instead of metrics."""
     from fmpy.fmi1 import FMICallException
 
     from .driver import run_scenario
@@ -264,11 +282,11 @@ def run(case: Case, fmu_path: str, tables: dict | None = None, overrides: dict |
     params = {**fmu_parameters(case, plant, tables), **(overrides or {})}
     try:
         res = run_scenario(fmu_path, plant, sc, 1e-3, params, host_step=case.host_step,
-                           torque=case.torque)
+                           torque=case.torque, sensitivities=info)
     except FMICallException as e:
         table = params.get("rackTableFile", "the shipped table")
         return dict(_case_row(case), error=f"{e} (table: {table})", cpu=time.process_time() - c0)
-    row = evaluate(case, res)
+    row = evaluate(case, res, params)
     row["cpu"] = time.process_time() - c0
     return row
 
@@ -331,13 +349,14 @@ def _task(args) -> dict:
 
 
 def run_all(case_list: list[Case], fmu_path: str, workers: int = 2, scheduler: str | None = None,
-            tables: dict | None = None, progress=None, overrides: dict | None = None) -> list[dict]:
+            tables: dict | None = None, progress=None, overrides: dict | None = None,
+            info: bool = False) -> list[dict]:
     """Metrics rows of every case, in order: on `workers` local processes, or on the Dask
     scheduler at `scheduler` (roadsim.calibration's executor). `progress(i, row)` is called
-    as each row arrives."""
+    as each row arrives; `info` as for `run`."""
     from .calibration.run import execute
 
-    tasks = [(c, os.path.abspath(fmu_path), tables, overrides) for c in case_list]
+    tasks = [(c, os.path.abspath(fmu_path), tables, overrides, info) for c in case_list]
     rows = []
     for row in execute(_task, tasks, workers, scheduler, ordered=True):
         rows.append(row)

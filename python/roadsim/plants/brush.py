@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+from ..information import MU_EPS, SENSITIVITIES
 from ..params import DerivedQuantities
 from ..sensors import Sensors
 
@@ -200,6 +201,18 @@ class BrushPlant:
             "utilMax": max(o["util"]),
         }
 
+    def mu_sensitivity(self) -> dict:
+        """∂/∂μ of (a_x, a_y, ṙ, F_e) at the current state (the `roadsim.plant` protocol's
+        optional method): every wheel's μ ± `MU_EPS`, the state held, so the relaxed slips (the
+        tire's true slip) and the lagged loads are the true ones."""
+        out, keep = [], self.out
+        for sign in (1.0, -1.0):
+            dx = self._derivative(self.x, [m + sign * MU_EPS for m in self.mu])
+            o = self.out
+            out.append((o["ax"], o["ay"], dx[R], o["f_rack"]))
+        self.out = keep
+        return {k: (p - m) / (2.0 * MU_EPS) for k, p, m in zip(SENSITIVITIES, *out)}
+
     # --- internals ---
     def _mu(self, t: float) -> list:
         m = self.sc.mu(t)
@@ -240,9 +253,11 @@ class BrushPlant:
             self.spd_int += err * dt
         return max(-p.drive_force_max, min(p.drive_force_max, force))
 
-    def _derivative(self, x: list) -> list:
-        """ẋ at state x with the held inputs; the outputs of that state go to self.out."""
+    def _derivative(self, x: list, mu: list | None = None) -> list:
+        """ẋ at state x with the held inputs (and road μ `mu`, default the held one); the
+        outputs of that state go to self.out."""
         p = self.p
+        mu = self.mu if mu is None else mu
         vx, vy, r, xr, vr = x[VX], x[VY], x[R], x[XR], x[VR]
         delta = p.rack_to_wheel * xr
         cd, sd = math.cos(delta), math.sin(delta)
@@ -279,7 +294,7 @@ class BrushPlant:
             # Relaxation: the slip state follows the kinematic slip with time constant σ/v.
             dx[SFL + i] = (-v_lat / v_ref - x[SFL + i]) * v_ref / p.relaxation_length
             load = fz[i] / fzn
-            d = self.mu[i] * fz[i]
+            d = mu[i] * fz[i]
             fx = 0.0
             if i >= 2:
                 d_long = d
@@ -288,7 +303,7 @@ class BrushPlant:
             c_a = p.c_alpha * load**0.8 if load > 0.0 else 0.0
             fy, mz = brush_lateral(c_a, d, p.contact_half_length * math.sqrt(load), x[SFL + i])
             alpha[i] = x[SFL + i]
-            util[i] = math.hypot(fx, fy) / max(self.mu[i] * fz[i], 1e-9)
+            util[i] = math.hypot(fx, fy) / max(mu[i] * fz[i], 1e-9)
             if i < 2:
                 fX, fY = fx * cd - fy * sd, fx * sd + fy * cd
                 m_kp += -mz + p.caster_trail * fy + p.kingpin_jacking * fz[i] * sd

@@ -1,0 +1,91 @@
+//! Prints, as JSON, the long-run (white-equivalent) variance of the ESO's force error that
+//! the observer design states for the rack μ's mean (`ObserverDesign::force_long_run_variance`,
+//! docs/method.md#rack-sigma), per host step, torque input and held-torque variance: the R of
+//! the rack force in the information reference (`roadsim.information`,
+//! docs/method.md#information-reference).
+//!
+//! At a held host step the design depends on the held torque's error variance D, which the
+//! estimator learns at run time and hands to the design on a grid of powers of two times
+//! σ_Tm² (`held_input.rs`); so each held step lists the variance at every grid level, and the
+//! caller picks the level its run's torque samples give.
+//!
+//! ```text
+//! cargo run --release --example eso_force_noise -- [--steps 0.001,0.005,...] [name=value ...]
+//! ```
+
+use std::error::Error;
+
+use RoadAdhesionEstimator::estimator::held_input::MAX_RATIO;
+use RoadAdhesionEstimator::estimator::rack_observer::{
+    ActuatorModel, NoiseModel, ObserverDesign, TorqueSample,
+};
+use RoadAdhesionEstimator::estimator::{Params, PARAMS};
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut params = Params::default();
+    let mut steps = vec![1e-3, 2e-3, 5e-3, 10e-3, 20e-3];
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        if a == "--steps" {
+            let list = it
+                .next()
+                .ok_or("--steps needs a comma-separated list [s]")?;
+            steps = list.split(',').map(str::parse).collect::<Result<_, _>>()?;
+            continue;
+        }
+        let (name, value) = a.split_once('=').ok_or("expected name=value")?;
+        let spec = PARAMS
+            .iter()
+            .find(|s| s.name == name)
+            .ok_or(format!("no parameter {name}"))?;
+        let value = match value {
+            "true" => 1.0,
+            "false" => 0.0,
+            v => v.parse()?,
+        };
+        (spec.set)(&mut params, value);
+    }
+    let model = ActuatorModel::new(&params);
+    let noise = NoiseModel::from_params(&params);
+    let tick = params.internal_step_size;
+    let unit = noise.sigma_torque.powi(2);
+    // The grid the held-torque learning hands to the design: 0, then unit·2^k up to MAX_RATIO.
+    let mut levels = vec![0.0];
+    let mut k = 1;
+    while 2f64.powi(k) < MAX_RATIO {
+        levels.push(unit * 2f64.powi(k));
+        k += 1;
+    }
+    levels.push(unit * MAX_RATIO);
+    let mut designs = Vec::new();
+    for &h in &steps {
+        let held = if h > tick * (1.0 + 1e-9) {
+            h - tick
+        } else {
+            0.0
+        };
+        for (name, sample) in [
+            ("sample", TorqueSample::Instant),
+            ("mean", TorqueSample::IntervalMean),
+        ] {
+            let grid: &[f64] = if held > 0.0 { &levels } else { &levels[..1] };
+            let variances: Vec<f64> = grid
+                .iter()
+                .map(|&d| {
+                    ObserverDesign::for_interval(&model, &noise, h, held, d, sample)
+                        .force_long_run_variance
+                })
+                .collect();
+            designs.push(serde_json::json!({
+                "host_step": h, "torque": name, "held_var": grid,
+                "long_run_variance": variances,
+            }));
+        }
+    }
+    let out = serde_json::json!({
+        "tick": tick, "sigma_torque": noise.sigma_torque, "designs": designs,
+    });
+    println!("{out}");
+    Ok(())
+}
