@@ -2,16 +2,21 @@
 
     nice -n 10 python examples/robustness_campaign.py --fmu dist/RoadAdhesionEstimator.fmu \
         [--baseline OTHER.fmu] [--full] [--workers 2 | --scheduler ADDRESS] [--only ours] \
-        [--match TEXT] [--table brush=PATH] [--baseline-table brush=PATH] \
-        [--set NAME=VALUE] [--baseline-set NAME=VALUE]
+        [--match TEXT] [--regex PATTERN] [--table brush=PATH] [--baseline-table brush=PATH] \
+        [--set NAME=VALUE] [--baseline-set NAME=VALUE] [--information]
 
 `--baseline`: runs the same cases with another FMU (e.g. the last release) and lists both side
 by side; a case that FMU refuses (e.g. a table it cannot read) is listed as refused.
-`--match`: only the cases whose name contains TEXT (a partial campaign, e.g. `_h20ms`).
+`--match`: only the cases whose name contains TEXT (a partial campaign, e.g. `_h20ms`);
+`--regex`: only those whose name matches PATTERN (Python `re.search`).
 `--table PLANT=PATH`: use PATH as PLANT's table instead of the shipped one; `--baseline-table`
 the same for the baseline FMU only (e.g. a table in a form an older build reads).
 `--set NAME=VALUE`: an FMU parameter over every case's (e.g. `esoHeldInput=false`);
 `--baseline-set` the same for the baseline FMU.
+`--information`: record the plants' μ sensitivities and report the information reference
+(roadsim.information, docs/method.md#information-reference): per path, plant, host step and
+manoeuvre, the share of samples where μ is observable and the coverage, the share of those that
+are valid, beside the valid share.
 The report is written after the campaign's own runs and again after the baseline's.
 """
 from __future__ import annotations
@@ -19,9 +24,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 import time
 
+from roadsim import information
 from roadsim import robustness as rb
 
 # Runs listed in the report's worst-runs section.
@@ -150,6 +157,26 @@ def criteria_lines(rows: list, base_rows: dict) -> list:
     return lines
 
 
+def information_lines(rows: list) -> list:
+    """The information reference's table: per plant, host step, manoeuvre (and all) and path,
+    sample-weighted shares over the runs that recorded it."""
+    done = [r for r in rb.ok(rows) if "information" in r]
+    lines = ["| plant | host step | manoeuvre | runs | path | valid % | observable % | coverage % |"
+             " valid, not observable % |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for p in dict.fromkeys(r["plant"] for r in done):
+        for h, tq, at in by_step([r for r in done if r["plant"] == p]):
+            groups = [(m, [r for r in at if r["manoeuvre"] == m]) for m in dict.fromkeys(r["manoeuvre"] for r in at)]
+            for m, sub in groups + [("all", at)]:
+                n = sum(r["samples"] for r in sub)
+                for path in (*information.PATHS, "either"):
+                    c = {k: sum(r["information"][path][k] for r in sub) for k in sub[0]["information"][path]}
+                    cov = pct(c["covered"] / c["observable"]) if c["observable"] else "–"
+                    lines.append(f"| {p} | {step_label(h, tq)} | {m} | {len(sub)} | {path} | {pct(c['valid'] / n)} | "
+                                 f"{pct(c['observable'] / n)} | {cov} | {pct(c['valid_unobservable'] / n)} |")
+    return lines
+
+
 def report(args, rows, base_rows, timing) -> list:
     cmd = " ".join(["python examples/robustness_campaign.py"] + sys.argv[1:])
     plants = list(dict.fromkeys(r["plant"] for r in rows))
@@ -175,6 +202,15 @@ def report(args, rows, base_rows, timing) -> list:
         "",
     ]
     lines += totals_lines(rows, base_rows)
+    if any("information" in r for r in rows):
+        lines += ["", "## Information reference", "",
+                  "Observable: 2/√J ≤ 5 % of μ, J the Fisher information about μ in the samples the FMU "
+                  "receives over the path's window, from the plant's truth and the sensor noise, model "
+                  "error not counted (docs/method.md#information-reference). Valid: `valid` with the "
+                  "published `segment` the path's or the blend (both sources then valid); `either`: any "
+                  "segment, observable by either path. Coverage: the share of the observable samples "
+                  "that are valid. Shares of all samples but coverage.", ""]
+        lines += information_lines(rows)
     lines += ["", "## Criteria (issue's done-means)", ""] + criteria_lines(rows, base_rows)
     lines += ["", "## Host-step agreement (each run against its 1 ms twin)", ""]
     lines += agreement_lines(rows, base_rows)
@@ -236,11 +272,14 @@ def main(argv=None) -> int:
     ap.add_argument("--full", action="store_true")
     ap.add_argument("--only", default=None, help="one plant")
     ap.add_argument("--match", default=None, help="only cases whose name contains this")
+    ap.add_argument("--regex", default=None, help="only cases whose name matches this (re.search)")
     ap.add_argument("--table", action="append", default=[], metavar="PLANT=PATH")
     ap.add_argument("--baseline-table", action="append", default=[], metavar="PLANT=PATH")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="FMU parameter for the campaign's FMU (true/false or a number)")
     ap.add_argument("--baseline-set", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--information", action="store_true",
+                    help="record the plants' μ sensitivities and report the information reference")
     args = ap.parse_args(argv)
 
     tables = dict(t.split("=", 1) for t in args.table) or None
@@ -251,13 +290,15 @@ def main(argv=None) -> int:
         case_list = [c for c in case_list if c.plant == args.only]
     if args.match:
         case_list = [c for c in case_list if args.match in c.name]
+    if args.regex:
+        case_list = [c for c in case_list if re.search(args.regex, c.name)]
     where = f"Dask {args.scheduler}" if args.scheduler else f"{args.workers} local processes"
     timing = dict(workers=where, load=[os.getloadavg()[0], 0.0])
 
     def campaign(fmu, label, tables, overrides):
         t0, c0 = time.time(), time.process_time()
         rows = rb.run_all(case_list, fmu, args.workers, args.scheduler, tables,
-                          progress(label, len(case_list)), overrides)
+                          progress(label, len(case_list)), overrides, args.information)
         # Worker CPU is each row's own; the parent's is the report's share.
         cpu = sum(r["cpu"] for r in rows) + time.process_time() - c0
         return rows, time.time() - t0, cpu
