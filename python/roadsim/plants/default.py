@@ -26,6 +26,7 @@ class DefaultPlant:
         self.sensors = self.plant.sensors
         self.step = self.plant.step
         self.truth = self.plant.truth
+        self.mu_sensitivity = self.plant.mu_sensitivity
 
     @property
     def wheelbase(self) -> float:
