@@ -161,9 +161,9 @@ def information_lines(rows: list) -> list:
     """The information reference's table: per plant, host step, manoeuvre (and all) and path,
     sample-weighted shares over the runs that recorded it."""
     done = [r for r in rb.ok(rows) if "information" in r]
-    lines = ["| plant | host step | manoeuvre | runs | path | valid % | observable % | coverage % |"
-             " valid, not observable % |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| plant | host step | manoeuvre | runs | path | valid % | observable % | of it published by the path % |"
+             " coverage % | valid, not observable % |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for p in dict.fromkeys(r["plant"] for r in done):
         for h, tq, at in by_step([r for r in done if r["plant"] == p]):
             groups = [(m, [r for r in at if r["manoeuvre"] == m]) for m in dict.fromkeys(r["manoeuvre"] for r in at)]
@@ -171,9 +171,10 @@ def information_lines(rows: list) -> list:
                 n = sum(r["samples"] for r in sub)
                 for path in (*information.PATHS, "either"):
                     c = {k: sum(r["information"][path][k] for r in sub) for k in sub[0]["information"][path]}
-                    cov = pct(c["covered"] / c["observable"]) if c["observable"] else "–"
+                    pub, cov = ((pct(c["published"] / c["observable"]), pct(c["covered"] / c["observable"]))
+                                if c["observable"] else ("–", "–"))
                     lines.append(f"| {p} | {step_label(h, tq)} | {m} | {len(sub)} | {path} | {pct(c['valid'] / n)} | "
-                                 f"{pct(c['observable'] / n)} | {cov} | {pct(c['valid_unobservable'] / n)} |")
+                                 f"{pct(c['observable'] / n)} | {pub} | {cov} | {pct(c['valid_unobservable'] / n)} |")
     return lines
 
 
@@ -208,8 +209,9 @@ def report(args, rows, base_rows, timing) -> list:
                   "receives over the path's window, from the plant's truth and the sensor noise, model "
                   "error not counted (docs/method.md#information-reference). Valid: `valid` with the "
                   "published `segment` the path's or the blend (both sources then valid); `either`: any "
-                  "segment, observable by either path. Coverage: the share of the observable samples "
-                  "that are valid. Shares of all samples but coverage.", ""]
+                  "segment, observable by either path. Published: the share of the observable samples "
+                  "whose published `segment` is the path's (or the blend); coverage: the share of them "
+                  "that are valid on the path. Shares of all samples but those two.", ""]
         lines += information_lines(rows)
     lines += ["", "## Criteria (issue's done-means)", ""] + criteria_lines(rows, base_rows)
     lines += ["", "## Host-step agreement (each run against its 1 ms twin)", ""]

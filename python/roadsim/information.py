@@ -190,17 +190,19 @@ def reference(res, sigma: tuple[float, float, float], parameters: dict, host_ste
 
 
 def coverage(ref: dict, valid: np.ndarray, segment: np.ndarray) -> dict:
-    """Per path and for either path: samples observable, of them valid on the path
-    (`PATH_SEGMENTS`), valid on the path, and valid on it while not observable (a confidence
-    the signals cannot carry). Counts, so that runs add up."""
+    """Per path and for either path: samples observable, of them published by the path
+    (`segment` in `PATH_SEGMENTS`) and valid on it, valid on the path, and valid on it while not
+    observable (a confidence the signals cannot carry). Counts, so that runs add up."""
     out = {}
     for path in (*PATHS, "either"):
         if path == "either":
             obs = ref["observable_aukf"] | ref["observable_rack"]
-            on = valid
+            published = np.ones_like(valid)
         else:
             obs = ref[f"observable_{path}"]
-            on = valid & np.isin(segment, PATH_SEGMENTS[path])
-        out[path] = dict(observable=int(obs.sum()), covered=int((obs & on).sum()), valid=int(on.sum()),
+            published = np.isin(segment, PATH_SEGMENTS[path])
+        on = valid & published
+        out[path] = dict(observable=int(obs.sum()), published=int((obs & published).sum()),
+                         covered=int((obs & on).sum()), valid=int(on.sum()),
                          valid_unobservable=int((on & ~obs).sum()))
     return out

@@ -155,3 +155,18 @@ def test_held_host_step_reduces_information_by_the_sample_count(force_step):
     rack = np.median(fine["J_rack"][steady] / held["J_rack"][steady])
     assert rack == pytest.approx(expect, rel=0.05)
     assert math.isclose(expect, 5.0, rel_tol=0.05)
+
+
+def test_coverage_counts_the_blend_for_both_paths():
+    # Eight samples: observable by the AUKF in the first four, by the rack in the last four;
+    # published aukf, blend, rack, blend / rack, rack, aukf, blend; all valid but the third
+    # and the seventh. The blend is valid for both paths (both sources must be then), a valid
+    # rack sample is not the AUKF's; counts exact.
+    obs_a = np.array([1, 1, 1, 1, 0, 0, 0, 0], bool)
+    ref = {"observable_aukf": obs_a, "observable_rack": ~obs_a}
+    segment = np.array([0, 1, 2, 1, 2, 2, 0, 1])
+    valid = np.array([1, 1, 0, 1, 1, 1, 0, 1], bool)
+    c = inf.coverage(ref, valid, segment)
+    assert c["aukf"] == dict(observable=4, published=3, covered=3, valid=4, valid_unobservable=1)
+    assert c["rack"] == dict(observable=4, published=3, covered=3, valid=5, valid_unobservable=2)
+    assert c["either"] == dict(observable=8, published=8, covered=6, valid=6, valid_unobservable=0)
