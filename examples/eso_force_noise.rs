@@ -6,7 +6,7 @@
 //!
 //! At a held host step the design depends on the held torque's error variance D, which the
 //! estimator learns at run time and hands to the design on a grid of powers of two times
-//! σ_Tm² (`held_input.rs`); so each held step lists the variance at every grid level, and the
+//! σ_Tm² (`rack/held_torque.rs`); so each held step lists the variance at every grid level, and the
 //! caller picks the level its run's torque samples give.
 //!
 //! ```text
@@ -15,10 +15,10 @@
 
 use std::error::Error;
 
-use RoadAdhesionEstimator::estimator::held_input::MAX_RATIO;
-use RoadAdhesionEstimator::estimator::rack_observer::{
+use RoadAdhesionEstimator::estimator::rack::design::{
     ActuatorModel, NoiseModel, ObserverDesign, TorqueSample,
 };
+use RoadAdhesionEstimator::estimator::rack::held_torque::MAX_RATIO;
 use RoadAdhesionEstimator::estimator::{Params, PARAMS};
 
 fn main() -> Result<(), Box<dyn Error>> {

@@ -28,11 +28,11 @@ Per sample the FMU receives (one per host step h), with s = ∂y/∂μ from the 
 - *Rack path*, y = F_e: R is the ESO's stated long-run (white-equivalent) force variance for
   the rack μ's mean at the host step and torque input (`ObserverDesign::force_long_run_variance`,
   from `examples/eso_force_noise.rs`). At a held host step it depends on the held torque's
-  error D the estimator learns (`held_input.rs`): emulated here from the torque samples the FMU
+  error D the estimator learns (`rack/held_torque.rs`): emulated here from the torque samples the FMU
   receives, as a 1 s log mean of ΔT² less the current-sense noise, rounded up to the design's
   grid (without its 0.1 s check and down-margin). The observed force scatter that widens a
   learned design is not counted (it is model error). Window: the rack μ's exponential mean of
-  `rack_mu::averaging_time` T_r = max(0.1 s, 20 h), whose weights hold the information of
+  `rack::windows::averaging_time` T_r = max(0.1 s, 20 h), whose weights hold the information of
   2T_r/h − 1 samples (the inverse of their Σw²).
 
 Model error (tire curve, table, steering geometry) is not counted, and the sensitivity holds
@@ -59,10 +59,10 @@ SENSITIVITIES = ("dAxDmu", "dAyDmu", "dYawAccDmu", "dRackForceDmu")
 MU_EPS = 1e-4
 # Observable where 2/√J ≤ OBSERVABLE · μ (2σ within 5 %, the estimator's `maxValidRelStd`).
 OBSERVABLE = 0.05
-# The rack μ's averaging (rack_mu.rs: AVERAGING_TIME, MIN_SAMPLES).
+# The rack μ's averaging (rack/windows.rs: AVERAGING_TIME, MIN_SAMPLES).
 RACK_AVERAGING_TIME = 0.1
 RACK_MIN_SAMPLES = 20
-# held_input.rs: E[ln z²] for z ~ N(0, 1), and the learning time [s].
+# rack/held_torque.rs: E[ln z²] for z ~ N(0, 1), and the learning time [s].
 LOG_CHI2_1_MEAN = -1.270362845461478
 HELD_LEARNING_TIME = 1.0
 PATHS = ("aukf", "rack")
@@ -102,7 +102,7 @@ def _design(noise: dict, host_step: float, torque: str) -> dict:
 def held_levels(torques: np.ndarray, dt: float, sigma_tm: float, share: float, grid: Sequence[float]) -> np.ndarray:
     """Per received sample, the index into `grid` (the design's held-torque variances) the
     estimator's learning hands on: D = exp(1 s log mean of ΔT² − E ln χ²₁) − 2 σ_Tm² · share,
-    rounded up to the grid (held_input.rs, without its check interval and down-margin)."""
+    rounded up to the grid (rack/held_torque.rs, without its check interval and down-margin)."""
     grid = np.asarray(grid)
     unit = sigma_tm ** 2
     out = np.zeros(torques.size, dtype=int)
