@@ -271,7 +271,7 @@ fn unknown_value_references_and_type_mismatches_are_named() {
     let mut r = 0.0;
     let mut i = 0;
     unsafe {
-        for bad in [13u32, 99, 113, 5000, u32::MAX] {
+        for bad in [13u32, 99, 114, 5000, u32::MAX] {
             assert_eq!(fmi2GetReal(f.c, &bad, 1, &mut r), fmi2Error);
             assert!(
                 f.last_message()

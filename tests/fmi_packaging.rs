@@ -165,7 +165,8 @@ fn variable_table_follows_the_host_rules() {
             "segment",
             "valid",
             "tableMismatch",
-            "tableMismatchStat"
+            "tableMismatchStat",
+            "muLowerBound"
         ]
     );
 }

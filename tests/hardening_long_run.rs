@@ -93,7 +93,7 @@ fn an_hour_of_mixed_driving_stays_finite_flat_and_bounded() {
         let out = f.outputs();
         assert!(out.iter().all(|x| x.is_finite()), "tick {k}: {out:?}");
         assert!((0.05..=1.2).contains(&out[0]), "tick {k}: mu {}", out[0]);
-        valid_ticks += (out[11] == 1.0) as usize; // `valid`, after 10 Reals and `segment`
+        valid_ticks += (out[valid_index()] == 1.0) as usize;
         if k % 1000 == 999 {
             let tr = p_trace(&f);
             p_min = p_min.min(tr);

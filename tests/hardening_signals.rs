@@ -164,8 +164,6 @@ impl Stepper {
 const MU: usize = 0;
 const MU_RACK: usize = 6;
 const RACK_FORCE: usize = 8;
-/// After the 10 Real outputs and `segment` (`Fmu::outputs`).
-const VALID: usize = 11;
 
 #[test]
 fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
@@ -216,7 +214,7 @@ fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
             let out = s.tick(&u);
             // μ within 0.02: the ESO's static error on consistent input is far below it
             // (1e-7 relative); this checks recovery, not accuracy.
-            let good = out[VALID] == 1.0
+            let good = out[valid_index()] == 1.0
                 && (out[MU] - sane.mu).abs() < 0.02
                 && (out[MU_RACK] - sane.mu).abs() < 0.02;
             if good && first_good.is_none() {
@@ -228,7 +226,7 @@ fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
                 assert!(good, "tick {}: lost the estimate {i} ticks into a sane phase {sane:?} after {prev_kind:?}, outputs {out:?}, first good at {g}", s.k);
             }
             assert!(
-                !(out[VALID] == 1.0 && (out[MU] - sane.mu).abs() > 0.02),
+                !(out[valid_index()] == 1.0 && (out[MU] - sane.mu).abs() > 0.02),
                 "tick {}: mu {} flagged valid, true {} ({sane:?} after {prev_kind:?})",
                 s.k,
                 out[MU],
@@ -269,7 +267,8 @@ fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
             if detectable {
                 recognised += 1;
                 assert_eq!(
-                    out[VALID], 0.0,
+                    out[valid_index()],
+                    0.0,
                     "tick {}: {kind:?} input {g:?} flagged valid",
                     s.k
                 );
@@ -308,7 +307,7 @@ fn hostile_signals_never_reach_an_output_and_the_estimate_recovers() {
         a = s.tick(&check.inputs());
         b = fresh.tick(&check.inputs());
     }
-    for i in [MU, MU_RACK, RACK_FORCE, VALID] {
+    for i in [MU, MU_RACK, RACK_FORCE, valid_index()] {
         assert!(
             (a[i] - b[i]).abs() <= 1e-6 * b[i].abs().max(1.0),
             "output {i}: hostile-run {} vs fresh {}",

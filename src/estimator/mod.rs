@@ -16,6 +16,7 @@
 
 pub mod aukf;
 pub mod fusion;
+pub mod grip;
 pub mod linalg;
 pub mod params;
 pub mod plausibility;
@@ -35,6 +36,7 @@ use std::sync::Arc;
 
 use aukf::Aukf;
 use fusion::{SegmentSelector, Weighting};
+use grip::GripUsed;
 use plausibility::Plausibility;
 use rack::monitor::{self, TableMonitor};
 use rack::mu::RackMuAverage;
@@ -70,6 +72,8 @@ pub struct Estimator {
     monitor: TableMonitor,
     /// Whether the car moves as the models assume (no spin, drift or skid).
     plausibility: Plausibility,
+    /// The grip in use: `muLowerBound`.
+    grip: GripUsed,
     outputs: Outputs,
     steps: u64,
 }
@@ -106,6 +110,7 @@ impl Estimator {
             sane: false,
             monitor: TableMonitor::default(),
             plausibility: Plausibility::default(),
+            grip: GripUsed::default(),
             outputs: Outputs::default(),
             steps: 0,
             params,
@@ -169,13 +174,16 @@ impl Estimator {
             self.plausibility.restart();
             self.rack_mu.hold();
             self.interval.restart();
+            self.grip.restart();
             self.outputs.valid = false;
+            self.outputs.mu_lower_bound = self.grip.bound;
             return self.outputs;
         };
         // Every path runs over the time since the previous sample ([`sample_hold`]).
         let dt = self.interval.take(dt);
         self.recovery.observe(true, dt);
         let p = &self.params;
+        self.grip.observe(p, u, dt);
         let force = self
             .observer
             .step(u.motor_angle, u.rack_position, u.motor_torque, dt);
@@ -251,6 +259,7 @@ impl Estimator {
             ),
             table_mismatch: self.monitor.raised,
             table_mismatch_stat: self.monitor.stat,
+            mu_lower_bound: self.grip.bound,
         }
     }
 
@@ -269,6 +278,7 @@ impl Estimator {
         v.bool(&mut self.sane)?;
         self.monitor.visit_state(v)?;
         self.plausibility.visit_state(v)?;
+        self.grip.visit_state(v)?;
         self.outputs.visit_state(v)
     }
 

@@ -174,6 +174,11 @@ params! {
 
     // --- Motor torque timing (appended: earlier value references stay stable) ---
     motor_torque_interval_mean: bool = false; "motorTorqueIntervalMean", Boolean, "", false, [0.0, 1.0], "True: motorTorque is the mean motor torque over the interval since the previous sample (an average over the communication step before the FMU, or an ECU's filtered current signal), and the ESO predicts each interval with it. False (default): motorTorque is an instantaneous sample, held over the next interval. The actuator's controller moves T_m at every one of its ticks; a held instantaneous sample misses the rest of the interval, which at host steps of 5-20 ms leaves the rack force too noisy to validate, while the interval mean keeps it close to the 1 ms result (docs/method.md#held-input, Interval-mean torque).";
+
+    // --- The grip in use, muLowerBound (appended: earlier value references stay stable) ---
+    acceleration_noise: f64 = 0.05; "accelerationNoise", Real, "m/s2", true, [0.0, 10.0], "1-sigma white noise of one longitudinal or lateral acceleration sample (the sensor's, not a model error): muLowerBound's mean over 50 ms is shortened by 5 sigma of its samples' mean. Choice: 0.05 m/s2, an automotive MEMS IMU at 1 kHz (docs/method.md#mu-lower-bound).";
+    acceleration_bias_limit: f64 = 0.05; "accelerationBiasLimit", Real, "m/s2", true, [0.0, 10.0], "Largest offset of the longitudinal or lateral acceleration signal (calibration, temperature, mounting): muLowerBound is shortened by it. The signals must be in the road plane (roll and pitch compensated): a body-fixed sensor reads g*sin(roll) more in a turn. Choice: 0.05 m/s2 (5 mg).";
+    drag_area: f64 = 1.0; "dragArea", Real, "m2", true, [0.0, 20.0], "Upper bound of the drag area C_d*A: while braking, muLowerBound leaves out the deceleration the air (at 1.4 kg/m3) and the rolling resistance (0.015 g) can supply. Too large only weakens the bound. Choice: 1.0 m2, above passenger cars and SUVs (0.5-0.9).";
 }
 
 impl Params {

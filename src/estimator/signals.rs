@@ -60,6 +60,8 @@ pub struct Outputs {
     pub table_mismatch: bool,
     /// The monitor's normalized mismatch statistic z.
     pub table_mismatch_stat: f64,
+    /// The grip the car uses now, a lower bound of μ ([`super::grip`]).
+    pub mu_lower_bound: f64,
 }
 
 impl Segment {
@@ -88,7 +90,8 @@ impl Outputs {
         self.segment = Segment::from_word(segment)?;
         v.bool(&mut self.valid)?;
         v.bool(&mut self.table_mismatch)?;
-        v.f64(&mut self.table_mismatch_stat)
+        v.f64(&mut self.table_mismatch_stat)?;
+        v.f64(&mut self.mu_lower_bound)
     }
 }
 

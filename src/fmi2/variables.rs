@@ -339,6 +339,13 @@ pub const OUTPUTS: &[OutputSpec] = &[
         "Observed minus table rack force where the table's mu curves coincide, weighted mean over the last 0.5 s of such driving, in 1-sigma of a consistent table (rackTableForceError and the ESO noise). tableMismatch rises at |value| >= 2 and clears at <= 1, each held 0.2 s; held where there is no such driving.",
         |o| o.table_mismatch_stat
     ),
+    output!(
+        "muLowerBound",
+        Real,
+        "1",
+        "The grip the car is using now, a lower bound of mu that needs no excitation, table or tire model: the resultant of the tire forces over m*g, from the mean longitudinal and lateral acceleration of the last 50 ms less their noise (accelerationNoise), bias (accelerationBiasLimit) and, while braking, drag and rolling resistance (dragArea). On a level road the road grips at least this much whenever valid is false too; 0 after unusable input.",
+        |o| o.mu_lower_bound
+    ),
 ];
 
 /// Display unit for a parameter; the core's table carries SI units only.
@@ -507,6 +514,7 @@ pub fn base_units(unit: &str) -> Option<BaseUnits> {
         "rad" => (0, 0, 0, 1),
         "m/s" => (0, 1, -1, 0),
         "m/s2" => (0, 1, -2, 0),
+        "m2" => (0, 2, 0, 0),
         "m2/s4" => (0, 2, -4, 0),
         "rad/s" => (0, 0, -1, 1),
         "rad/m" => (0, -1, 0, 1),

@@ -39,9 +39,9 @@ mod tests {
 
     #[test]
     fn names_cover_every_input_and_real_output() {
-        // 13 inputs and 10 Real outputs (mu … rackForce, tableMismatchStat) in the FMU's interface.
+        // 13 inputs and 11 Real outputs (mu … rackForce, tableMismatchStat, muLowerBound).
         assert_eq!(INPUTS.len(), 13);
         assert_eq!(input_names()[0], "frontWheelAngle");
-        assert_eq!(real_outputs().len(), 10);
+        assert_eq!(real_outputs().len(), 11);
     }
 }

@@ -259,7 +259,8 @@ impl Fmu {
         unsafe { fmi2DoStep(self.c, t, h, fmi2True) }
     }
 
-    /// Every Real/Integer/Boolean output, Integer and Boolean as f64.
+    /// Every Real/Integer/Boolean output, Integer and Boolean as f64 (`valid` at
+    /// [`valid_index`]).
     pub fn outputs(&self) -> Vec<f64> {
         let mut out: Vec<f64> = real_outputs().iter().map(|n| self.real(n)).collect();
         out.push(self.integer("segment") as f64);
@@ -388,4 +389,9 @@ pub fn run_sampled(
         trace.push(f.outputs());
     }
     (trace, t)
+}
+
+/// Where `valid` stands in [`Fmu::outputs`]: after the Real outputs and `segment`.
+pub fn valid_index() -> usize {
+    real_outputs().len() + 1
 }
