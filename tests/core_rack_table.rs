@@ -1,10 +1,12 @@
 //! Rack-force table: JSON round trip, rejection of malformed tables with the specific
 //! reason, speed interpolation and continuous μ inversion.
 
-use test_kit::rack::{core_table, core_table_json, CurveFamily};
+use test_kit::rack::{core_table, core_table_json, with_vehicle_record, CurveFamily};
 use RoadAdhesionEstimator::estimator::rack::inversion::TableInversion;
-use RoadAdhesionEstimator::estimator::rack::table::MAX_CURVES;
-use RoadAdhesionEstimator::estimator::RackTable;
+use RoadAdhesionEstimator::estimator::rack::table::{
+    VehicleDifference, MAX_CURVES, RECORD_TOLERANCE,
+};
+use RoadAdhesionEstimator::estimator::{Params, RackTable};
 
 /// Resolution used by the inversion tests: the default `rackForceResolution`.
 const RES: f64 = 40.0;
@@ -194,10 +196,10 @@ fn malformed_tables_are_rejected_with_the_specific_reason() {
         |v| v["format"] = json!("something-else"),
         "format is \"something-else\"",
     );
-    rejects(|v| v["version"] = json!(3), "version 3 is not supported");
+    rejects(|v| v["version"] = json!(4), "version 4 is not supported");
     rejects(
         |v| v["version"] = json!(1),
-        "version 1 is not supported (expected 2)",
+        "version 1 is not supported (expected 2 or 3)",
     );
     rejects(
         |v| v["mu"] = json!([0.5]),
@@ -285,4 +287,76 @@ fn every_shipped_table_loads() {
     }
     // rack_table.json, rack_table_force.json, rack_table_force_tir.json, rack_table_plant2.json.
     assert!(n >= 4, "found {n} shipped tables");
+}
+
+/// The default vehicle's record, as the calibration writes it for the default plant.
+const DEFAULT_RECORD: [(&str, f64); 3] = [
+    ("vehicleMass", 1765.0),
+    ("rackToWheelRatio", 8.0),
+    ("motorDamping", 0.00022),
+];
+
+#[test]
+fn a_vehicle_record_is_read_and_compared_with_the_parameters() {
+    let json = with_vehicle_record(&core_table_json(), &DEFAULT_RECORD);
+    let t = RackTable::from_json_str(&json).unwrap();
+    assert!(t.has_vehicle_record());
+    let p = Params::default();
+    assert_eq!(t.vehicle_differences(&p).count(), 0);
+    // Within the tolerance (the JSON reader's last bit and more) the record holds.
+    let close = Params {
+        vehicle_mass: 1765.0 * (1.0 + 0.5 * RECORD_TOLERANCE),
+        ..p
+    };
+    assert_eq!(t.vehicle_differences(&close).count(), 0);
+    // Another vehicle: each differing parameter with both values.
+    let other = Params {
+        vehicle_mass: 1500.0,
+        motor_damping: 0.0,
+        ..p
+    };
+    let d: Vec<_> = t.vehicle_differences(&other).collect();
+    assert_eq!(
+        d,
+        vec![
+            VehicleDifference {
+                name: "motorDamping",
+                table: 0.00022,
+                instance: 0.0
+            },
+            VehicleDifference {
+                name: "vehicleMass",
+                table: 1765.0,
+                instance: 1500.0
+            },
+        ]
+    );
+    // The record survives the round trip; a table without one compares nothing.
+    let back = RackTable::from_json_str(&t.to_json_string()).unwrap();
+    assert_eq!(back.vehicle_differences(&other).count(), 2);
+    assert!(!core_table().has_vehicle_record());
+    assert_eq!(core_table().vehicle_differences(&other).count(), 0);
+}
+
+#[test]
+fn a_malformed_vehicle_record_is_refused() {
+    use serde_json::json;
+    let recorded = |edit: &dyn Fn(&mut serde_json::Value)| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&with_vehicle_record(&core_table_json(), &DEFAULT_RECORD))
+                .unwrap();
+        edit(&mut v);
+        RackTable::from_json_str(&v.to_string()).unwrap_err()
+    };
+    let e = recorded(&|v| v["vehicle"]["wheelbase"] = json!(2.6));
+    assert!(
+        e.contains("vehicle.wheelbase is not a parameter of this FMU"),
+        "{e}"
+    );
+    let e = recorded(&|v| v["version"] = json!(2));
+    assert!(e.contains("a vehicle record needs version 3"), "{e}");
+    let e = recorded(&|v| v["vehicle"] = json!({}));
+    assert!(e.contains("vehicle names no parameter"), "{e}");
+    let e = recorded(&|v| v["vehicle"]["vehicleMass"] = json!("1765"));
+    assert!(e.contains("invalid JSON"), "{e}");
 }

@@ -8,7 +8,7 @@
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
-use test_kit::rack::{table_speeds, CurveFamily, TABLE_MU};
+use test_kit::rack::{table_speeds, with_vehicle_record, CurveFamily, TABLE_MU};
 use test_kit::scenario::Scenario;
 use RoadAdhesionEstimator::estimator::rack::monitor::{PERSISTENCE, RAISE_AT};
 use RoadAdhesionEstimator::estimator::{Estimator, Inputs, Outputs, Params, RackTable, Segment};
@@ -26,10 +26,13 @@ fn family(scale: f64) -> CurveFamily {
     }
 }
 
-fn table(scale: f64) -> RackTable {
+fn table_json(scale: f64) -> String {
     let angles: Vec<f64> = (0..=150).map(|i| i as f64 * 0.002).collect();
-    let json = family(scale).table_json(&TABLE_MU, &table_speeds(), &angles, "scaled test table");
-    RackTable::from_json_str(&json).unwrap()
+    family(scale).table_json(&TABLE_MU, &table_speeds(), &angles, "scaled test table")
+}
+
+fn table(scale: f64) -> RackTable {
+    RackTable::from_json_str(&table_json(scale)).unwrap()
 }
 
 /// A steady turn at `delta` on μ 0.85 whose actuator holds the core family's force.
@@ -51,8 +54,12 @@ struct Drive {
 
 impl Drive {
     fn new(table_scale: f64, seed: u64) -> Self {
+        Self::with_table(table(table_scale), seed)
+    }
+
+    fn with_table(table: RackTable, seed: u64) -> Self {
         Drive {
-            e: Estimator::new(Params::default(), table(table_scale)).unwrap(),
+            e: Estimator::new(Params::default(), table).unwrap(),
             rng: StdRng::seed_from_u64(seed),
             noise: Normal::new(0.0, 1.0).unwrap(),
             t: 0.0,
@@ -183,6 +190,73 @@ fn the_rack_mu_is_not_valid_while_the_flag_is_raised() {
             assert_eq!(valid, 0, "1.25 table: {valid} valid samples");
         }
     }
+}
+
+#[test]
+fn a_table_recorded_for_another_vehicle_never_gives_a_valid_rack_mu() {
+    // The run above, with the fitting table's forces: recorded for this vehicle, the rack μ
+    // turns valid as without a record; recorded for another mass, tableMismatch stands before
+    // the first step and throughout, and the rack μ is never valid although the forces fit
+    // (the runtime monitor does not clear it). The AUKF path is untouched, bit for bit.
+    let large = Scenario::rack_turn(0.85);
+    let mut aukf = Vec::new();
+    for mass in [1765.0, 1500.0] {
+        let record = [("vehicleMass", mass), ("rackToWheelRatio", 8.0)];
+        let json = with_vehicle_record(&table_json(1.0), &record);
+        let mut d = Drive::with_table(RackTable::from_json_str(&json).unwrap(), 7);
+        let other = mass != Params::default().vehicle_mass;
+        assert_eq!(d.e.outputs().table_mismatch, other, "before the first step");
+        let (mut valid, mut flagged, mut mu_aukf) = (0usize, 0usize, Vec::new());
+        d.run(&turn(SMALL), 1.0, |_, o| {
+            flagged += o.table_mismatch as usize;
+            mu_aukf.push(o.mu_aukf.to_bits());
+        });
+        d.run(&large, 2.0, |_, o| {
+            valid += o.valid as usize;
+            flagged += o.table_mismatch as usize;
+            mu_aukf.push(o.mu_aukf.to_bits());
+        });
+        if other {
+            assert_eq!(flagged, 3000, "the mismatch must stand for the whole run");
+            assert_eq!(valid, 0, "another vehicle's table: {valid} valid samples");
+            assert!(aukf == mu_aukf, "the AUKF path changed");
+        } else {
+            assert_eq!(flagged, 0);
+            assert!(
+                valid > 1000,
+                "this vehicle's table: {valid} valid samples of 2000"
+            );
+            aukf = mu_aukf;
+        }
+    }
+}
+
+#[test]
+fn the_vehicle_record_is_compared_again_on_new_parameters_and_survives_a_state() {
+    let json = with_vehicle_record(&table_json(1.0), &[("vehicleMass", 1765.0)]);
+    let t = RackTable::from_json_str(&json).unwrap();
+    let other = Params {
+        vehicle_mass: 1500.0,
+        ..Params::default()
+    };
+    let mut e = Estimator::new(Params::default(), t.clone()).unwrap();
+    assert!(!e.outputs().table_mismatch);
+    let u = turn(SMALL).inputs(&Params::default(), 0.0);
+    e.step(&u, DT);
+    e.set_params(other).unwrap();
+    assert!(e.step(&u, DT).table_mismatch);
+    e.set_params(Params::default()).unwrap();
+    assert!(!e.step(&u, DT).table_mismatch);
+    // The comparison is the parameters' and the table's, not the dynamic state's: a state
+    // saved with a matching record loads into an estimator of another vehicle as a mismatch,
+    // and back.
+    let mut saved = Vec::new();
+    e.save_state(&mut saved);
+    let mut twin = Estimator::new(other, t).unwrap();
+    twin.load_state(&saved).unwrap();
+    assert!(twin.step(&u, DT).table_mismatch);
+    e.load_state(&saved).unwrap();
+    assert!(!e.step(&u, DT).table_mismatch);
 }
 
 #[test]

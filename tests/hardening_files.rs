@@ -124,7 +124,7 @@ fn cases() -> Vec<(&'static str, Vec<u8>, &'static str)> {
         (
             "format version 1 (no per-curve maxAngle)",
             edited(|t| t["version"] = serde_json::json!(1)),
-            "version 1 is not supported (expected 2)",
+            "version 1 is not supported (expected 2 or 3)",
         ),
         (
             "a value past a curve's maxAngle",

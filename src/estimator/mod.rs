@@ -93,6 +93,8 @@ impl Estimator {
             (_, Some(mf)) => TireModel::MagicFormula(Arc::new(mf)),
             (_, None) => return Err("tireModel = 1 needs a Magic Formula tire (tireFile)".into()),
         };
+        let mut monitor = TableMonitor::default();
+        monitor.compare_vehicle(&params, &table);
         let mut e = Estimator {
             aukf: Aukf::new(&params, tire),
             observer: RackForceObserver::new(&params, params.internal_step_size),
@@ -104,7 +106,7 @@ impl Estimator {
             ),
             interval: SampleInterval::default(),
             sane: false,
-            monitor: TableMonitor::default(),
+            monitor,
             plausibility: Plausibility::default(),
             outputs: Outputs::default(),
             steps: 0,
@@ -135,6 +137,7 @@ impl Estimator {
         }
         self.aukf.set_params(&params);
         self.observer.set_params(&params);
+        self.monitor.compare_vehicle(&params, &self.table);
         self.params = params;
         Ok(())
     }
@@ -249,7 +252,7 @@ impl Estimator {
                 fused.std,
                 p,
             ),
-            table_mismatch: self.monitor.raised,
+            table_mismatch: self.monitor.mismatch(),
             table_mismatch_stat: self.monitor.stat,
         }
     }

@@ -102,3 +102,16 @@ pub fn bench_table() -> RackTable {
     );
     RackTable::from_json_str(&json).expect("synthetic table is valid")
 }
+
+/// `json` (a version-2 table) as version 3 with the vehicle record `record` (FMI parameter
+/// name, value): the format `python -m roadsim.calibrate` writes.
+pub fn with_vehicle_record(json: &str, record: &[(&str, f64)]) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(json).expect("a table is JSON");
+    v["version"] = serde_json::json!(3);
+    v["vehicle"] = record
+        .iter()
+        .map(|(name, value)| (name.to_string(), serde_json::json!(value)))
+        .collect::<serde_json::Map<_, _>>()
+        .into();
+    v.to_string()
+}

@@ -15,6 +15,10 @@
 //! average away), σ_ESO the ESO noise as it survives the mean. The flag rises after |z| ≥
 //! [`RAISE_AT`] and clears after |z| ≤ [`CLEAR_AT`], each held for [`PERSISTENCE`] of
 //! evidence. Without evidence everything is held: straight driving neither raises nor clears.
+//!
+//! A table whose vehicle record differs from the parameters is another vehicle's: the
+//! mismatch stands from the start, for the whole run, whatever the evidence
+//! (docs/method.md#table-vehicle-record).
 
 use super::observer::{rack_usable, RackForceObserver};
 use super::steady::{rate_noise, PreMean};
@@ -64,6 +68,9 @@ pub struct TableMonitor {
     /// that fits. Cleared while the flag is raised.
     pub checked: bool,
     pre_mean: PreMean,
+    /// The table's vehicle record differs from the parameters: derived from them and the
+    /// table ([`TableMonitor::compare_vehicle`]), so not part of the dynamic state.
+    vehicle_differs: bool,
 }
 
 /// One sample of evidence: the residual and its weight (the table's force there) [N].
@@ -122,6 +129,17 @@ pub fn evidence(
 }
 
 impl TableMonitor {
+    /// Compares the table's vehicle record with `p` (no record: nothing differs); at
+    /// construction and whenever the parameters change.
+    pub fn compare_vehicle(&mut self, p: &Params, table: &RackTable) {
+        self.vehicle_differs = table.vehicle_differences(p).next().is_some();
+    }
+
+    /// `tableMismatch`: the vehicle record differs, or the runtime flag is raised.
+    pub fn mismatch(&self) -> bool {
+        self.vehicle_differs || self.raised
+    }
+
     /// Takes this sample's evidence, if any ([`TableMonitor::raised`] and
     /// [`TableMonitor::suspect`] read the outcome). The pre-means run while the car is at `minSpeed` or faster (below it the tire's
     /// relaxation time makes the force lag the table) and the ESO is settled; evidence also
@@ -157,12 +175,12 @@ impl TableMonitor {
         }
     }
 
-    /// The table is suspect: the flag is raised, or |z| is past [`RAISE_AT`] and has not yet
+    /// The table is suspect: its vehicle record differs, the flag is raised, or |z| is past [`RAISE_AT`] and has not yet
     /// held for [`PERSISTENCE`]. Without evidence z is held, so a mismatch whose evidence ends
     /// (the car steers out of the coincident region) before the persistence stays suspect:
     /// the persistence keeps noise from toggling the flag, and the rack μ need not wait for it.
     pub fn suspect(&self) -> bool {
-        self.raised || self.stat.abs() >= RAISE_AT
+        self.mismatch() || self.stat.abs() >= RAISE_AT
     }
 
     /// Adds one sample of evidence over `dt`. `force_var` is the ESO's one-sample error

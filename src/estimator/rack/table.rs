@@ -17,10 +17,15 @@
 //! that passed the calibration's self-checks) and null beyond. A curve without data at the
 //! query drops out of the inversion; μ is identified only inside a run of neighbouring
 //! curves that have data, or beyond the table's outermost curve, never across a gap.
+//! Version 3 adds the optional `vehicle` record: the estimator parameters the table was
+//! calibrated with (docs/method.md#table-vehicle-record); version 2 files stay readable.
+
+use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
 use super::inversion::{invert_run, TableInversion};
+use crate::estimator::params::{Params, PARAMS};
 
 /// Widest μ step between neighbouring curves the calibration's interpolation is measured
 /// for: at 0.2, F(μ) between the curves erred by up to 138 N where the trail recovers, and
@@ -32,7 +37,15 @@ pub const MAX_CURVES: usize = 16;
 const MAX_SPEEDS: usize = 64;
 const MAX_ANGLES: usize = 4096;
 const FORMAT: &str = "road-adhesion-rack-table";
-const VERSION: u32 = 2;
+/// The version written; every version from [`OLDEST_VERSION`] to it is read.
+const VERSION: u32 = 3;
+const OLDEST_VERSION: u32 = 2;
+/// The first version with the `vehicle` record.
+const RECORD_VERSION: u32 = 3;
+/// Relative difference at which a recorded parameter is another vehicle's
+/// (docs/method.md#table-vehicle-record): the record is the parameters themselves, written in
+/// shortest round-trip form, so only the JSON reader's last-bit rounding separates equal values.
+pub const RECORD_TOLERANCE: f64 = 1.0e-9;
 /// Slack on `maxAngle` against the grid angles [rad]: the writer rounds grid angles to 1e-8
 /// but stores `maxAngle` exact, so a grid angle within this of `maxAngle` may hold a value or
 /// null.
@@ -56,6 +69,9 @@ struct TableFile {
     /// The calibrated vehicle.
     #[serde(default)]
     plant: String,
+    /// FMI parameter name → the value the table was calibrated with (version 3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    vehicle: Option<BTreeMap<String, f64>>,
     mu: Vec<f64>,
     speeds: Vec<f64>,
     angles: Vec<f64>,
@@ -76,6 +92,19 @@ pub struct RackTable {
     /// where the file has none: `curves_at` reads every curve twice a sample, and the nested
     /// vectors of optional values cost it as much again.
     force: Vec<f64>,
+    /// The vehicle record as (index into [`PARAMS`], value); empty without a record.
+    vehicle: Vec<(usize, f64)>,
+}
+
+/// A parameter whose value differs from the one the table was calibrated with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VehicleDifference {
+    /// The FMI parameter name.
+    pub name: &'static str,
+    /// The value in the table's record.
+    pub table: f64,
+    /// The value the estimator is set to.
+    pub instance: f64,
 }
 
 fn strictly_increasing(name: &str, v: &[f64]) -> Result<(), String> {
@@ -123,20 +152,65 @@ impl RackTable {
         let invalid = |e: serde_json::Error| format!("rack table: invalid JSON: {e}");
         let header: Header = serde_json::from_str(s).map_err(invalid)?;
         if header.format.as_deref() == Some(FORMAT) && header.version == Some(1) {
-            return Err("rack table: version 1 is not supported (expected 2): it has no per-curve \
-                        maxAngle and holds values flat past the calibration sweep; re-calibrate \
-                        with `python -m roadsim.calibrate --plant ... --out ...` (docs/calibration.md)"
-                .to_string());
+            return Err(
+                "rack table: version 1 is not supported (expected 2 or 3): it has no \
+                        per-curve maxAngle and holds values flat past the calibration sweep; \
+                        re-calibrate with `python -m roadsim.calibrate --plant ... --out ...` \
+                        (docs/calibration.md)"
+                    .to_string(),
+            );
+        }
+        // A newer version is refused by its number, before its new fields could read as
+        // unknown ones.
+        if let Some(v) = header.version.filter(|v| *v > VERSION) {
+            return Err(format!(
+                "rack table: version {v} is not supported (this FMU reads versions \
+                 {OLDEST_VERSION} to {VERSION}): the table was written by a newer calibration"
+            ));
         }
         let file: TableFile = serde_json::from_str(s).map_err(invalid)?;
         Self::validate(&file)?;
+        let vehicle = Self::vehicle_indices(&file)?;
         let curves = file.force.iter().flatten();
         let last = curves
             .clone()
             .map(|c| c.iter().take_while(|v| v.is_some()).count())
             .collect();
         let force = curves.flatten().map(|v| v.unwrap_or(f64::NAN)).collect();
-        Ok(RackTable { file, last, force })
+        Ok(RackTable {
+            file,
+            last,
+            force,
+            vehicle,
+        })
+    }
+
+    /// The record's parameters by index into [`PARAMS`]; a name that is no parameter of this
+    /// FMU, or a record in a version-2 file, is refused.
+    fn vehicle_indices(f: &TableFile) -> Result<Vec<(usize, f64)>, String> {
+        let Some(record) = &f.vehicle else {
+            return Ok(Vec::new());
+        };
+        if f.version < RECORD_VERSION {
+            return Err(format!(
+                "rack table: a vehicle record needs version {RECORD_VERSION}, the file is version {}",
+                f.version
+            ));
+        }
+        if record.is_empty() {
+            return Err(
+                "rack table: vehicle names no parameter (omit it for an unchecked table)".into(),
+            );
+        }
+        record
+            .iter()
+            .map(|(name, &value)| {
+                let i = PARAMS.iter().position(|p| p.name == name).ok_or_else(|| {
+                    format!("rack table: vehicle.{name} is not a parameter of this FMU (the record holds FMI parameter names, resources/README.md)")
+                })?;
+                Ok((i, value))
+            })
+            .collect()
     }
 
     /// Writes the table back in the documented format.
@@ -151,9 +225,9 @@ impl RackTable {
                 f.format
             ));
         }
-        if f.version != VERSION {
+        if !(OLDEST_VERSION..=VERSION).contains(&f.version) {
             return Err(format!(
-                "rack table: version {} is not supported (expected {VERSION})",
+                "rack table: version {} is not supported (expected {OLDEST_VERSION} to {VERSION})",
                 f.version
             ));
         }
@@ -258,6 +332,30 @@ impl RackTable {
     /// The calibrated vehicle, as the table names it.
     pub fn plant(&self) -> &str {
         &self.file.plant
+    }
+
+    /// The table holds a vehicle record (else it is unchecked against the parameters).
+    pub fn has_vehicle_record(&self) -> bool {
+        !self.vehicle.is_empty()
+    }
+
+    /// Every recorded parameter whose value in `p` differs from the record by more than
+    /// [`RECORD_TOLERANCE`] relative: the table is another vehicle's
+    /// (docs/method.md#table-vehicle-record). None without a record.
+    pub fn vehicle_differences<'a>(
+        &'a self,
+        p: &'a Params,
+    ) -> impl Iterator<Item = VehicleDifference> + 'a {
+        self.vehicle.iter().filter_map(move |&(i, table)| {
+            let spec = &PARAMS[i];
+            let instance = (spec.get)(p);
+            ((instance - table).abs() > RECORD_TOLERANCE * instance.abs().max(table.abs()))
+                .then_some(VehicleDifference {
+                    name: spec.name,
+                    table,
+                    instance,
+                })
+        })
     }
 
     /// The angle up to which curve `mu_index` at speed `speed_index` holds data.
