@@ -1,6 +1,6 @@
 """Self-checks of the calibration sweep: a forced spin is truncated, reported and stored as
 "no data"; a curve stable far below δ_max(v) is searched; each record check fires on the defect
-it names; old table files are refused."""
+it names; old table files are refused; the vehicle record."""
 import json
 
 import numpy as np
@@ -9,6 +9,7 @@ import pytest
 from roadsim import calibrate as cli
 from roadsim.calibration import PlantSpec, calibrate_curve, checks, table
 from roadsim.calibration.sweep import ANGLES, ATTEMPTS, MAX_SWEEPS, MIN_ANGLE, STEP
+from roadsim.params import fmu_defaults
 from roadsim.scenario import DEG, KMH
 from roadsim.sensors import SIGNALS
 
@@ -51,17 +52,29 @@ def test_a_curve_stable_far_below_the_shrink_steps_is_searched(fmu_path):
 
 def test_the_command_reports_truncated_sweeps_and_writes_nulls(fmu_path, tmp_path, capsys):
     # At 120 km/h the brush car is past its limit before δ_max(v) = 2.6°: the command prints the
-    # truncated sweep with its reason, and the file it writes passes the version-2 rules.
+    # truncated sweep with its reason, and the file it writes passes the version-2 rules. Its
+    # vehicle record is what the sweeps ran the FMU with: the plant's estimator parameters,
+    # --estimator-param over them (cgHeight: the AUKF's, it leaves rackForce as it is).
     out = tmp_path / "t.json"
     cli.main(["--plant", "roadsim.plants.brush:make", "--fmu", fmu_path, "--out", str(out),
               "--speeds", "120", "--mus", "1.0", "--processes", "1", "--report", "none",
-              "--quiet"])
+              "--quiet", "--estimator-param", "cgHeight=0.6"])
     printed = capsys.readouterr().out
     assert "1 of 1 sweeps truncated" in printed and "120.0 km/h mu 1" in printed
     t = table.load(str(out))
     top = t["maxAngle"][0][0]
     assert top is not None and top < 2.0 * 9.81 * 2.6 / (120 * KMH) ** 2
     assert t["force"][0][0][-1] is None
+    plant = BRUSH.build().estimator_parameters()
+    assert t["version"] == 3
+    assert t["vehicle"] == {n: (0.6 if n == "cgHeight" else plant[n]) for n in table.VEHICLE_PARAMETERS}
+
+
+def test_the_vehicle_record_takes_the_fmu_default_where_nothing_sets_a_parameter(fmu_path):
+    # The default plant sets no estimator parameter: its record is the FMU's defaults.
+    defaults = fmu_defaults(fmu_path)
+    record = table.vehicle_record(fmu_path, {"vehicleMass": 1500})
+    assert record == {n: (1500.0 if n == "vehicleMass" else defaults[n]) for n in table.VEHICLE_PARAMETERS}
 
 
 def _record(n=400, speed=20.0):

@@ -5,7 +5,7 @@
 - `sweep`: one self-checked (speed, μ) curve
 - `checks`: the self-checks on every record
 - `run`: all curves, on local processes or a Dask cluster
-- `table`: the table file (format version 2)
+- `table`: the table file (format version 3: the curves and the vehicle record)
 - `report`: results/calibration/<name>/ (report.md, plots, held-state check)
 """
 from .protocol import PlantSpec

@@ -28,7 +28,7 @@ def held_force(spec: PlantSpec, fmu_path: str, speed: float, mu: float, angle: f
         plant.hold_speed(SPEED_BANDWIDTH)
     sc = Scenario(name="held", duration=DURATION, speed=speed, mu=constant(mu), preset="none",
                   delta=lambda t: min(t / RAMP, 1.0) * angle)
-    params = {**facts.estimator_parameters, **(est_params or {})}
+    params = facts.fmu_parameters(est_params)
     rec = record_run(plant, fmu_path, params, sc, facts.name, watch=False)
     close_plant(plant)
     last = rec["time"] >= DURATION - WINDOW

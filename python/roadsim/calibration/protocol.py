@@ -72,6 +72,10 @@ class PlantFacts:
     speed_hold: bool
     estimator_parameters: dict
 
+    def fmu_parameters(self, est_params: dict | None = None) -> dict:
+        """The estimator FMU parameters the calibration sets: the plant's, then `--estimator-param`."""
+        return {**self.estimator_parameters, **(est_params or {})}
+
 
 def plant_facts(plant, spec: PlantSpec, wheelbase: float | None = None) -> PlantFacts:
     name = getattr(plant, "name", None) or spec.factory

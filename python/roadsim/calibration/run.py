@@ -43,7 +43,7 @@ def execute(func, tasks, processes: int, scheduler: str | None, ordered: bool = 
 def calibrate(spec: PlantSpec, fmu_path: str, speeds_kmh=SPEEDS_KMH, mus=MUS, processes: int = 2,
               scheduler: str | None = None, wheelbase: float | None = None,
               est_params: dict | None = None, progress: bool = True):
-    """(table dict in format version 2, list of Curve) for the plant built by `spec`."""
+    """(table dict in format version 3, list of Curve) for the plant built by `spec`."""
     from tqdm import tqdm
 
     facts = plant_facts(spec.build(), spec, wheelbase)
@@ -64,5 +64,6 @@ def calibrate(spec: PlantSpec, fmu_path: str, speeds_kmh=SPEEDS_KMH, mus=MUS, pr
         f"{SLOW:g}x slower where v^2*delta/L is in {BAND[0]:g}-{BAND[1]:g} mu*g, {hold}, "
         f"branches smoothed over {SMOOTH:g} s and averaged; null beyond each curve's maxAngle; "
         f"`python -m roadsim.calibrate --plant {spec.factory}`")
-    tab = table.build(curves, speeds, mus, ANGLES, facts.name, description)
+    vehicle = table.vehicle_record(fmu_path, facts.fmu_parameters(est_params))
+    tab = table.build(curves, speeds, mus, ANGLES, facts.name, description, vehicle)
     return tab, curves, time.time() - t0

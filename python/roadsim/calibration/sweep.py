@@ -260,7 +260,7 @@ def calibrate_curve(spec: PlantSpec, fmu_path: str, speed: float, mu: float,
     facts = plant_facts(plant, spec, wheelbase)
     if facts.speed_hold:
         plant.hold_speed(SPEED_BANDWIDTH)
-    params = {**facts.estimator_parameters, **(est_params or {})}
+    params = facts.fmu_parameters(est_params)
     limit = d_max = sweep_limit(speed, facts.wheelbase) if angle_max is None else angle_max
     truncations = []
 
