@@ -281,7 +281,19 @@ fn every_shipped_table_loads() {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         if name.starts_with("rack_table") && name.ends_with(".json") {
             let json = std::fs::read_to_string(&path).unwrap();
-            RackTable::from_json_str(&json).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let t = RackTable::from_json_str(&json).unwrap_or_else(|e| panic!("{name}: {e}"));
+            // Each carries its vehicle: the default vehicle's parameters fit every table of
+            // the default plant and differ from the brush plant's (mass, geometry, ratio).
+            assert!(t.has_vehicle_record(), "{name} has no vehicle record");
+            let differs: Vec<_> = t
+                .vehicle_differences(&Params::default())
+                .map(|d| d.name)
+                .collect();
+            if name == "rack_table_plant2.json" {
+                assert!(differs.contains(&"vehicleMass") && differs.contains(&"rackToWheelRatio"));
+            } else {
+                assert!(differs.is_empty(), "{name}: {differs:?}");
+            }
             n += 1;
         }
     }

@@ -1,10 +1,11 @@
-"""The shipped rack-force tables: format version 2, exactly what `python -m roadsim.calibrate`
+"""The shipped rack-force tables: format version 3, exactly what `python -m roadsim.calibrate`
 produces, and the held steady states they stand for."""
 import numpy as np
 import pytest
 
 from roadsim.calibration import MUS, SPEEDS_KMH, PlantSpec, calibrate_curve, table
 from roadsim.calibration.held import held_force
+from roadsim.calibration.protocol import plant_facts
 from roadsim.calibration.sweep import ANGLES, sweep_limit
 from roadsim.params import ROOT, estimator_defaults
 from roadsim.scenario import DEG, KMH
@@ -25,7 +26,7 @@ def load(name):
     if not path.is_file():
         pytest.fail(f"{path} missing: run `python -m roadsim.calibrate --plant {TABLES[name][1].factory} "
                     f"--out {path}`")
-    return table.load(str(path))  # the version-2 rules: null exactly past each maxAngle
+    return table.load(str(path))  # the version-2 and -3 rules: null exactly past each maxAngle
 
 
 @pytest.mark.parametrize("name", list(TABLES))
@@ -102,3 +103,12 @@ def test_second_plant_table_matches_held_steady_states_at_50_kmh(fmu_path, mu, a
     ok = np.array([x is not None for x in f])
     stored = float(np.interp(angle, ANGLES[ok], np.array([x for x in f if x is not None])))
     assert abs(stored - held["force"]) <= 10.0, (mu, angle_deg, stored, held)
+
+
+@pytest.mark.parametrize("name", list(TABLES))
+def test_table_records_the_vehicle_it_was_calibrated_for(fmu_path, name):
+    # What `python -m roadsim.calibrate` writes for the plant: the FMU compares it at
+    # initialization (docs/method.md#table-vehicle-record).
+    spec = TABLES[name][1]
+    facts = plant_facts(spec.build(), spec)
+    assert load(name)["vehicle"] == table.vehicle_record(fmu_path, facts.fmu_parameters())
