@@ -39,3 +39,23 @@ def paper_run(fmu_path) -> Callable[[paper.Case], Results]:
         return runs[case]
 
     return run
+
+
+@pytest.fixture(scope="session")
+def unchecked_tables(tmp_path_factory) -> dict[str, str]:
+    """The campaign's tables (`roadsim.robustness.TABLES`) without their vehicle record, by plant
+    name: unchecked against the parameters, so only the runtime table monitor can find another
+    car's table (docs/method.md#table-vehicle-record)."""
+    import json
+
+    from roadsim.robustness import TABLES
+
+    out = {}
+    for name, path in TABLES.items():
+        t = json.loads(Path(path).read_text())
+        t.pop("vehicle", None)
+        t["version"] = 2
+        copy = tmp_path_factory.mktemp("unchecked") / Path(path).name
+        copy.write_text(json.dumps(t))
+        out[name] = str(copy)
+    return out

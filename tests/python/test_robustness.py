@@ -7,11 +7,14 @@ each of the campaign's criteria on a few runs of both plants, about 1 s of CPU p
   2 ms;
 - it does not buy that by never validating: a minimum valid share where the 1 ms run validates,
   and the 2 and 5 ms runs' valid shares within 10 points of it (host-step agreement);
-- a wrong table raises `tableMismatch` within 1 s of small-angle driving;
+- the other plant's table, whose vehicle record names the other car
+  (docs/method.md#table-vehicle-record), raises `tableMismatch` from the first sample to the
+  last, and its rack path validates nothing where the plant's own table validates it;
 - with the motor torque handed as its interval mean (`motorTorqueIntervalMean`), the 2, 5, 10
   and 20 ms runs agree with 1 ms, and so does a μ rise at 10 ms; the 20 ms run on a 0.2
-  road and the other plant's table at 2 ms are never more than 10 % off, and the other
-  plant's table is flagged at 5 ms, and at 20 ms within 1 s of small-angle driving.
+  road and the other plant's table without its record (unchecked: the runtime monitor alone)
+  at 2 ms are never more than 10 % off, and that table is flagged at 5 ms, and at 20 ms within
+  1 s of small-angle driving.
 """
 import math
 
@@ -29,6 +32,10 @@ STEPS = dict(speed=30, road="0.85", manoeuvre="steps")
 # moving the same steps 2 s later in the noise realisation moved the brush plant's by 0.35 s).
 # 15 % fails a collapse to half of either plant's.
 MIN_VALID_SHARE = 0.15
+# Valid rack-segment samples of the 50 km/h steps with the plant's own table at 1 ms: measured
+# 3175 (ours) and 2556 (brush) of the 10 s run. 1000 fails a collapse to less than half of
+# either, and is far from the wrong table's 0.
+MIN_OWN_RACK_VALID = 1000
 # Criteria the FMU does not meet yet, (test, plant) -> the measured shortfall: strict xfail,
 # so a fix that meets one fails here until its entry goes.
 KNOWN = {
@@ -38,10 +45,10 @@ KNOWN = {
 }
 
 
-def _run(fmu_path, plant, host_step=1e-3, table=None, torque="sample", **case):
+def _run(fmu_path, plant, host_step=1e-3, table=None, torque="sample", tables=None, **case):
     case = {**STEPS, **case}
     row = rb.run(rb.Case(plant, case["speed"], case["road"], case["manoeuvre"], "hil", host_step, table,
-                         torque), fmu_path)
+                         torque), fmu_path, tables)
     assert "error" not in row, f"{row['name']}: {row.get('error')}"
     return row
 
@@ -85,9 +92,9 @@ def _other(plant: str) -> str:
 
 @pytest.fixture(scope="module")
 def wrong_table_2ms(fmu_path, plant):
-    # At 2 ms the held torque's noise leaves the monitor too weak to flag our table on the
-    # brush plant within this lead-in; trusted unchecked, it gave 2,992 valid samples more
-    # than 10 % off here.
+    # At 2 ms the held torque's noise leaves the runtime monitor too weak to flag our table on
+    # the brush plant within this lead-in; trusted unchecked, it gave 2,992 valid samples more
+    # than 10 % off here. The vehicle record flags it from the first sample.
     return _run(fmu_path, plant, host_step=2e-3, table=_other(plant), speed=50)
 
 
@@ -95,6 +102,12 @@ def wrong_table_2ms(fmu_path, plant):
 def wrong_table(fmu_path, plant):
     # 50 km/h: small-angle driving (the lead-in, 0.3 m/s², 0.35° on our plant) from 1 s on.
     return _run(fmu_path, plant, table=_other(plant), speed=50)
+
+
+@pytest.fixture(scope="module")
+def own_table_50(fmu_path, plant):
+    # The wrong-table drive with the plant's own table: it validates the rack path.
+    return _run(fmu_path, plant, speed=50)
 
 
 @pytest.fixture(autouse=True)
@@ -165,11 +178,15 @@ def test_wrong_table_at_2ms_is_never_more_than_10_percent_off(wrong_table_2ms):
     assert wrong_table_2ms["violations"] == 0, _show(wrong_table_2ms)
 
 
-def test_wrong_table_is_flagged_within_1s(wrong_table):
-    assert "mismatch_time" in wrong_table, "the FMU has no tableMismatch output"
-    # Within 1 s of small-angle driving: the lead-in starts at 1 s.
-    t = wrong_table["mismatch_time"]
-    assert not math.isnan(t) and t <= 2.0, _show(wrong_table)
+def test_wrong_table_is_flagged_from_the_first_sample_and_its_rack_mu_never_valid(wrong_table, wrong_table_2ms,
+                                                                                 own_table_50):
+    # The vehicle record differs: flagged from t = 0 to the end (before the record: within 1 s
+    # of small-angle driving, t <= 2.0 s), and not one valid rack-segment sample at 1 and 2 ms,
+    # where the same drive with the plant's own table validates the rack path.
+    for row in (wrong_table, wrong_table_2ms):
+        assert row["mismatch_time"] == 0.0 and row["mismatch_share"] == 1.0, _show(row)
+        assert row["valid_by_segment"]["rack"] == 0, _show(row)
+    assert own_table_50["valid_by_segment"]["rack"] >= MIN_OWN_RACK_VALID, _show(own_table_50)
 
 
 def test_mean_torque_valid_share_agrees_with_1ms(mean_torque, one_ms):
@@ -213,19 +230,21 @@ def test_mean_torque_at_20ms_on_a_low_road_is_never_more_than_10_percent_off(fmu
     assert row["violations"] == 0, _show(row)
 
 
-def test_wrong_table_with_mean_torque_at_2ms_is_never_more_than_10_percent_off(fmu_path, plant):
+# The wrong-table runs below take the other plant's table without its vehicle record
+# (unchecked): they test the runtime monitor at held host steps, which the record pre-empts.
+def test_wrong_table_with_mean_torque_at_2ms_is_never_more_than_10_percent_off(fmu_path, unchecked_tables, plant):
     # Our table on the brush plant reads |z| up to 2.47 here (flagged at 1.73 s); a build where
     # it read 1.93, just short of the flag, confirmed it as fitting, and its rack μ gave 3,044
     # valid samples up to 64 % off.
-    row = _run(fmu_path, plant, host_step=2e-3, table=_other(plant), torque="mean")
+    row = _run(fmu_path, plant, host_step=2e-3, table=_other(plant), torque="mean", tables=unchecked_tables)
     assert row["violations"] == 0, _show(row)
 
 
-def test_wrong_table_with_mean_torque_at_5ms_is_flagged_before_the_lead_in_ends(fmu_path, plant):
+def test_wrong_table_with_mean_torque_at_5ms_is_flagged_before_the_lead_in_ends(fmu_path, unchecked_tables, plant):
     # The lead-in's small-angle driving runs from 1 to 3 s. Measured: flagged at 1.57 s (ours,
     # the brush table) and 1.76 s (brush, our table); with the interval mean designed for with
     # the sampled torque's bound, 2.02 s and never.
-    row = _run(fmu_path, plant, host_step=5e-3, table=_other(plant), torque="mean")
+    row = _run(fmu_path, plant, host_step=5e-3, table=_other(plant), torque="mean", tables=unchecked_tables)
     assert row["violations"] == 0, _show(row)
     assert not math.isnan(row["mismatch_time"]) and row["mismatch_time"] <= 3.0, _show(row)
 
@@ -235,20 +254,20 @@ def _flagged_within_1s(row) -> bool:
     return not math.isnan(row["mismatch_time"]) and row["mismatch_time"] <= 2.0
 
 
-def test_wrong_table_with_mean_torque_at_20ms_is_flagged_within_1s_at_30_kmh(fmu_path, plant):
+def test_wrong_table_with_mean_torque_at_20ms_is_flagged_within_1s_at_30_kmh(fmu_path, unchecked_tables, plant):
     # The lead-in at 0.64°. Measured: flagged at 1.70 s (ours, the brush table) and 1.74 s
     # (brush, our table). While the design took the 20 ticks' mean torque to carry one
     # reading's current-sense noise and its undiscounted long-run force variance for every
     # mean, the brush plant with our table was flagged at 2.18 s.
-    row = _run(fmu_path, plant, host_step=20e-3, table=_other(plant), torque="mean", speed=30)
+    row = _run(fmu_path, plant, host_step=20e-3, table=_other(plant), torque="mean", tables=unchecked_tables, speed=30)
     assert row["violations"] == 0, _show(row)
     assert _flagged_within_1s(row), _show(row)
 
 
-def test_wrong_table_with_mean_torque_at_20ms_is_flagged_within_1s_at_80_kmh(fmu_path, plant):
+def test_wrong_table_with_mean_torque_at_20ms_is_flagged_within_1s_at_80_kmh(fmu_path, unchecked_tables, plant):
     # The lead-in at 0.09°. Measured: flagged at 1.96 s (ours, the brush table) and 1.64 s
     # (brush, our table). With a 50 ms pre-mean (2.5 samples at 20 ms) the pair's own rate
     # noise, 2σ 217 N/s, passed the turn-in for steady, and ours was flagged at 2.08 s.
-    row = _run(fmu_path, plant, host_step=20e-3, table=_other(plant), torque="mean", speed=80)
+    row = _run(fmu_path, plant, host_step=20e-3, table=_other(plant), torque="mean", tables=unchecked_tables, speed=80)
     assert row["violations"] == 0, _show(row)
     assert _flagged_within_1s(row), _show(row)
