@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{95b2da5d-a1b0-26ab-e4a3-e07260df50a8}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="RoadAdhesionEstimator" guid="{a8cf1c75-1e0e-11e4-ae27-14549ba91837}" description="Segmented tire-road friction (mu) estimator for steer-by-wire cars, shipped as an FMI 2.0 Co-Simulation FMU" version="0.1.0" generationTool="road_adhesion_estimator 0.1.0 (build-fmu)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="RoadAdhesionEstimator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -169,7 +169,7 @@
       <Boolean/>
     </ScalarVariable>
     <!-- index 25 -->
-    <ScalarVariable name="tableMismatch" valueReference="111" description="The rack-force table does not fit the car: where its mu curves coincide, the observed rack force has stayed beyond the table&apos;s error (tableMismatchStat); the rack mu is not valid while it is raised. Clears after the force fits again." causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="tableMismatch" valueReference="111" description="The rack-force table does not fit the car: where its mu curves coincide, the observed rack force has stayed beyond the table&apos;s error (tableMismatchStat); the rack mu is not valid while it is raised. Clears after the force fits again. Also true for the whole run when the table&apos;s vehicle record differs from the parameters (logged at initialization)." causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
     <!-- index 26 -->

@@ -329,7 +329,7 @@ pub const OUTPUTS: &[OutputSpec] = &[
         "tableMismatch",
         Boolean,
         "",
-        "The rack-force table does not fit the car: where its mu curves coincide, the observed rack force has stayed beyond the table's error (tableMismatchStat); the rack mu is not valid while it is raised. Clears after the force fits again.",
+        "The rack-force table does not fit the car: where its mu curves coincide, the observed rack force has stayed beyond the table's error (tableMismatchStat); the rack mu is not valid while it is raised. Clears after the force fits again. Also true for the whole run when the table's vehicle record differs from the parameters (logged at initialization).",
         |o| if o.table_mismatch { 1.0 } else { 0.0 }
     ),
     output!(
