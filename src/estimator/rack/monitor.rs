@@ -175,10 +175,11 @@ impl TableMonitor {
         }
     }
 
-    /// The table is suspect: its vehicle record differs, the flag is raised, or |z| is past [`RAISE_AT`] and has not yet
-    /// held for [`PERSISTENCE`]. Without evidence z is held, so a mismatch whose evidence ends
-    /// (the car steers out of the coincident region) before the persistence stays suspect:
-    /// the persistence keeps noise from toggling the flag, and the rack μ need not wait for it.
+    /// The table is suspect: its vehicle record differs, the flag is raised, or |z| is past
+    /// [`RAISE_AT`] and has not yet held for [`PERSISTENCE`]. Without evidence z is held, so a
+    /// mismatch whose evidence ends (the car steers out of the coincident region) before the
+    /// persistence stays suspect: the persistence keeps noise from toggling the flag, and the
+    /// rack μ need not wait for it.
     pub fn suspect(&self) -> bool {
         self.mismatch() || self.stat.abs() >= RAISE_AT
     }
