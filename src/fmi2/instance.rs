@@ -12,6 +12,7 @@ use super::model_state::{Mask, ModelState};
 use super::resources::{self, LoadedTable};
 use super::types::{fmi2CoSimulation, fmi2Status, fmi2Type};
 use super::variables::{by_vr, Binding, Causality, VarType, Variable, INPUTS, OUTPUTS};
+use crate::estimator::rack::monitor;
 use crate::estimator::rack::table::MAX_MU_STEP;
 use crate::estimator::tire::magic_formula::MagicFormula;
 use crate::estimator::{Estimator, Inputs, Params, PARAMS};
@@ -201,7 +202,10 @@ impl Instance {
                 &format!("fmi2ExitInitializationMode: the rack table's mu curves are up to {step:.3} apart; between curves more than {MAX_MU_STEP:.1} apart the rack mu can err beyond its muStd (recalibrate with the default --mus)"),
             );
         }
-        self.warn_on_vehicle_record();
+        let core = &self.run.core;
+        if let Some(d) = monitor::vehicle_mismatch(core.rack_table(), core.params()) {
+            self.logger.log(Category::Warning, &format!("fmi2ExitInitializationMode: the rack table was calibrated for another vehicle ({d}): tableMismatch is true and the rack mu is invalid for this run; calibrate a table for this vehicle (docs/calibration.md)"));
+        }
         self.run.ticks = 0;
         self.run.time = self.run.start_time;
         self.run.last_successful_time = self.run.start_time;
@@ -312,26 +316,6 @@ impl Instance {
                     "fmi2DoStep: at t = {t} s the rack force does not fit the rack table where its mu curves coincide (tableMismatchStat {:.2}, limit {}): the table is for another car, tire or load; the rack mu is invalid until it fits again",
                     o.table_mismatch_stat,
                     crate::estimator::rack::monitor::RAISE_AT
-                ),
-            );
-        }
-    }
-
-    /// One warning naming every parameter that differs from the table's vehicle record, with
-    /// both values; the core has then raised `tableMismatch` for the run.
-    fn warn_on_vehicle_record(&self) {
-        let core = &self.run.core;
-        let differs: Vec<String> = core
-            .rack_table()
-            .vehicle_differences(core.params())
-            .map(|d| format!("{} {} in the table, {} here", d.name, d.table, d.instance))
-            .collect();
-        if !differs.is_empty() {
-            self.logger.log(
-                Category::Warning,
-                &format!(
-                    "fmi2ExitInitializationMode: the rack table was calibrated for another vehicle ({}): tableMismatch is true and the rack mu is invalid for this run; calibrate a table for this vehicle (docs/calibration.md)",
-                    differs.join("; ")
                 ),
             );
         }

@@ -288,6 +288,17 @@ impl TableMonitor {
     }
 }
 
+/// Every parameter that differs from the table's vehicle record, with both values
+/// ("vehicleMass 1500 in the table, 1765 here; ..."), for the log; None when it holds or the
+/// table has none.
+pub fn vehicle_mismatch(table: &RackTable, p: &Params) -> Option<String> {
+    let differs: Vec<String> = table
+        .vehicle_differences(p)
+        .map(|d| format!("{} {} in the table, {} here", d.name, d.table, d.instance))
+        .collect();
+    (!differs.is_empty()).then(|| differs.join("; "))
+}
+
 /// The rack μ counts only while the table monitor does not suspect the table, and, with
 /// `rackTableCheck` or under a held-input ESO design, only once the monitor has checked the
 /// table against the car (docs/method.md#table-monitor): a held-input design's force noise

@@ -37,11 +37,10 @@ pub const MAX_CURVES: usize = 16;
 const MAX_SPEEDS: usize = 64;
 const MAX_ANGLES: usize = 4096;
 const FORMAT: &str = "road-adhesion-rack-table";
-/// The version written; every version from [`OLDEST_VERSION`] to it is read.
+/// The version written (the first with the `vehicle` record); every version from
+/// [`OLDEST_VERSION`] to it is read.
 const VERSION: u32 = 3;
 const OLDEST_VERSION: u32 = 2;
-/// The first version with the `vehicle` record.
-const RECORD_VERSION: u32 = 3;
 /// Relative difference at which a recorded parameter is another vehicle's
 /// (docs/method.md#table-vehicle-record): the record is the parameters themselves, written in
 /// shortest round-trip form, so only the JSON reader's last-bit rounding separates equal values.
@@ -96,14 +95,12 @@ pub struct RackTable {
     vehicle: Vec<(usize, f64)>,
 }
 
-/// A parameter whose value differs from the one the table was calibrated with.
+/// A parameter (FMI name) whose value the estimator is set to (`instance`) differs from the
+/// one in the table's record (`table`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VehicleDifference {
-    /// The FMI parameter name.
     pub name: &'static str,
-    /// The value in the table's record.
     pub table: f64,
-    /// The value the estimator is set to.
     pub instance: f64,
 }
 
@@ -157,7 +154,7 @@ impl RackTable {
                         per-curve maxAngle and holds values flat past the calibration sweep; \
                         re-calibrate with `python -m roadsim.calibrate --plant ... --out ...` \
                         (docs/calibration.md)"
-                    .to_string(),
+                    .into(),
             );
         }
         // A newer version is refused by its number, before its new fields could read as
@@ -191,9 +188,9 @@ impl RackTable {
         let Some(record) = &f.vehicle else {
             return Ok(Vec::new());
         };
-        if f.version < RECORD_VERSION {
+        if f.version < 3 {
             return Err(format!(
-                "rack table: a vehicle record needs version {RECORD_VERSION}, the file is version {}",
+                "rack table: a vehicle record needs version 3, not {}",
                 f.version
             ));
         }
@@ -334,7 +331,7 @@ impl RackTable {
         &self.file.plant
     }
 
-    /// The table holds a vehicle record (else it is unchecked against the parameters).
+    /// The table holds a vehicle record (else it is unchecked).
     pub fn has_vehicle_record(&self) -> bool {
         !self.vehicle.is_empty()
     }
