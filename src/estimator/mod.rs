@@ -97,6 +97,8 @@ impl Estimator {
             (_, Some(mf)) => TireModel::MagicFormula(Arc::new(mf)),
             (_, None) => return Err("tireModel = 1 needs a Magic Formula tire (tireFile)".into()),
         };
+        let mut monitor = TableMonitor::default();
+        monitor.compare_vehicle(&params, &table);
         let mut e = Estimator {
             aukf: Aukf::new(&params, tire),
             observer: RackForceObserver::new(&params, params.internal_step_size),
@@ -108,7 +110,7 @@ impl Estimator {
             ),
             interval: SampleInterval::default(),
             sane: false,
-            monitor: TableMonitor::default(),
+            monitor,
             plausibility: Plausibility::default(),
             grip: GripUsed::default(),
             outputs: Outputs::default(),
@@ -140,6 +142,7 @@ impl Estimator {
         }
         self.aukf.set_params(&params);
         self.observer.set_params(&params);
+        self.monitor.compare_vehicle(&params, &self.table);
         self.params = params;
         Ok(())
     }
@@ -257,7 +260,7 @@ impl Estimator {
                 fused.std,
                 p,
             ),
-            table_mismatch: self.monitor.raised,
+            table_mismatch: self.monitor.mismatch(),
             table_mismatch_stat: self.monitor.stat,
             mu_lower_bound: self.grip.bound,
         }

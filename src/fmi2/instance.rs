@@ -12,6 +12,7 @@ use super::model_state::{Mask, ModelState};
 use super::resources::{self, LoadedTable};
 use super::types::{fmi2CoSimulation, fmi2Status, fmi2Type};
 use super::variables::{by_vr, Binding, Causality, VarType, Variable, INPUTS, OUTPUTS};
+use crate::estimator::rack::monitor;
 use crate::estimator::rack::table::MAX_MU_STEP;
 use crate::estimator::tire::magic_formula::MagicFormula;
 use crate::estimator::{Estimator, Inputs, Params, PARAMS};
@@ -200,6 +201,10 @@ impl Instance {
                 Category::Warning,
                 &format!("fmi2ExitInitializationMode: the rack table's mu curves are up to {step:.3} apart; between curves more than {MAX_MU_STEP:.1} apart the rack mu can err beyond its muStd (recalibrate with the default --mus)"),
             );
+        }
+        let core = &self.run.core;
+        if let Some(d) = monitor::vehicle_mismatch(core.rack_table(), core.params()) {
+            self.logger.log(Category::Warning, &format!("fmi2ExitInitializationMode: the rack table was calibrated for another vehicle ({d}): tableMismatch is true and the rack mu is invalid for this run; calibrate a table for this vehicle (docs/calibration.md)"));
         }
         self.run.ticks = 0;
         self.run.time = self.run.start_time;
