@@ -83,7 +83,8 @@ class SpeedController:
     """PI drive/brake torque that holds the set speed, equal on the four wheels.
 
     Gains are scaled by m·R so `speed_kp` [1/s] is the speed loop's bandwidth; the feed-forward
-    covers aero drag and rolling resistance so straight running starts in equilibrium.
+    covers aero drag and rolling resistance so straight running starts in equilibrium, and a
+    set speed that changes (a braking profile) with m·R times its rate.
     """
 
     def __init__(self, p: PlantParams):
@@ -101,12 +102,14 @@ class SpeedController:
         roll = p.rolling_resistance * p.mass * p.gravity * math.tanh(v / 0.5 / p.wheel_radius)
         return (drag + roll) * p.wheel_radius
 
-    def command(self, v_set: float, v: float, dt: float) -> float:
-        """Torque per wheel [N m]."""
+    def command(self, v_set: float, v: float, dt: float, a_set: float = 0.0) -> float:
+        """Torque per wheel [N m]; `a_set`: the set speed's rate [m/s²], fed forward (m R a_set)."""
         p = self.p
         err = v_set - v
         gain = p.mass * p.wheel_radius
         total = self.feedforward(v_set) + gain * (p.speed_kp * err + p.speed_ki * self.integral)
+        if a_set:
+            total += gain * a_set
         per_wheel = total / 4.0
         if abs(per_wheel) < p.drive_torque_max or (per_wheel > 0) != (err > 0):
             self.integral += err * dt

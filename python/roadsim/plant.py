@@ -72,7 +72,7 @@ class VehiclePlant:
         p = self.p
         self.sc = scenario
         self.t = 0.0
-        v = scenario.speed
+        v = scenario.set_speed(0.0)
         x = np.zeros(vehicle.N_STATE)
         x[vehicle.VX] = v
         x[vehicle.W0:vehicle.W0 + 4] = v / p.wheel_radius
@@ -109,7 +109,8 @@ class VehiclePlant:
         self._meas = None
         self.delta_cmd = sc.delta(self.t)
         t_motor = self.steer.command(self.delta_cmd, meas["rackPosition"], dt)
-        t_wheel = self.drive.command(sc.speed, self._xs[vehicle.VX], dt)
+        t_wheel = self.drive.command(sc.set_speed(self.t), self._xs[vehicle.VX], dt,
+                                     sc.set_acceleration(self.t))
         mu = _mu4(sc.mu(self.t))
         # f(x) from the last refresh (same state and loads), corrected for the new torques;
         # a new μ changes f itself, so then it is evaluated afresh.

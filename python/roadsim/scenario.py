@@ -36,24 +36,54 @@ class Ramp:
         return min(self.v0 + max(t - self.t0, 0.0) * self.rate, self.v1)
 
 
+class Braking:
+    """A speed profile: v0 until t0, then falling at `deceleration` [m/s²] down to v1."""
+
+    def __init__(self, t0: float, v0: float, deceleration: float, v1: float):
+        self.t0, self.v0, self.deceleration, self.v1 = t0, v0, deceleration, v1
+        self.t1 = t0 + (v0 - v1) / deceleration  # where v1 is reached
+
+    def __call__(self, t: float) -> float:
+        """The set speed at time t [m/s]."""
+        return max(self.v0 - max(t - self.t0, 0.0) * self.deceleration, self.v1)
+
+    def slope(self, t: float) -> float:
+        """dv/dt at time t [m/s²] (the speed controllers feed it forward)."""
+        return -self.deceleration if self.t0 <= t < self.t1 else 0.0
+
+    def __repr__(self):
+        return f"Braking({self.t0}, {self.v0}, {self.deceleration}, {self.v1})"
+
+
 @dataclass
 class Scenario:
     """What the plant is asked to do.
 
     delta: commanded front wheel angle [rad] as a function of time (the SbW position
     controller tracks it); mu: road friction, scalar or 4 per-wheel values, as a function of
-    time; speed: set speed held by the drive PI [m/s]; preset: sensor preset name.
+    time; speed: set speed held by the drive PI [m/s], a number or a profile v(t) (e.g.
+    `Braking`; the plants read it through `set_speed` and feed a profile's `slope(t)`
+    forward, `set_acceleration`); preset: sensor preset name.
     """
 
     name: str
     duration: float
-    speed: float
+    speed: float | Callable[[float], float]
     delta: Callable[[float], float]
     mu: Callable[[float], float | Sequence[float]]
     preset: str = "sim"
     seed: int = 1
     # Segments [(name, t_start, t_end)] the metrics evaluate (optional).
     segments: list = field(default_factory=list)
+
+    def set_speed(self, t: float) -> float:
+        """The set speed at time t [m/s]: `speed`, or the profile's value."""
+        return self.speed(t) if callable(self.speed) else self.speed
+
+    def set_acceleration(self, t: float) -> float:
+        """The set speed's rate at time t [m/s²]: 0 for a number or a profile without `slope`."""
+        slope = getattr(self.speed, "slope", None)
+        return slope(t) if slope is not None else 0.0
 
 
 def constant(value: float | Sequence[float]) -> Callable[[float], float | Sequence[float]]:
