@@ -88,6 +88,8 @@ class BrushParams(DerivedQuantities):
     speed_ki: float = 0.6
     drive_lag: float = 0.05
     drive_force_max: float = 9000.0
+    # Share of a negative (braking) force on the front axle; a driving force acts at the rear.
+    brake_front_share: float = 0.7
 
 
 def brush_lateral(c_alpha: float, d: float, a_c: float, tan_alpha: float):
@@ -109,8 +111,10 @@ class BrushPlant:
 
     name = "roadsim.plants.brush (compact car, brush tire, cascaded SbW)"
 
-    def __init__(self, params: BrushParams | None = None):
+    def __init__(self, params: BrushParams | None = None, name: str | None = None):
         self.p = params or BrushParams()
+        if name:
+            self.name = name
         self._kp, self._ki = self.p.speed_kp, self.p.speed_ki
 
     # --- calibration capabilities ---
@@ -137,7 +141,7 @@ class BrushPlant:
     def reset(self, scenario, dt: float = 1e-3) -> None:
         self.sc = scenario
         self.t = 0.0
-        v = scenario.speed
+        v = scenario.set_speed(0.0)
         x = [0.0] * N_STATE
         x[VX] = v
         x[FD] = self._resistance(v)
@@ -167,7 +171,7 @@ class BrushPlant:
         p, sc = self.p, self.sc
         self.delta_cmd = sc.delta(self.t)
         t_motor = self._steer(self.delta_cmd, meas["rackPosition"], dt)
-        f_cmd = self._speed(sc.speed, self.x[VX], dt)
+        f_cmd = self._speed(sc.set_speed(self.t), self.x[VX], dt, sc.set_acceleration(self.t))
         mu = self._mu(self.t)
         x = self.x
         # ẋ at this state is known from the last step except for the two inputs, which enter
@@ -232,13 +236,23 @@ class BrushPlant:
             self.vel_int += err * dt
         return max(-limit, min(limit, torque))
 
-    def _speed(self, v_set: float, v: float, dt: float) -> float:
+    def _speed(self, v_set: float, v: float, dt: float, a_set: float = 0.0) -> float:
         p = self.p
         err = v_set - v
         force = self._resistance(v_set) + p.mass * (self._kp * err + self._ki * self.spd_int)
+        if a_set:  # a changing set speed: its rate fed forward
+            force += p.mass * a_set
         if abs(force) < p.drive_force_max or (force > 0.0) != (err > 0.0):
             self.spd_int += err * dt
         return max(-p.drive_force_max, min(p.drive_force_max, force))
+
+    def _axle_forces(self, fd: float) -> tuple[float, float]:
+        """(front, rear) longitudinal force per wheel [N] of the total force `fd`: a driving force
+        at the rear wheels, a braking one split by `brake_front_share`."""
+        if fd >= 0.0:
+            return 0.0, 0.5 * fd
+        share = self.p.brake_front_share
+        return 0.5 * share * fd, 0.5 * (1.0 - share) * fd
 
     def _derivative(self, x: list) -> list:
         """ẋ at state x with the held inputs; the outputs of that state go to self.out."""
@@ -254,7 +268,7 @@ class BrushPlant:
         fz = [max(fzs_f - dlong - kf * dlat, 0.0), max(fzs_f - dlong + kf * dlat, 0.0),
               max(fzs_r + dlong - (1.0 - kf) * dlat, 0.0), max(fzs_r + dlong + (1.0 - kf) * dlat, 0.0)]
         fd = x[FD]
-        fx_rear = 0.5 * fd
+        fx_front, fx_rear = self._axle_forces(fd)
         px = (p.a, p.a, -p.b, -p.b)
         py = (half, -half, half, -half)
         dx = [0.0] * N_STATE
@@ -282,9 +296,9 @@ class BrushPlant:
             d = self.mu[i] * fz[i]
             fx = 0.0
             if i >= 2:
-                d_long = d
-                fx = max(-d_long, min(d_long, fx_rear))
-                d = math.sqrt(max(d * d - fx * fx, (0.05 * d) ** 2))
+                fx, d = _friction_ellipse(fx_rear, d)
+            elif fx_front:
+                fx, d = _friction_ellipse(fx_front, d)
             c_a = p.c_alpha * load**0.8 if load > 0.0 else 0.0
             fy, mz = brush_lateral(c_a, d, p.contact_half_length * math.sqrt(load), x[SFL + i])
             alpha[i] = x[SFL + i]
@@ -312,7 +326,7 @@ class BrushPlant:
         twist = (p.m_r * dx[VR] + p.b_r * vr + f_rack) / p.rack_gain / p.k_m
         self.out = {
             "delta": delta, "ax": ax, "ay": ay, "r_dot": dx[R], "f_rack": f_rack, "fz": fz,
-            "util": util, "alpha": alpha, "fx_rear": fx_rear, "v_wheel": v_wheel,
+            "util": util, "alpha": alpha, "fx_front": fx_front, "fx_rear": fx_rear, "v_wheel": v_wheel,
             "beta": math.atan2(vy, max(abs(vx), 1e-3)), "theta_m": p.rack_gain * xr + twist,
         }
         return dx
@@ -323,6 +337,9 @@ class BrushPlant:
         slip = 1.0 + o["fx_rear"] / p.c_kappa
         w = [vw[0] / p.wheel_radius, vw[1] / p.wheel_radius,
              vw[2] * slip / p.wheel_radius, vw[3] * slip / p.wheel_radius]
+        if o["fx_front"]:  # braking: the front wheels slip too
+            front = 1.0 + o["fx_front"] / p.c_kappa
+            w[0], w[1] = w[0] * front, w[1] * front
         return {
             "frontWheelAngle": o["delta"], "vehicleSpeed": vx,
             "longitudinalAcceleration": o["ax"], "lateralAcceleration": o["ay"],
@@ -332,6 +349,26 @@ class BrushPlant:
         }
 
 
+def _friction_ellipse(fx: float, d: float) -> tuple[float, float]:
+    """A wheel's longitudinal force limited to its peak D, and the lateral peak D it leaves on
+    the friction ellipse (at least 5 % of D)."""
+    fx = max(-d, min(d, fx))
+    return fx, math.sqrt(max(d * d - fx * fx, (0.05 * d) ** 2))
+
+
 def make(**overrides) -> BrushPlant:
     """Factory for `--plant roadsim.plants.brush:make` (keyword overrides of BrushParams)."""
     return BrushPlant(replace(BrushParams(), **overrides))
+
+
+# The third campaign vehicle (roadsim.robustness, evaluation half): the brush plant as a heavier
+# SUV-like car. Mass +30 %, cornering stiffness −20 %, a slower steering ratio (5.6 rad/m:
+# steering arm 0.179 m instead of 0.154 m); I_z ≈ 0.9·m·a·b as before; all else (geometry,
+# the tires' shape, SbW hardware, controllers) the compact car's.
+SUV = BrushParams(mass=1810.0, i_z=2630.0, c_alpha=49_600.0, rack_to_wheel=5.6)
+SUV_NAME = "roadsim.plants.brush:make_suv (SUV-like: brush tire, 1,810 kg, 5.6 rad/m)"
+
+
+def make_suv(**overrides) -> BrushPlant:
+    """Factory of the SUV variant, `--plant roadsim.plants.brush:make_suv` (overrides of `SUV`)."""
+    return BrushPlant(replace(SUV, **overrides), SUV_NAME)
