@@ -1,9 +1,15 @@
 """Robustness campaign (roadsim.robustness): writes results/robustness.md and .json.
 
     nice -n 10 python examples/robustness_campaign.py --fmu dist/RoadAdhesionEstimator.fmu \
+        [--half tune | --half eval [--subset]] \
         [--baseline OTHER.fmu] [--full] [--workers 2 | --scheduler ADDRESS] [--only ours] \
         [--match TEXT] [--table brush=PATH] [--baseline-table brush=PATH] \
         [--set NAME=VALUE] [--baseline-set NAME=VALUE]
+
+`--half tune` (the default): the tuning half, `robustness.cases()`, on which the constants
+are chosen. `--half eval`: the evaluation half, `robustness.evaluation_cases()` (other seeds,
+speeds, roads and manoeuvres, and a third vehicle; no constant is chosen on it), written to
+results/robustness-eval.md and .json; `--subset`: only `robustness.evaluation_subset()`.
 
 `--baseline`: runs the same cases with another FMU (e.g. the last release) and lists both side
 by side; a case that FMU refuses (e.g. a table it cannot read) is listed as refused.
@@ -21,6 +27,8 @@ import json
 import os
 import sys
 import time
+
+import numpy as np
 
 from roadsim import robustness as rb
 
@@ -150,15 +158,42 @@ def criteria_lines(rows: list, base_rows: dict) -> list:
     return lines
 
 
+def median_valid_error(rows: list) -> float:
+    """The median relative error of the rows' valid samples outside the detection window, from
+    their `valid_error_hist` (NaN without valid samples)."""
+    counts = np.zeros(len(rb.ERROR_BINS))
+    for r in rows:
+        for i, n in r["valid_error_hist"].items():
+            counts[int(i)] += n
+    return rb.histogram_median(counts)
+
+
+def vehicle_lines(rows: list) -> list:
+    """Per vehicle, table (own or wrong) and host step: runs, valid share, valid samples more
+    than 10 % off outside the window, median valid error."""
+    lines = ["| vehicle | table | host step | runs | valid share % | valid > 10 % off | median valid error % |",
+             "|---|---|---|---|---|---|---|"]
+    done = rb.ok(rows)
+    for p in dict.fromkeys(r["plant"] for r in done):
+        for own in (True, False):
+            mine = [r for r in done if r["plant"] == p and (r["table"] == p) == own]
+            for h, tq, sub in by_step(mine):
+                s = rb.summary(sub)
+                lines.append(f"| {p} | {'own' if own else 'wrong'} | {step_label(h, tq)} | {s['runs']} | "
+                             f"{pct(s['valid_share'])} | {s['violations']} | {pct(median_valid_error(sub))} |")
+    return lines
+
+
 def report(args, rows, base_rows, timing) -> list:
     cmd = " ".join(["python examples/robustness_campaign.py"] + sys.argv[1:])
     plants = list(dict.fromkeys(r["plant"] for r in rows))
     s = rb.summary(rows)
     lines = [
-        "# Robustness campaign",
+        "# Robustness campaign" + (": the evaluation half" if args.half == "eval" else ""),
         "",
         f"Generated {rb.timestamp()} by `{cmd}`.",
-        f"Plants: {', '.join(plants)}, each with its own table and with the other's. {len(rows)} runs "
+        f"Plants: {', '.join(plants)}, each with its own table and with "
+        f"{'each other' if args.half == 'eval' else 'the other'}'s. {len(rows)} runs "
         f"({s['errors']} refused by the FMU). Run time: campaign {timing['wall']:.0f} s wall, "
         f"{timing['cpu']:.0f} s CPU"
         + (f"; baseline {timing['base_wall']:.0f} s wall, {timing['base_cpu']:.0f} s CPU" if base_rows else "")
@@ -175,6 +210,10 @@ def report(args, rows, base_rows, timing) -> list:
         "",
     ]
     lines += totals_lines(rows, base_rows)
+    if args.half == "eval":
+        lines += ["", "## Per vehicle and host step", "",
+                  "Median valid error: over the valid samples outside the detection window.", ""]
+        lines += vehicle_lines(rows)
     lines += ["", "## Criteria (issue's done-means)", ""] + criteria_lines(rows, base_rows)
     lines += ["", "## Host-step agreement (each run against its 1 ms twin)", ""]
     lines += agreement_lines(rows, base_rows)
@@ -230,7 +269,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--fmu", default="dist/RoadAdhesionEstimator.fmu")
     ap.add_argument("--baseline", default=None)
-    ap.add_argument("--out", default="results/robustness.md")
+    ap.add_argument("--half", choices=("tune", "eval"), default="tune",
+                    help="the tuning half (robustness.cases) or the evaluation half")
+    ap.add_argument("--subset", action="store_true", help="with --half eval: robustness.evaluation_subset()")
+    ap.add_argument("--out", default=None,
+                    help="report (default results/robustness.md, with --half eval results/robustness-eval.md)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler")
     ap.add_argument("--full", action="store_true")
@@ -242,11 +285,17 @@ def main(argv=None) -> int:
                     help="FMU parameter for the campaign's FMU (true/false or a number)")
     ap.add_argument("--baseline-set", action="append", default=[], metavar="NAME=VALUE")
     args = ap.parse_args(argv)
+    if args.subset and args.half != "eval":
+        ap.error("--subset goes with --half eval")
+    args.out = args.out or ("results/robustness-eval.md" if args.half == "eval" else "results/robustness.md")
 
     tables = dict(t.split("=", 1) for t in args.table) or None
     base_tables = dict(t.split("=", 1) for t in args.baseline_table) or tables
     overrides, base_overrides = parameters(args.set), parameters(args.baseline_set)
-    case_list = rb.cases(full=args.full)
+    if args.half == "tune":
+        case_list = rb.cases(full=args.full)
+    else:
+        case_list = rb.evaluation_subset() if args.subset else rb.evaluation_cases()
     if args.only:
         case_list = [c for c in case_list if c.plant == args.only]
     if args.match:

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .params import ROOT, PlantParams
-from .scenario import KMH, Scenario
+from .scenario import KMH, Braking, Scenario
 from .sensors import ACTUATOR, PRESETS, SensorSpec
 
 if TYPE_CHECKING:
@@ -53,6 +53,8 @@ MANOEUVRE_TIME = 7.0
 # The μ step's time; the manoeuvres are well under way by then.
 MU_STEP_TIME = MANOEUVRE_START + 3.0
 TOLERANCE = 0.10
+# The tuning half's noise seed (`cases()`); the evaluation half uses EVAL_SEEDS.
+TUNING_SEED = 11
 # Steady-state error: mean |μ̂ − μ|/μ over the last STEADY seconds.
 STEADY = 1.5
 # Host-step agreement (issue's done-means): steady error within 1 point, valid share within 10.
@@ -85,14 +87,16 @@ class Case:
     # How the host hands the motor torque: "sample" (instantaneous, held) or "mean" (its mean
     # over the host interval, with `motorTorqueIntervalMean`).
     torque: str = "sample"
+    seed: int = 11  # the sensor noise's (`Scenario.seed`); the tuning half's is TUNING_SEED
 
     @property
     def name(self) -> str:
         """File-name-safe identifier of the case."""
         t = "" if self.table in (None, self.plant) else f"_table-{self.table}"
         m = "" if self.torque == "sample" else f"_t{self.torque}"
+        s = "" if self.seed == TUNING_SEED else f"_seed{self.seed}"
         return (f"{self.plant}_{self.speed:g}kmh_mu-{self.road}_{self.manoeuvre}_{self.sensors}"
-                f"_h{self.host_step * 1e3:g}ms{m}{t}")
+                f"_h{self.host_step * 1e3:g}ms{m}{t}{s}")
 
     @property
     def wrong_table(self) -> bool:
@@ -101,12 +105,31 @@ class Case:
 
 
 def road(case: Case) -> Callable[[float], float]:
-    """Road μ(t): constant, or the μ step of `MU_STEPS` at `MU_STEP_TIME`."""
-    if case.road in MU_STEPS:
-        hi, lo = MU_STEPS[case.road]
-        return lambda t: hi if t < MU_STEP_TIME else lo
+    """Road μ(t): constant, or the μ step of `MU_STEPS` at `MU_STEP_TIME` (of `EVAL_MU_STEPS`
+    at `EVAL_MU_STEP_TIME`)."""
+    step = mu_step(case.road)
+    if step is not None:
+        hi, lo, at = step
+        return lambda t: hi if t < at else lo
     mu = float(case.road)
     return lambda t: mu
+
+
+def mu_step(name: str) -> tuple[float, float, float] | None:
+    """(μ before, μ after, time [s]) of a road that steps, None for a constant road."""
+    if name in MU_STEPS:
+        return (*MU_STEPS[name], MU_STEP_TIME)
+    if name in EVAL_MU_STEPS:
+        return (*EVAL_MU_STEPS[name], EVAL_MU_STEP_TIME)
+    return None
+
+
+def detection_window(case: Case, t: np.ndarray) -> np.ndarray:
+    """The samples inside the `DETECTION_WINDOW` after the case's μ step (none without one)."""
+    step = mu_step(case.road)
+    if step is None:
+        return np.zeros(t.shape, dtype=bool)
+    return (t >= step[2]) & (t < step[2] + DETECTION_WINDOW)
 
 
 def _manoeuvre(name: str) -> Callable[[float], float]:
@@ -127,10 +150,26 @@ def _manoeuvre(name: str) -> Callable[[float], float]:
     raise ValueError(name)
 
 
+def _eval_manoeuvre(name: str, speed: float) -> Callable[[float], float]:
+    """Target a_y(τ) [m/s²] of an evaluation-half manoeuvre at `speed` [m/s] (see EVAL_MANOEUVRES)."""
+    if name == "slalom":
+        w = math.pi * speed / slalom_spacing(speed)  # a cone every π/w seconds
+        peak = SLALOM_AMPLITUDE * w * w
+        return lambda tau: peak * math.sin(w * tau) * (0.5 if w * tau < math.pi else 1.0)
+    if name == "brake-turn":  # the turn's δ is held while the car brakes (`set_speed`)
+        return lambda tau: BRAKE_TURN_ACCELERATION
+    raise ValueError(name)
+
+
+def slalom_spacing(speed: float) -> float:
+    """The slalom's cone spacing [m] at `speed` [m/s]: 18 m below 80 km/h, 36 m from 80 on."""
+    return 18.0 if speed < 80 * KMH else 36.0
+
+
 def steering(manoeuvre: str, speed: float, wheelbase: float) -> tuple[Callable[[float], float], float]:
     """δ(t) [rad] and the duration [s]: straight, the lead-in, then the manoeuvre."""
     k = wheelbase / speed ** 2  # δ per unit a_y (neutral steer)
-    a_y = _manoeuvre(manoeuvre)
+    a_y = _manoeuvre(manoeuvre) if manoeuvre in MANOEUVRES else _eval_manoeuvre(manoeuvre, speed)
 
     def delta(t):
         if t < STRAIGHT:
@@ -164,15 +203,19 @@ def table_less_plants() -> tuple[str, ...]:
 TABLES = {
     "ours": ROOT / "resources" / "rack_table.json",
     "brush": ROOT / "resources" / "rack_table_plant2.json",
+    "brush-suv": ROOT / "resources" / "rack_table_brush_suv.json",
 }
 
 
 def make_plant(name: str) -> PlantProtocol:
-    """A fresh plant by campaign name (`ours`: the peak-mode VehiclePlant, `brush`)."""
+    """A fresh plant by campaign name (`ours`: the peak-mode VehiclePlant, `brush`, and the
+    evaluation half's `brush-suv`, `roadsim.plants.brush.make_suv`)."""
     if name == "ours":
         from .plant import VehiclePlant
 
         return VehiclePlant(PlantParams.from_estimator(), mode="peak")
+    if name == "brush-suv":
+        return _brush().make_suv()
     return _brush().make()
 
 
@@ -202,8 +245,17 @@ def fmu_parameters(case: Case, plant: PlantProtocol, tables: dict | None = None)
 def scenario(case: Case, plant: PlantProtocol) -> Scenario:
     """The Scenario of a case on a plant (δ from the target a_y with the plant's wheelbase)."""
     delta, duration = steering(case.manoeuvre, case.speed * KMH, wheelbase(plant))
-    return Scenario(name=case.name, duration=duration, speed=case.speed * KMH, delta=delta,
-                    mu=road(case), preset=SENSORS[case.sensors], seed=11)
+    return Scenario(name=case.name, duration=duration, speed=set_speed(case), delta=delta,
+                    mu=road(case), preset=SENSORS[case.sensors], seed=case.seed)
+
+
+def set_speed(case: Case) -> float | Braking:
+    """The case's set speed [m/s]: constant, or for `brake-turn` the `Braking` profile from
+    `BRAKE_START` into the manoeuvre at `BRAKE_DECELERATION` down to `BRAKE_TO` of the speed."""
+    v = case.speed * KMH
+    if case.manoeuvre != "brake-turn":
+        return v
+    return Braking(MANOEUVRE_START + BRAKE_START, v, BRAKE_DECELERATION, BRAKE_TO * v)
 
 
 # --- metrics ---------------------------------------------------------------------------------
@@ -216,9 +268,7 @@ def evaluate(case: Case, res: Results) -> dict:
     valid = res.outputs["valid"] > 0.5
     segment = np.rint(res.outputs["segment"]).astype(int)
     rel = np.abs(mu - mu_true) / mu_true
-    window = np.zeros_like(valid)
-    if case.road in MU_STEPS:
-        window = (t >= MU_STEP_TIME) & (t < MU_STEP_TIME + DETECTION_WINDOW)
+    window = detection_window(case, t)
     bad = valid & (rel > TOLERANCE)
     steady = t >= t[-1] - STEADY
     row = _case_row(case)
@@ -241,6 +291,34 @@ def evaluate(case: Case, res: Results) -> dict:
         if "tableMismatchStat" in res.outputs:
             row["mismatch_stat_max"] = float(np.abs(res.outputs["tableMismatchStat"]).max())
     return row
+
+
+# Bins of `valid_error_histogram`: relative error in steps of ERROR_BIN, the last open-ended.
+ERROR_BIN = 0.001
+ERROR_BINS = np.arange(1000) * ERROR_BIN  # lower edges
+
+
+def valid_error_histogram(case: Case, res: Results) -> dict:
+    """{"valid_error_hist": {bin: count}}: the relative errors of the valid samples outside the
+    detection window, binned by ERROR_BINS (non-empty bins only), so that medians over many runs
+    can be formed (`histogram_median`)."""
+    mu_true = res.truth["mu"]
+    rel = np.abs(res.outputs["mu"] - mu_true) / mu_true
+    use = (res.outputs["valid"] > 0.5) & ~detection_window(case, res.time)
+    bins = np.minimum((rel[use] / ERROR_BIN).astype(int), len(ERROR_BINS) - 1)
+    idx, counts = np.unique(bins, return_counts=True)
+    return {"valid_error_hist": {str(int(i)): int(n) for i, n in zip(idx, counts)}}
+
+
+def histogram_median(counts: np.ndarray) -> float:
+    """The median of values binned as ERROR_BINS (linear within its bin); NaN when empty."""
+    total = counts.sum()
+    if total == 0:
+        return math.nan
+    cum = np.cumsum(counts)
+    i = int(np.searchsorted(cum, total / 2.0))
+    before = cum[i - 1] if i else 0.0
+    return float(ERROR_BINS[i] + (total / 2.0 - before) / counts[i] * ERROR_BIN)
 
 
 def _case_row(case: Case) -> dict:
@@ -269,6 +347,7 @@ def run(case: Case, fmu_path: str, tables: dict | None = None, overrides: dict |
         table = params.get("rackTableFile", "the shipped table")
         return dict(_case_row(case), error=f"{e} (table: {table})", cpu=time.process_time() - c0)
     row = evaluate(case, res)
+    row.update(valid_error_histogram(case, res))
     row["cpu"] = time.process_time() - c0
     return row
 
@@ -323,6 +402,84 @@ def cases(plants: tuple[str, ...] | None = None, full: bool = False) -> list[Cas
     for plant in table_less_plants():
         out += [Case(plant, v, r, "steps", "hil", 1e-3, "ours")
                 for v in SPEEDS for r in ROADS if r not in MU_STEPS]
+    return out
+
+
+# --- the evaluation half ----------------------------------------------------------------------
+# `cases()` is the tuning half: every constant of the estimator and of this campaign has been
+# chosen on it. The evaluation half below shares none of its noise seeds, speeds, μ values,
+# μ-step times or manoeuvres, and adds a third vehicle; no constant is chosen on it
+# (docs/reliability.md). The run's structure (straight, lead-in, manoeuvre), the sensors (hil),
+# the tolerance and the detection window are the tuning half's.
+EVAL_SEEDS = (23, 37, 53)
+EVAL_SPEEDS = (40, 65, 95, 120)  # km/h, within the tables' 0-120 km/h
+EVAL_MUS = (0.3, 0.55, 0.7, 0.95)  # two on the tables' curves, two between them
+# μ steps: (before, after), at EVAL_MU_STEP_TIME (the tuning half's are at MU_STEP_TIME).
+EVAL_MU_STEPS = {"0.95to0.4": (0.95, 0.4), "0.3to0.7": (0.3, 0.7)}
+EVAL_MU_STEP_TIME = MANOEUVRE_START + 4.0
+EVAL_ROADS = tuple(f"{m:g}" for m in EVAL_MUS) + tuple(EVAL_MU_STEPS)
+# - slalom: through cones every `slalom_spacing` m, the path weaving SLALOM_AMPLITUDE m either
+#   side of the cone line, y = A sin(π x / s): a_y = A (π v / s)² sin(π v τ / s), changing sign at
+#   every cone (period 2 s / v: 0.31, 0.50, 0.37, 0.46 Hz and a_y peaks 1.9, 5.0, 2.6, 4.2 m/s²
+#   at 40, 65, 95, 120 km/h, through the neutral steer's δ: an understeering car gets less).
+#   The first half-period at half amplitude enters it from straight driving with the mean
+#   heading straight on.
+# - brake-turn: turn into a constant radius (a_y BRAKE_TURN_ACCELERATION at the entry speed),
+#   after BRAKE_START s brake at BRAKE_DECELERATION down to BRAKE_TO of the entry speed, δ held.
+EVAL_MANOEUVRES = ("slalom", "brake-turn")
+SLALOM_AMPLITUDE = 0.5  # m
+BRAKE_TURN_ACCELERATION = 2.0  # m/s²: within the grip of every EVAL_MUS road
+BRAKE_START = 2.0  # s into the manoeuvre
+BRAKE_DECELERATION = 3.0  # m/s²
+BRAKE_TO = 0.5
+EVAL_PLANTS = ("ours", "brush", "brush-suv")
+# Speeds of the held host steps; the wrong table at held host steps is this plant's.
+EVAL_SUB_SPEEDS = (40, 95)
+EVAL_WRONG_TABLE = {"ours": "brush-suv", "brush": "ours", "brush-suv": "brush"}
+
+
+def _eval_case(plant: str, speed: float, road: str, manoeuvre: str, host_step: float = 1e-3,
+               table: str | None = None, torque: str = "sample") -> Case:
+    """An evaluation case, `hil`, its seed one of EVAL_SEEDS by (speed, road, manoeuvre), so a
+    held host step's run and its 1 ms twin see the same noise."""
+    i = EVAL_SPEEDS.index(speed) + EVAL_ROADS.index(road) + EVAL_MANOEUVRES.index(manoeuvre)
+    return Case(plant, speed, road, manoeuvre, "hil", host_step, table, torque, EVAL_SEEDS[i % len(EVAL_SEEDS)])
+
+
+def evaluation_cases(plants: tuple[str, ...] = EVAL_PLANTS) -> list[Case]:
+    """The evaluation half. Per plant: the grid (EVAL_SPEEDS × EVAL_ROADS × EVAL_MANOEUVRES) at
+    1 ms with its own table and with each other EVAL_PLANTS table; the grid at EVAL_SUB_SPEEDS
+    at each held host step, the torque sampled and as its interval mean, with its own table
+    and with EVAL_WRONG_TABLE's."""
+    grid = list(itertools.product(EVAL_SPEEDS, EVAL_ROADS, EVAL_MANOEUVRES))
+    sub = [g for g in grid if g[0] in EVAL_SUB_SPEEDS]
+    held = list(itertools.product(TORQUES, HOST_STEPS[1:]))
+    out = []
+    for plant in plants:
+        out += [_eval_case(plant, *g) for g in grid]
+        out += [_eval_case(plant, *g, h, torque=tq) for tq, h in held for g in sub]
+        for other in (p for p in EVAL_PLANTS if p != plant):
+            out += [_eval_case(plant, *g, table=other) for g in grid]
+        out += [_eval_case(plant, *g, h, EVAL_WRONG_TABLE[plant], tq) for tq, h in held for g in sub]
+    return out
+
+
+def evaluation_subset() -> list[Case]:
+    """27 cases of `evaluation_cases()` for tests: per plant, at 1 ms with its own table a
+    slalom, braking in a turn and a μ step while braking, and a μ rise in a slalom with
+    EVAL_WRONG_TABLE's; each held host step once (2, 5, 10, 20 ms, the torque sampled and as
+    the mean alternately, so that the plants together cover each pair), and the wrong table at
+    20 ms with the mean torque."""
+    out = []
+    for i, plant in enumerate(EVAL_PLANTS):
+        wrong = EVAL_WRONG_TABLE[plant]
+        out += [_eval_case(plant, 65, "0.95", "slalom"), _eval_case(plant, 120, "0.7", "brake-turn"),
+                _eval_case(plant, 40, "0.95to0.4", "brake-turn"),
+                _eval_case(plant, 65, "0.3to0.7", "slalom", table=wrong)]
+        for j, h in enumerate(HOST_STEPS[1:]):
+            g = (EVAL_SUB_SPEEDS[j % 2], EVAL_ROADS[(i + j) % len(EVAL_ROADS)], EVAL_MANOEUVRES[j % 2])
+            out.append(_eval_case(plant, *g, h, torque=TORQUES[(i + j) % 2]))
+        out.append(_eval_case(plant, 95, "0.55", "brake-turn", 20e-3, wrong, "mean"))
     return out
 
 
