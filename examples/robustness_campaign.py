@@ -178,9 +178,9 @@ def vehicle_lines(rows: list) -> list:
         for own in (True, False):
             mine = [r for r in done if r["plant"] == p and (r["table"] == p) == own]
             for h, tq, sub in by_step(mine):
-                s = rb.summary(sub)
+                s, med = rb.summary(sub), median_valid_error(sub)
                 lines.append(f"| {p} | {'own' if own else 'wrong'} | {step_label(h, tq)} | {s['runs']} | "
-                             f"{pct(s['valid_share'])} | {s['violations']} | {pct(median_valid_error(sub))} |")
+                             f"{pct(s['valid_share'])} | {s['violations']} | {'–' if med != med else pct(med)} |")
     return lines
 
 
@@ -212,7 +212,8 @@ def report(args, rows, base_rows, timing) -> list:
     lines += totals_lines(rows, base_rows)
     if args.half == "eval":
         lines += ["", "## Per vehicle and host step", "",
-                  "Median valid error: over the valid samples outside the detection window.", ""]
+                  "Median valid error: over the valid samples outside the detection window (– where "
+                  "there are none).", ""]
         lines += vehicle_lines(rows)
     lines += ["", "## Criteria (issue's done-means)", ""] + criteria_lines(rows, base_rows)
     lines += ["", "## Host-step agreement (each run against its 1 ms twin)", ""]

@@ -12,6 +12,10 @@ the worst valid error, the steady-state error of the last `STEADY` seconds, and,
 has it, when `tableMismatch` first rose. A run whose FMU refuses to initialise (e.g. it rejects
 the table) is a row with `error` set, not an exception: a baseline FMU may refuse what the
 current one accepts.
+
+`cases()` is the campaign's tuning half, on which constants are chosen; `evaluation_cases()`
+is its evaluation half, which shares no seed, speed, μ value or manoeuvre with it and adds a
+third vehicle, and on which no constant is chosen (docs/reliability.md).
 """
 from __future__ import annotations
 
@@ -87,7 +91,7 @@ class Case:
     # How the host hands the motor torque: "sample" (instantaneous, held) or "mean" (its mean
     # over the host interval, with `motorTorqueIntervalMean`).
     torque: str = "sample"
-    seed: int = 11  # the sensor noise's (`Scenario.seed`); the tuning half's is TUNING_SEED
+    seed: int = TUNING_SEED  # the sensor noise's (`Scenario.seed`)
 
     @property
     def name(self) -> str:
