@@ -13,11 +13,12 @@ TABLES = {
     "peak": ("rack_table.json", PlantSpec("roadsim.plants.default:make", {"mode": "peak"})),
     "force": ("rack_table_force.json", PlantSpec("roadsim.plants.default:make", {"mode": "force"})),
     "plant2": ("rack_table_plant2.json", PlantSpec("roadsim.plants.brush:make")),
+    "brush-suv": ("rack_table_brush_suv.json", PlantSpec("roadsim.plants.brush:make_suv")),
 }
 # A sample spread over the grid: standstill, the paper's 50 km/h, high speed; on the brush
 # plant a searched curve too (50 km/h, μ 0.4).
 SAMPLE = {"peak": ((0, 0.2), (50, 0.4), (120, 1.0)), "force": ((50, 0.8),),
-          "plant2": ((50, 1.0), (100, 0.6), (50, 0.4))}
+          "plant2": ((50, 1.0), (100, 0.6), (50, 0.4)), "brush-suv": ((65, 0.7),)}
 
 
 def load(name):
