@@ -37,6 +37,7 @@ def _mus(roads) -> set:
 
 def test_halves_are_disjoint():
     tune, ev = rb.cases(full=True), rb.evaluation_cases()
+    assert all(rb.drivable(c) for c in ev)
     assert {c.seed for c in tune} == {rb.TUNING_SEED}
     assert not {c.seed for c in ev} & {c.seed for c in tune}
     assert not {c.speed for c in ev} & {c.speed for c in tune}
