@@ -283,13 +283,17 @@ fn every_shipped_table_loads() {
             let json = std::fs::read_to_string(&path).unwrap();
             let t = RackTable::from_json_str(&json).unwrap_or_else(|e| panic!("{name}: {e}"));
             // Each carries its vehicle: the default vehicle's parameters fit every table of
-            // the default plant and differ from the brush plant's (mass, geometry, ratio).
+            // the default plant and differ from the brush plants' (mass, geometry, ratio).
             assert!(t.has_vehicle_record(), "{name} has no vehicle record");
             let differs: Vec<_> = t
                 .vehicle_differences(&Params::default())
                 .map(|d| d.name)
                 .collect();
-            if name == "rack_table_plant2.json" {
+            let default_plant = matches!(
+                name.as_str(),
+                "rack_table.json" | "rack_table_force.json" | "rack_table_force_tir.json"
+            );
+            if !default_plant {
                 assert!(differs.contains(&"vehicleMass") && differs.contains(&"rackToWheelRatio"));
             } else {
                 assert!(differs.is_empty(), "{name}: {differs:?}");
@@ -297,8 +301,8 @@ fn every_shipped_table_loads() {
             n += 1;
         }
     }
-    // rack_table.json, rack_table_force.json, rack_table_force_tir.json, rack_table_plant2.json.
-    assert!(n >= 4, "found {n} shipped tables");
+    // The default plant's three, the brush plant's (plant2) and the brush SUV's.
+    assert!(n >= 5, "found {n} shipped tables");
 }
 
 /// The default vehicle's record, as the calibration writes it for the default plant.

@@ -69,11 +69,10 @@ impl GripUsed {
             sy += self.ay[i];
         }
         let nf = n as f64;
-        let allowance = Z * p.acceleration_noise / nf.sqrt() + p.acceleration_bias_limit;
         let v = u.vehicle_speed;
         let resistance = 0.5 * AIR_DENSITY_MAX * p.drag_area * v * v / p.vehicle_mass
             + ROLLING_RESISTANCE_MAX * p.gravity;
-        self.bound = tire_share(sx / nf, sy / nf, allowance, resistance) / p.gravity;
+        self.bound = tire_share(sx / nf, sy / nf, allowance(p, n), resistance) / p.gravity;
     }
 
     /// Unusable input proves nothing: the bound falls to 0 and the mean starts afresh, so
@@ -99,6 +98,11 @@ impl GripUsed {
         self.count = count as usize;
         v.f64(&mut self.bound)
     }
+}
+
+/// What a mean of `n` samples may read above the truth [m/s²]: 5σ of its noise and the bias.
+fn allowance(p: &Params, n: usize) -> f64 {
+    Z * p.acceleration_noise / (n as f64).sqrt() + p.acceleration_bias_limit
 }
 
 /// The least resultant tire acceleration [m/s²] that mean accelerations (`ax`, `ay`) prove,
@@ -140,7 +144,7 @@ mod tests {
             g.observe(&p, &sample(0.0, 4.0, 20.0), 1e-3);
         }
         // 50 samples at 1 ms.
-        let allowance = Z * p.acceleration_noise / 50f64.sqrt() + p.acceleration_bias_limit;
+        let allowance = allowance(&p, 50);
         assert!((g.bound - (4.0 - allowance) / p.gravity).abs() < 1e-12);
     }
 
@@ -151,7 +155,7 @@ mod tests {
         for _ in 0..100 {
             g.observe(&p, &sample(-3.0, 0.0, 30.0), 1e-3);
         }
-        let allowance = Z * p.acceleration_noise / 50f64.sqrt() + p.acceleration_bias_limit;
+        let allowance = allowance(&p, 50);
         let resistance = 0.5 * AIR_DENSITY_MAX * p.drag_area * 900.0 / p.vehicle_mass
             + ROLLING_RESISTANCE_MAX * p.gravity;
         let expected = (3.0 - allowance - resistance) / p.gravity;
@@ -197,7 +201,7 @@ mod tests {
         }
         assert!(worst < 0.0, "the bound passed the truth by {worst} m/s2");
         // And it is useful: within twice the allowance of the truth.
-        let allowance = Z * p.acceleration_noise / 50f64.sqrt() + p.acceleration_bias_limit;
+        let allowance = allowance(&p, 50);
         assert!(
             worst > -2.0 * allowance,
             "worst {worst}, allowance {allowance}"
@@ -215,7 +219,7 @@ mod tests {
         assert_eq!(g.bound, 0.0);
         // The first sample after the gap stands alone: the 8 m/s² before it do not count.
         g.observe(&p, &sample(0.0, 1.0, 20.0), 1e-3);
-        let allowance = Z * p.acceleration_noise + p.acceleration_bias_limit;
+        let allowance = allowance(&p, 1);
         assert!((g.bound - (1.0 - allowance).max(0.0) / p.gravity).abs() < 1e-12);
     }
 
@@ -227,7 +231,7 @@ mod tests {
         for _ in 0..10 {
             g.observe(&p, &sample(0.0, 5.0, 20.0), 20e-3);
         }
-        let allowance = Z * p.acceleration_noise / 3f64.sqrt() + p.acceleration_bias_limit;
+        let allowance = allowance(&p, 3);
         assert!((g.bound - (5.0 - allowance) / p.gravity).abs() < 1e-12);
     }
 }
