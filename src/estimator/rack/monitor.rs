@@ -29,7 +29,8 @@ use crate::estimator::state_io::StateVisitor;
 
 /// |z| at which the flag rises: a mismatch of twice the table's stated 1-σ. The measured
 /// error of a calibrated table is at most half of that 1-σ (docs/method.md#rack-sigma), so a
-/// consistent table stays 4× below this; a 20 % scale error reaches it where the force is
+/// consistent table stays below this (the largest |z| of the campaign's own tables is in
+/// results/robustness.md, *Criteria*); a 20 % scale error reaches it where the force is
 /// 120–150 N, which the shipped table's coincident region (`resources/rack_table.json`)
 /// holds from 20 to 90 km/h.
 pub const RAISE_AT: f64 = 2.0;
@@ -141,10 +142,11 @@ impl TableMonitor {
     }
 
     /// Takes this sample's evidence, if any ([`TableMonitor::raised`] and
-    /// [`TableMonitor::suspect`] read the outcome). The pre-means run while the car is at `minSpeed` or faster (below it the tire's
-    /// relaxation time makes the force lag the table) and the ESO is settled; evidence also
-    /// needs the ESO force to be quasi-static. A brief lapse of the quasi-static test (an
-    /// innovation burst) does not restart the means: their rate test covers a moving force.
+    /// [`TableMonitor::suspect`] read the outcome). The pre-means run while the car is at
+    /// `minSpeed` or faster (below it the tire's relaxation time makes the force lag the
+    /// table) and the ESO is settled; evidence also needs the ESO force to be quasi-static. A
+    /// brief lapse of the quasi-static test (an innovation burst) does not restart the means:
+    /// their rate test covers a moving force.
     pub fn observe(
         &mut self,
         p: &Params,
