@@ -13,9 +13,10 @@
 
 use std::error::Error;
 
+use test_kit::cli::set_param;
 use test_kit::input_csv;
 
-use RoadAdhesionEstimator::estimator::{Estimator, Inputs, Params, RackTable, PARAMS};
+use RoadAdhesionEstimator::estimator::{Estimator, Inputs, Params, RackTable};
 
 const DT: f64 = 1.0e-3;
 
@@ -77,14 +78,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             i += 2;
             continue;
         }
-        let (name, value) = args[i]
-            .split_once('=')
-            .ok_or(format!("expected name=value, got {}", args[i]))?;
-        let spec = PARAMS
-            .iter()
-            .find(|s| s.name == name)
-            .ok_or(format!("no parameter {name}"))?;
-        (spec.set)(&mut params, value.parse()?);
+        set_param(&mut params, &args[i])?;
         i += 1;
     }
     let table = RackTable::from_json_str(&std::fs::read_to_string(&table_path)?)?;

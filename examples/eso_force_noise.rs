@@ -15,11 +15,13 @@
 
 use std::error::Error;
 
+use test_kit::cli::set_param;
 use RoadAdhesionEstimator::estimator::rack::design::{
     ActuatorModel, NoiseModel, ObserverDesign, TorqueSample,
 };
-use RoadAdhesionEstimator::estimator::rack::held_torque::MAX_RATIO;
-use RoadAdhesionEstimator::estimator::{Params, PARAMS};
+use RoadAdhesionEstimator::estimator::rack::held_torque::grid_levels;
+use RoadAdhesionEstimator::estimator::rack::observer::held_time;
+use RoadAdhesionEstimator::estimator::Params;
 
 fn main() -> Result<(), Box<dyn Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -34,37 +36,16 @@ fn main() -> Result<(), Box<dyn Error>> {
             steps = list.split(',').map(str::parse).collect::<Result<_, _>>()?;
             continue;
         }
-        let (name, value) = a.split_once('=').ok_or("expected name=value")?;
-        let spec = PARAMS
-            .iter()
-            .find(|s| s.name == name)
-            .ok_or(format!("no parameter {name}"))?;
-        let value = match value {
-            "true" => 1.0,
-            "false" => 0.0,
-            v => v.parse()?,
-        };
-        (spec.set)(&mut params, value);
+        set_param(&mut params, a)?;
     }
     let model = ActuatorModel::new(&params);
     let noise = NoiseModel::from_params(&params);
     let tick = params.internal_step_size;
     let unit = noise.sigma_torque.powi(2);
-    // The grid the held-torque learning hands to the design: 0, then unit·2^k up to MAX_RATIO.
-    let mut levels = vec![0.0];
-    let mut k = 1;
-    while 2f64.powi(k) < MAX_RATIO {
-        levels.push(unit * 2f64.powi(k));
-        k += 1;
-    }
-    levels.push(unit * MAX_RATIO);
+    let levels: Vec<f64> = grid_levels(unit).collect();
     let mut designs = Vec::new();
     for &h in &steps {
-        let held = if h > tick * (1.0 + 1e-9) {
-            h - tick
-        } else {
-            0.0
-        };
+        let held = held_time(h, tick);
         for (name, sample) in [
             ("sample", TorqueSample::Instant),
             ("mean", TorqueSample::IntervalMean),

@@ -14,11 +14,12 @@
 
 use std::error::Error;
 
+use test_kit::cli::set_param;
 use test_kit::input_csv;
 use RoadAdhesionEstimator::estimator::rack::design::{
     ActuatorModel, NoiseModel, ObserverDesign, StateVector,
 };
-use RoadAdhesionEstimator::estimator::{Estimator, Params, RackTable, PARAMS};
+use RoadAdhesionEstimator::estimator::{Estimator, Params, RackTable};
 
 fn main() -> Result<(), Box<dyn Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -27,12 +28,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         .ok_or("usage: eso_host_steps RUN.csv [name=value ...]")?;
     let mut params = Params::default();
     for a in &args[1..] {
-        let (name, value) = a.split_once('=').ok_or("expected name=value")?;
-        let spec = PARAMS
-            .iter()
-            .find(|s| s.name == name)
-            .ok_or(format!("no parameter {name}"))?;
-        (spec.set)(&mut params, value.parse()?);
+        set_param(&mut params, a)?;
     }
     let rows = input_csv::read(path, "in.", &["truth.time", "truth.motorTorque"])?;
     let table_path = concat!(env!("CARGO_MANIFEST_DIR"), "/resources/rack_table.json");

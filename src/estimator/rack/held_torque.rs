@@ -112,6 +112,15 @@ impl HeldTorque {
     }
 }
 
+/// Every grid point [`grid`] can return for `unit` (σ_Tm²): 0, then unit·2^k from k = 1 up to
+/// [`MAX_RATIO`]·unit, the designs a held host step can be given.
+pub fn grid_levels(unit: f64) -> impl Iterator<Item = f64> {
+    let octaves = (1..).map(|k| 2f64.powi(k)).take_while(|&r| r < MAX_RATIO);
+    std::iter::once(0.0)
+        .chain(octaves.map(move |r| unit * r))
+        .chain(std::iter::once(unit * MAX_RATIO))
+}
+
 /// The grid point for the learned `var` relative to `unit` (σ_Tm²), given the design's
 /// `current` one: 0 while the held error is under the current-sense noise the design already
 /// has, else unit·2^⌈log₂(var/unit)⌉, kept at `current` while var is at most `current` and
@@ -136,6 +145,22 @@ fn grid(var: f64, unit: f64, current: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_grid_point_is_a_listed_level() {
+        let u = 4e-4;
+        let levels: Vec<f64> = grid_levels(u).collect();
+        assert_eq!(levels.first(), Some(&0.0));
+        assert_eq!(levels.last(), Some(&(MAX_RATIO * u)));
+        for k in 0..2000 {
+            let var = u * 1.01f64.powi(k) * 1e-3;
+            let g = grid(var, u, 0.0);
+            assert!(
+                levels.contains(&g),
+                "grid({var}) = {g} is not a listed level"
+            );
+        }
+    }
 
     #[test]
     fn grid_bounds_from_above_and_holds_within_the_margin() {

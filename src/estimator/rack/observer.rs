@@ -202,15 +202,8 @@ impl RackForceObserver {
         &self.design
     }
 
-    /// The part of interval `dt` the host held [s]: all beyond one tick (0 at one tick per
-    /// sample).
     fn held_time(&self, dt: f64) -> f64 {
-        let held = dt - self.tick;
-        if held > DESIGN_DT_TOLERANCE * dt {
-            held
-        } else {
-            0.0
-        }
+        held_time(dt, self.tick)
     }
 
     /// The design for interval `dt` with the current noise and held-torque error.
@@ -535,5 +528,16 @@ impl RackForceObserver {
             }
         }
         Ok(())
+    }
+}
+
+/// The part of a sample interval `dt` the host held [s]: all beyond one `tick` (0 at one tick
+/// per sample).
+pub fn held_time(dt: f64, tick: f64) -> f64 {
+    let held = dt - tick;
+    if held > DESIGN_DT_TOLERANCE * dt {
+        held
+    } else {
+        0.0
     }
 }
