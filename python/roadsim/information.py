@@ -83,7 +83,9 @@ def eso_force_noise(parameters: dict, host_steps: Sequence[float]) -> dict:
                   for k, v in parameters.items() if isinstance(v, (bool, int, float)))
     key = (tuple(args), tuple(host_steps))
     if key not in _ESO_CACHE:
-        if not ESO_BINARY.is_file():
+        if not _ESO_CACHE:
+            # Once per process: cargo rebuilds a binary older than the estimator's source, so
+            # the stated noise is this checkout's, never a stale build's.
             subprocess.run(["cargo", "build", "--release", "--example", "eso_force_noise"], cwd=ROOT,
                            check=True, capture_output=True)
         out = subprocess.run([str(ESO_BINARY), "--steps", ",".join(f"{h:g}" for h in host_steps), *args],
